@@ -1,0 +1,1 @@
+"""One module per ``prunevis`` verb (see ``prunevis.cli``)."""
