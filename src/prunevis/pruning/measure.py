@@ -1,0 +1,335 @@
+"""Pruning measurements of a tree (paper section 3.3, equations 1-2), vectorized over branches and trees.
+
+Definitions (metres and radians; see docs/pruning.md):
+
+- trunk diameter 30 cm above ``ground_z``: linear interpolation of 2 r between trunk circles by height (+z);
+  TCSA = pi D^2 / 4, TC = pi D.
+- trunk centreline: the polyline through the trunk circle centres, ordered by height.
+- union point u: the point of the centreline nearest the branch's first circle centre; union height
+  = u_z - ground_z; trunk direction d: the tangent of the centreline segment holding u, pointing up.
+- branch direction N: the cylinder axis, or (no cylinder) the direction from the first to the second circle
+  centre, oriented so that N . (c - u) > 0 with c = ``Branch.far_end``; angle = arccos(d.N / (|d| |N|)).
+- branch diameter: 2 r of the first circle; LCSA = pi d^2 / 4; ratio = branch diameter over the trunk
+  diameter at the union (interpolated along the same centreline segment).
+
+``measure_tree`` measures one tree; ``measure_batch`` measures many trees stacked into arrays (``TreeBatch``),
+and ``measure_tree`` is ``measure_batch`` on a batch of one, so both share one code path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from ..errors import PruningError
+from ..model.tree import Tree
+
+TRUNK_HEIGHT_M = 0.30  # TCSA is taken 30 cm above the ground
+_EPS = 1e-12
+
+
+@dataclass(frozen=True)
+class BranchMeasures:
+    """One branch: diameter (m), LCSA (m^2), angle to the trunk (rad), diameter ratio (unitless),
+    union point (3,) on the trunk centreline (m) and union height above the ground (m)."""
+
+    id: int
+    diameter: float
+    lcsa: float
+    angle: float
+    ratio: float
+    union_point: np.ndarray
+    union_height: float
+
+
+@dataclass(frozen=True, eq=False)
+class BranchArrays:
+    """Struct-of-arrays form of the branch measures, in tree order.
+
+    ids : (n,) int64; diameter : (n,) m; lcsa : (n,) m^2; angle : (n,) rad; ratio : (n,) unitless;
+    union_point : (n, 3) m; union_height : (n,) m; direction : (n, 3) unit branch direction N;
+    trunk_direction : (n, 3) unit trunk direction d at the union; trunk_diameter_at_union : (n,) m;
+    first_center : (n, 3) m, centre of the first circle.
+    """
+
+    ids: np.ndarray
+    diameter: np.ndarray
+    lcsa: np.ndarray
+    angle: np.ndarray
+    ratio: np.ndarray
+    union_point: np.ndarray
+    union_height: np.ndarray
+    direction: np.ndarray
+    trunk_direction: np.ndarray
+    trunk_diameter_at_union: np.ndarray
+    first_center: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def index_of(self, branch_ids: object) -> np.ndarray:
+        """(k,) int positions of ``branch_ids`` in these arrays; unknown ids raise PruningError."""
+        lookup = {int(b): k for k, b in enumerate(self.ids.tolist())}
+        wanted = [int(b) for b in branch_ids]  # type: ignore[attr-defined]
+        missing = [b for b in wanted if b not in lookup]
+        if missing:
+            known = ", ".join(map(str, lookup)) or "none"
+            raise PruningError(f"unknown branch id(s): {', '.join(map(str, missing))} (known: {known})")
+        return np.array([lookup[b] for b in wanted], dtype=np.int64)
+
+    def remaining_mask(self, cut_ids: object = ()) -> np.ndarray:
+        """(n,) bool, True for the branches not in ``cut_ids`` (unknown cut ids raise PruningError)."""
+        mask = np.ones(len(self.ids), dtype=bool)
+        mask[self.index_of(cut_ids)] = False
+        return mask
+
+
+@dataclass(frozen=True, eq=False)
+class TreeMeasures:
+    """Measures of one tree: trunk diameter 30 cm above the ground (m), TCSA (m^2), trunk circumference TC
+    (m) and, per branch id, ``BranchMeasures`` (``branches``) and the same as arrays (``arrays``)."""
+
+    trunk_diameter_30cm: float
+    tcsa: float
+    tc: float
+    branches: MappingProxyType
+    arrays: BranchArrays
+
+    @property
+    def ids(self) -> list[int]:
+        return [int(i) for i in self.arrays.ids]
+
+
+@dataclass(frozen=True, eq=False)
+class TreeBatch:
+    """Many trees stacked into arrays (T trees, m trunk circles, B branch slots per tree).
+
+    trunk_centers : (T, m, 3) m, ordered by height (pad by repeating the top circle); trunk_radii : (T, m) m;
+    ground_z : (T,) m; ids : (T, B) int64; valid : (T, B) bool (False for padding);
+    first_centers : (T, B, 3) m; directions : (T, B, 3) branch direction before orientation (cylinder axis,
+    or first-to-second circle); far_ends : (T, B, 3) m; diameters : (T, B) m (0 for padding).
+    """
+
+    trunk_centers: np.ndarray
+    trunk_radii: np.ndarray
+    ground_z: np.ndarray
+    ids: np.ndarray
+    valid: np.ndarray
+    first_centers: np.ndarray
+    directions: np.ndarray
+    far_ends: np.ndarray
+    diameters: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class BatchMeasures:
+    """Measures of a ``TreeBatch``: trunk_diameter_30cm, tcsa, tc : (T,); per branch slot (T, B):
+    diameter, lcsa, angle, ratio, union_height, trunk_diameter_at_union; union_point, direction,
+    trunk_direction : (T, B, 3); ids, valid : (T, B)."""
+
+    trunk_diameter_30cm: np.ndarray
+    tcsa: np.ndarray
+    tc: np.ndarray
+    ids: np.ndarray
+    valid: np.ndarray
+    diameter: np.ndarray
+    lcsa: np.ndarray
+    angle: np.ndarray
+    ratio: np.ndarray
+    union_point: np.ndarray
+    union_height: np.ndarray
+    direction: np.ndarray
+    trunk_direction: np.ndarray
+    trunk_diameter_at_union: np.ndarray
+    first_centers: np.ndarray
+
+
+def _branch_direction(branch: object) -> np.ndarray:
+    """(3,) raw growing direction of a branch: cylinder axis, else first-to-second circle, else normal."""
+    cyl = branch.cylinder  # type: ignore[attr-defined]
+    if cyl is not None:
+        return np.asarray(cyl.axis, dtype=np.float64)
+    circles = branch.circles  # type: ignore[attr-defined]
+    if len(circles) >= 2:
+        step = circles.centers[1:] - circles.centers[0]
+        length = np.linalg.norm(step, axis=1)
+        good = np.nonzero(length > _EPS)[0]
+        if len(good):
+            return step[good[0]]
+    if circles.normals is not None:
+        return np.asarray(circles.normals[0], dtype=np.float64)
+    return np.zeros(3)  # decided later: c - u
+
+
+def _trunk_arrays(tree: Tree) -> tuple[np.ndarray, np.ndarray]:
+    circles = tree.trunk.circles
+    if len(circles) == 0:
+        raise PruningError(f"tree {tree.name!r} has no trunk circles")
+    order = np.argsort(circles.centers[:, 2], kind="stable")
+    return circles.centers[order], circles.radii[order]
+
+
+def stack_trees(trees: list[Tree] | tuple[Tree, ...]) -> TreeBatch:
+    """Stack trees into a ``TreeBatch`` (padding trunks by repeating the top circle, branches by masks)."""
+    if not trees:
+        raise PruningError("no trees to measure")
+    trunks = [_trunk_arrays(t) for t in trees]
+    m = max(len(r) for _, r in trunks)
+    b = max(max((len(t.branches) for t in trees), default=0), 1)
+    n_trees = len(trees)
+    trunk_centers = np.zeros((n_trees, m, 3))
+    trunk_radii = np.zeros((n_trees, m))
+    ids = np.zeros((n_trees, b), dtype=np.int64)
+    valid = np.zeros((n_trees, b), dtype=bool)
+    first = np.zeros((n_trees, b, 3))
+    dirs = np.zeros((n_trees, b, 3))
+    far = np.zeros((n_trees, b, 3))
+    diam = np.zeros((n_trees, b))
+    for i, (tree, (centers, radii)) in enumerate(zip(trees, trunks)):
+        k = len(radii)
+        trunk_centers[i, :k] = centers
+        trunk_centers[i, k:] = centers[-1]
+        trunk_radii[i, :k] = radii
+        trunk_radii[i, k:] = radii[-1]
+        for j, br in enumerate(tree.branches):
+            ids[i, j] = br.id
+            valid[i, j] = True
+            first[i, j] = br.circles.centers[0]
+            dirs[i, j] = _branch_direction(br)
+            far[i, j] = br.far_end
+            diam[i, j] = br.diameter
+    ground = np.array([float(t.ground_z) for t in trees])
+    return TreeBatch(trunk_centers, trunk_radii, ground, ids, valid, first, dirs, far, diam)
+
+
+def interpolate_by_height(z: np.ndarray, values: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """Row-wise linear interpolation, clamped at the ends (like ``np.interp``).
+
+    z : (T, m) sorted ascending per row; values : (T, m); height : (T,) or (T, k). Returns height's shape.
+    """
+    h = np.asarray(height, dtype=np.float64)
+    squeeze = h.ndim == 1
+    h2 = h[:, None] if squeeze else h
+    m = z.shape[1]
+    if m == 1:
+        out = np.broadcast_to(values[:, :1], h2.shape).copy()
+        return out[:, 0] if squeeze else out
+    hi = np.clip((z[:, None, :] < h2[:, :, None]).sum(axis=2), 1, m - 1)
+    lo = hi - 1
+    z0 = np.take_along_axis(z, lo, axis=1)
+    z1 = np.take_along_axis(z, hi, axis=1)
+    v0 = np.take_along_axis(values, lo, axis=1)
+    v1 = np.take_along_axis(values, hi, axis=1)
+    dz = z1 - z0
+    t = np.where(dz > _EPS, (h2 - z0) / np.where(dz > _EPS, dz, 1.0), 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    out = v0 + t * (v1 - v0)
+    return out[:, 0] if squeeze else out
+
+
+def _nearest_on_polyline(points: np.ndarray, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest points of per-tree polylines.
+
+    points : (T, B, 3); vertices : (T, m, 3), m >= 2. Returns (nearest (T, B, 3), segment index (T, B),
+    parameter t in [0, 1] along that segment (T, B)).
+    """
+    a = vertices[:, :-1]  # (T, s, 3)
+    seg = vertices[:, 1:] - a
+    seg_len2 = np.einsum("tsk,tsk->ts", seg, seg)
+    rel = points[:, :, None, :] - a[:, None, :, :]  # (T, B, s, 3)
+    dot = np.einsum("tbsk,tsk->tbs", rel, seg)
+    safe = np.where(seg_len2 > _EPS * _EPS, seg_len2, 1.0)[:, None, :]
+    t = np.clip(np.where(seg_len2[:, None, :] > _EPS * _EPS, dot / safe, 0.0), 0.0, 1.0)
+    closest = a[:, None, :, :] + t[..., None] * seg[:, None, :, :]
+    dist2 = np.einsum("tbsk,tbsk->tbs", points[:, :, None, :] - closest, points[:, :, None, :] - closest)
+    k = np.argmin(dist2, axis=2)  # first minimum: the lower segment wins ties
+    nearest = np.take_along_axis(closest, k[:, :, None, None], axis=2)[:, :, 0, :]
+    t_k = np.take_along_axis(t, k[:, :, None], axis=2)[:, :, 0]
+    return nearest, k, t_k
+
+
+def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(length > _EPS, length, 1.0), length[..., 0]
+
+
+def measure_batch(batch: TreeBatch) -> BatchMeasures:
+    """Measure every tree of ``batch`` at once (no Python loop over trees or branches)."""
+    tc_centers, tc_radii = batch.trunk_centers, batch.trunk_radii
+    n_trees, m = tc_radii.shape
+    trunk_d = 2.0 * tc_radii
+    z = tc_centers[:, :, 2]
+    d30 = interpolate_by_height(z, trunk_d, batch.ground_z + TRUNK_HEIGHT_M)
+    tcsa = np.pi * d30**2 / 4.0
+    tc = np.pi * d30
+    first = batch.first_centers
+    if m >= 2:
+        union, k, t = _nearest_on_polyline(first, tc_centers)
+        seg = tc_centers[:, 1:] - tc_centers[:, :-1]  # (T, s, 3)
+        d_raw = np.take_along_axis(seg, k[:, :, None], axis=1)  # (T, B, 3)
+        d_lo = np.take_along_axis(trunk_d, k, axis=1)
+        d_hi = np.take_along_axis(trunk_d, k + 1, axis=1)
+        trunk_d_union = d_lo + t * (d_hi - d_lo)
+    else:
+        union = np.broadcast_to(tc_centers[:, :1, :], first.shape).copy()
+        d_raw = np.zeros_like(first)
+        trunk_d_union = np.broadcast_to(trunk_d[:, :1], first.shape[:2]).copy()
+    d_unit, d_len = _unit(d_raw)
+    up = np.array([0.0, 0.0, 1.0])
+    d_unit = np.where((d_len > _EPS)[..., None], d_unit, up)
+    d_unit = np.where((d_unit[..., 2] < 0.0)[..., None], -d_unit, d_unit)  # point up the trunk
+    outward = batch.far_ends - union
+    n_raw = np.where((np.linalg.norm(batch.directions, axis=-1) > _EPS)[..., None], batch.directions, outward)
+    n_unit, n_len = _unit(n_raw)
+    flip = np.einsum("tbk,tbk->tb", n_unit, outward) < 0.0
+    n_unit = np.where(flip[..., None], -n_unit, n_unit)
+    cos = np.clip(np.einsum("tbk,tbk->tb", d_unit, n_unit), -1.0, 1.0)
+    angle = np.where(n_len > _EPS, np.arccos(cos), 0.0)
+    diam = np.where(batch.valid, batch.diameters, 0.0)
+    lcsa = np.pi * diam**2 / 4.0
+    ratio = np.where(trunk_d_union > _EPS, diam / np.where(trunk_d_union > _EPS, trunk_d_union, 1.0), np.inf)
+    union_height = union[..., 2] - batch.ground_z[:, None]
+    return BatchMeasures(d30, tcsa, tc, batch.ids, batch.valid, diam, lcsa, angle, ratio, union,
+                         union_height, n_unit, d_unit, trunk_d_union, first)
+
+
+def measure_tree(tree: Tree) -> TreeMeasures:
+    """Measure one tree (see the module docstring for the definitions)."""
+    batch = stack_trees([tree])
+    bm = measure_batch(batch)
+    n = len(tree.branches)
+    arrays = BranchArrays(
+        ids=bm.ids[0, :n].copy(), diameter=bm.diameter[0, :n].copy(), lcsa=bm.lcsa[0, :n].copy(),
+        angle=bm.angle[0, :n].copy(), ratio=bm.ratio[0, :n].copy(), union_point=bm.union_point[0, :n].copy(),
+        union_height=bm.union_height[0, :n].copy(), direction=bm.direction[0, :n].copy(),
+        trunk_direction=bm.trunk_direction[0, :n].copy(),
+        trunk_diameter_at_union=bm.trunk_diameter_at_union[0, :n].copy(),
+        first_center=bm.first_centers[0, :n].copy())
+    for arr in (arrays.ids, arrays.diameter, arrays.lcsa, arrays.angle, arrays.ratio, arrays.union_point,
+                arrays.union_height, arrays.direction, arrays.trunk_direction, arrays.trunk_diameter_at_union,
+                arrays.first_center):
+        arr.setflags(write=False)
+    branches = {
+        int(arrays.ids[i]): BranchMeasures(int(arrays.ids[i]), float(arrays.diameter[i]), float(arrays.lcsa[i]),
+                                           float(arrays.angle[i]), float(arrays.ratio[i]), arrays.union_point[i],
+                                           float(arrays.union_height[i]))
+        for i in range(n)
+    }
+    return TreeMeasures(float(bm.trunk_diameter_30cm[0]), float(bm.tcsa[0]), float(bm.tc[0]),
+                        MappingProxyType(branches), arrays)
+
+
+def ltr(measures: TreeMeasures, cut_ids: object = ()) -> float:
+    """Limb-to-trunk ratio (equation 2): sum of the LCSA of the remaining branches over TCSA (unitless)."""
+    if measures.tcsa <= 0.0:
+        raise PruningError("trunk cross-sectional area is zero: LTR is undefined")
+    mask = measures.arrays.remaining_mask(cut_ids)
+    return float(np.sum(measures.arrays.lcsa[mask]) / measures.tcsa)
+
+
+def batch_ltr(bm: BatchMeasures, cut: np.ndarray | None = None) -> np.ndarray:
+    """(T,) LTR of each tree of a batch; ``cut`` : (T, B) bool marks cut branches."""
+    keep = bm.valid if cut is None else bm.valid & ~cut
+    return np.sum(np.where(keep, bm.lcsa, 0.0), axis=1) / np.where(bm.tcsa > 0, bm.tcsa, np.nan)
