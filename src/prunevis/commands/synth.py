@@ -1,0 +1,96 @@
+"""``prunevis synth OUT --seed N``: a synthetic dormant tree with exact ground truth, and optional
+simulated sensor data (Kinect v2 depth capture, stereo pair, turntable photos)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from dataclasses import replace
+from pathlib import Path
+
+from ..errors import PrunevisError
+
+HELP = "generate a synthetic tall-spindle apple tree with ground truth (and optional simulated captures)"
+
+NOISE_LEVELS = ("default", "hard", "harder")
+EXTRAS = {  # flag -> (module, function, what it is)
+    "capture": ("prunevis.synth.kinect", "write_capture", "the Kinect v2 capture simulator"),
+    "stereo": ("prunevis.synth.stereo_pair", "write_stereo_pair", "the stereo pair simulator"),
+    "photos": ("prunevis.synth.photos", "write_turntable_photos", "the turntable photo renderer"),
+}
+
+
+def _views(text: str) -> list[str]:
+    views = [v.strip() for v in text.split(",") if v.strip()]
+    if not views:
+        raise argparse.ArgumentTypeError("give at least one view, e.g. front,back")
+    return views
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("out", help="tree directory to write (replaced atomically if it exists)")
+    parser.add_argument("--seed", type=int, required=True, help="random seed (same seed, same tree)")
+    parser.add_argument("--branches", type=int, metavar="K", help="number of primary branches (default 10-40)")
+    parser.add_argument("--height", type=float, metavar="M", help="tree height in metres (default 1.5-3.0)")
+    parser.add_argument("--sides", type=int, default=16, help="sides of each mesh ring (default 16)")
+    parser.add_argument("--no-shoots", action="store_true", help="no thin secondary shoots on the branches")
+    parser.add_argument("--name", help="tree name (default synth-SEED)")
+    cap = parser.add_argument_group("simulated capture (any of these writes OUT/capture)")
+    cap.add_argument("--views", type=_views, metavar="LIST", help="Kinect views, comma-separated (default front,back)")
+    cap.add_argument("--fusion", type=_positive_int, metavar="N", help="depth frames fused per view (default 1)")
+    cap.add_argument("--noise", choices=NOISE_LEVELS, help="depth noise level (default 'default')")
+    parser.add_argument("--stereo", action="store_true", help="also write a simulated stereo pair to OUT/stereo")
+    parser.add_argument("--photos", type=_positive_int, metavar="N", help="also render N turntable photos")
+
+
+def _extra(key: str):  # -> callable
+    module_name, func_name, what = EXTRAS[key]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name != module_name:
+            raise
+        raise PrunevisError(f"{what} ({module_name}) is not available in this installation") from None
+    func = getattr(module, func_name, None)
+    if func is None:
+        raise PrunevisError(f"{what} ({module_name}.{func_name}) is not available in this installation")
+    return func
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..model import write_tree_dir
+    from ..synth.tree import generate_tree
+
+    want_capture = args.views is not None or args.fusion is not None or args.noise is not None
+    wanted = [k for k, on in (("capture", want_capture), ("stereo", args.stereo), ("photos", args.photos))
+              if on]
+    writers = {k: _extra(k) for k in wanted}  # fail before writing anything if a part is missing
+    tree = generate_tree(args.seed, args.branches, args.height, not args.no_shoots, args.sides, args.name)
+    out = Path(args.out)
+    write_tree_dir(tree, out, sides=args.sides)
+    tree = replace(tree, path=out)
+    truth = tree.truth
+    assert truth is not None and truth.trunk_diameter_30cm is not None
+    print(f"{out}: {tree.name}, {len(tree.branches)} branches, trunk {truth.trunk_diameter_30cm * 100:.2f} cm "
+          f"at 30 cm, height {tree.trunk.circles.centers[-1, 2]:.2f} m")
+    if "capture" in writers:
+        writers["capture"](tree, out / "capture", views=args.views or ["front", "back"], fusion=args.fusion or 1,
+                           noise=args.noise or "default", seed=args.seed)
+        print(f"{out / 'capture'}: simulated capture")
+    if "stereo" in writers:
+        writers["stereo"](tree, out / "stereo", seed=args.seed)
+        print(f"{out / 'stereo'}: simulated stereo pair")
+    if "photos" in writers:
+        writers["photos"](tree, out, n=args.photos)
+        print(f"{out}: {args.photos} turntable photos")
+    return 0

@@ -1,0 +1,218 @@
+"""The synthetic tree generator: ranges, geometry of the first circle, ground truth, determinism, samples."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from prunevis.cli import main
+from prunevis.commands import synth as synth_cmd
+from prunevis.errors import PrunevisError
+from prunevis.model import load_tree, read_tree_dir
+from prunevis.resources import sample_tree_path
+from prunevis.synth.tree import LCSA_OFFSET_M, branch_to_trunk_angle, generate_tree, truth_of
+
+FAST = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+seeds = st.integers(min_value=0, max_value=2**32 - 1)
+
+
+def _trunk_line(tree, z):
+    """Independent trunk centre line at height z: linear interpolation of the centres, np.gradient tangent."""
+    c = tree.trunk.circles.centers
+    point = np.array([np.interp(z, c[:, 2], c[:, k]) for k in range(3)])
+    grad = np.gradient(c, axis=0)
+    d = np.array([np.interp(z, c[:, 2], grad[:, k]) for k in range(3)])
+    return point, d / np.linalg.norm(d), float(np.interp(z, c[:, 2], tree.trunk.circles.radii))
+
+
+def _radial(tree, p):
+    centre, d, r = _trunk_line(tree, p[2])
+    off = p - centre
+    return float(np.linalg.norm(off - (off @ d) * d)), r
+
+
+@FAST
+@given(seed=seeds, shoots=st.booleans())
+def test_ranges_hold_for_any_seed(seed, shoots):
+    tree = generate_tree(seed, secondary_shoots=shoots, sides=5)
+    truth = tree.truth
+    assert 10 <= len(tree.branches) <= 40
+    assert 0.03 <= truth.trunk_diameter_30cm <= 0.09
+    assert tree.ground_z == 0.0 and abs(tree.trunk.circles.centers[0, 2]) < 1e-12
+    angles = np.degrees([truth.branches[b.id].angle for b in tree.branches])
+    assert angles.min() >= 30.0 and angles.max() <= 120.0
+    assert angles.max() - angles.min() > 60.0  # spread over the range, not bunched
+    for b in tree.branches:
+        assert 0.006 - 1e-12 <= b.diameter <= 0.04 + 1e-12
+        assert truth.branches[b.id].diameter == pytest.approx(b.diameter)
+        assert np.all(np.diff(b.circles.radii) <= 1e-12)  # taper
+        assert b.circles.centers[:, 2].min() > 0.05  # above the ground
+        assert len(b.mesh.faces) > 0 and b.mesh.uvs is not None and b.mesh.normals is not None
+
+
+@FAST
+@given(seed=seeds)
+def test_first_circle_is_lcsa_offset_from_trunk_surface(seed):
+    tree = generate_tree(seed, sides=5)
+    for b in tree.branches:
+        c0 = b.circles.centers[0]
+        surface = c0 - LCSA_OFFSET_M * b.cylinder.axis
+        dist, r = _radial(tree, surface)
+        assert dist == pytest.approx(r, abs=5e-4), f"branch {b.id}: {dist} vs trunk radius {r}"
+        # and the first circle is outside the trunk, the basal axis pointing away from it
+        assert _radial(tree, c0)[0] > _radial(tree, c0)[1]
+        assert np.allclose(b.cylinder.base, c0, atol=1e-9)
+        assert b.cylinder.radius == pytest.approx(b.circles.radii[0])
+
+
+@FAST
+@given(seed=seeds)
+def test_truth_angle_and_union_match_the_definition(seed):
+    tree = generate_tree(seed, sides=5)
+    for b in tree.branches:
+        bt = tree.truth.branches[b.id]
+        # walk back along the cylinder axis to where it meets the trunk centre line
+        s = np.linspace(0.0, 0.3, 3001)
+        line = b.cylinder.base[None, :] - s[:, None] * b.cylinder.axis[None, :]
+        dist = np.array([_radial(tree, p)[0] for p in line[::10]])
+        k = int(np.argmin(dist)) * 10
+        fine = np.array([_radial(tree, p)[0] for p in line[max(0, k - 10):k + 11]])
+        u = line[max(0, k - 10) + int(np.argmin(fine))]
+        assert fine.min() < 1e-3
+        assert bt.union_height == pytest.approx(u[2], abs=1e-3)
+        _, d, _ = _trunk_line(tree, u[2])
+        n = b.cylinder.axis if b.cylinder.axis @ (b.mesh.vertices.mean(0) - u) > 0 else -b.cylinder.axis
+        expected = np.arccos(np.clip(d @ n, -1, 1))
+        assert bt.angle == pytest.approx(expected, abs=np.radians(0.05))
+
+
+@FAST
+@given(seed=seeds)
+def test_same_seed_same_tree(seed):
+    a, b = generate_tree(seed, sides=5), generate_tree(seed, sides=5)
+    assert a.source == b.source
+    assert np.array_equal(a.trunk.circles.centers, b.trunk.circles.centers)
+    for x, y in zip(a.branches, b.branches, strict=True):
+        assert np.array_equal(x.circles.centers, y.circles.centers)
+        assert np.array_equal(x.mesh.vertices, y.mesh.vertices)
+    assert a.truth == b.truth
+
+
+def test_different_seeds_differ():
+    a, b = generate_tree(1, sides=5), generate_tree(2, sides=5)
+    assert a.truth != b.truth
+
+
+def test_requested_size_and_shoots_are_part_of_the_branch_mesh():
+    with_shoots = generate_tree(5, n_branches=18, height_m=2.0, sides=6)
+    bare = generate_tree(5, n_branches=18, height_m=2.0, sides=6, secondary_shoots=False)
+    assert len(with_shoots.branches) == len(bare.branches) == 18
+    assert with_shoots.trunk.circles.centers[-1, 2] == pytest.approx(2.0)
+    extra = 0
+    for x, y in zip(with_shoots.branches, bare.branches):
+        assert np.array_equal(x.circles.centers, y.circles.centers)  # shoots are not branches
+        extra += len(x.mesh.vertices) - len(y.mesh.vertices)
+    assert extra > 0
+
+
+def test_lengths_grow_with_diameter_and_branches_keep_clear():
+    for seed in range(4):
+        tree = generate_tree(seed, sides=5)
+        d = np.array([b.diameter for b in tree.branches])
+        length = np.array([np.linalg.norm(np.diff(b.circles.centers, axis=0), axis=1).sum() for b in tree.branches])
+        rank = np.corrcoef(np.argsort(np.argsort(d)), np.argsort(np.argsort(length)))[0, 1]
+        assert rank > 0.6
+        bs = tree.branches
+        for i in range(len(bs)):
+            for j in range(i):
+                gap = (np.linalg.norm(bs[i].circles.centers[:, None] - bs[j].circles.centers[None], axis=2)
+                       - bs[i].circles.radii[:, None] - bs[j].circles.radii[None])
+                assert gap.min() > 0.0, f"seed {seed}: branches {i} and {j} touch"
+
+
+def test_angle_definition():
+    up = np.array([0.0, 0.0, 1.0])
+    u = np.zeros(3)
+    assert branch_to_trunk_angle(up, [1, 0, 0], u, [1, 0, 0]) == pytest.approx(np.pi / 2)
+    # the axis is oriented towards the far end, whichever way it is stored
+    assert branch_to_trunk_angle(up, [1, 0, 1], u, [1, 0, 1]) == pytest.approx(np.pi / 4)
+    assert branch_to_trunk_angle(up, [-1, 0, -1], u, [1, 0, 1]) == pytest.approx(np.pi / 4)
+    assert branch_to_trunk_angle(up, [1, 0, -1], u, [2, 0, -2]) == pytest.approx(3 * np.pi / 4)
+    assert branch_to_trunk_angle(2 * up, [0, 3, 3], u, [0, 1, 1]) == pytest.approx(np.pi / 4)
+
+
+@pytest.mark.parametrize("kwargs", [dict(seed=-1), dict(seed=1, n_branches=0), dict(seed=1, height_m=0.1),
+                                    dict(seed=1, sides=2), dict(seed=1.5)])
+def test_bad_parameters_raise(kwargs):
+    with pytest.raises(PrunevisError):
+        generate_tree(**kwargs)
+
+
+def test_truth_of_a_written_tree_matches(tmp_path):
+    tree = generate_tree(9, n_branches=12, height_m=1.6, sides=6)
+    main(["synth", str(tmp_path / "t"), "--seed", "9", "--branches", "12", "--height", "1.6", "--sides", "6"])
+    back = read_tree_dir(tmp_path / "t")
+    assert back.truth.trunk_diameter_30cm == pytest.approx(tree.truth.trunk_diameter_30cm, rel=1e-9)
+    recomputed = truth_of(back)
+    for bid, bt in tree.truth.branches.items():
+        assert back.truth.branches[bid].angle == pytest.approx(bt.angle, abs=1e-9)
+        assert recomputed.branches[bid].angle == pytest.approx(bt.angle, abs=1e-5)
+        assert recomputed.branches[bid].union_height == pytest.approx(bt.union_height, abs=1e-5)
+        assert recomputed.branches[bid].diameter == pytest.approx(bt.diameter, rel=1e-6)
+
+
+def test_cli_refuses_missing_extras_before_writing(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(synth_cmd.EXTRAS, "stereo", ("prunevis.synth.no_such_module", "f", "the stereo simulator"))
+    code = main(["synth", str(tmp_path / "t"), "--seed", "1", "--stereo"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "stereo simulator" in err and "\n" not in err
+    assert not (tmp_path / "t").exists()
+
+
+def test_cli_calls_extras_after_the_tree(tmp_path, monkeypatch):
+    calls = []
+
+    def fake(kind):
+        def write(tree, out, **kw):
+            assert (tmp_path / "t" / "tree.json").exists()
+            calls.append((kind, out, kw))
+        return write
+
+    monkeypatch.setattr(synth_cmd, "_extra", fake)
+    code = main(["synth", str(tmp_path / "t"), "--seed", "2", "--branches", "10", "--sides", "5",
+                 "--views", "front,back", "--fusion", "3", "--noise", "hard", "--stereo", "--photos", "4"])
+    assert code == 0
+    assert calls[0] == ("capture", tmp_path / "t" / "capture",
+                        dict(views=["front", "back"], fusion=3, noise="hard", seed=2))
+    assert calls[1] == ("stereo", tmp_path / "t" / "stereo", dict(seed=2))
+    assert calls[2] == ("photos", tmp_path / "t", dict(n=4))
+
+
+@pytest.mark.parametrize("name, n, height", [("indoor1", 15, 1.5), ("orchard", 30, 2.5)])
+def test_bundled_sample_matches_a_fresh_generation(name, n, height):
+    path = sample_tree_path(name)
+    bundled = load_tree(path)
+    assert len(bundled.branches) == n
+    assert bundled.trunk.circles.centers[-1, 2] == pytest.approx(height)
+    parser = argparse.ArgumentParser()
+    synth_cmd.add_arguments(parser)
+    manifest = json.loads((path / "tree.json").read_text())
+    words = shlex.split(manifest["source"])
+    assert words[:2] == ["prunevis", "synth"]
+    args = parser.parse_args(["out"] + words[2:])
+    fresh = generate_tree(args.seed, args.branches, args.height, not args.no_shoots, args.sides)
+    assert fresh.truth.trunk_diameter_30cm == pytest.approx(bundled.truth.trunk_diameter_30cm, abs=1e-4)
+    for b, f in zip(bundled.branches, fresh.branches, strict=True):
+        assert b.id == f.id
+        bt, ft = bundled.truth.branches[b.id], fresh.truth.branches[f.id]
+        assert bt.diameter == pytest.approx(ft.diameter, abs=2e-4)
+        assert bt.union_height == pytest.approx(ft.union_height, abs=5e-3)
+        assert np.degrees(bt.angle) == pytest.approx(np.degrees(ft.angle), abs=1.0)
+        assert np.allclose(b.circles.centers[0], f.circles.centers[0], atol=5e-3)
+        assert b.cylinder is not None and np.allclose(b.cylinder.axis, f.cylinder.axis, atol=0.02)
