@@ -1,0 +1,48 @@
+"""Current Branch Info: id, diameter (cm), branch-to-trunk angle (deg) and diameter ratio of the current branch."""
+
+from __future__ import annotations
+
+import math
+
+from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QWidget
+
+from .session_bridge import SessionBridge
+
+
+def branch_summary(bridge: SessionBridge, branch_id: int) -> str:
+    """One line for the status bar: id, diameter (cm), angle (deg), ratio, from the engine's measures."""
+    m = bridge.measure(branch_id)
+    return (f"branch {branch_id}: diameter {m.diameter * 100:.2f} cm, angle {math.degrees(m.angle):.1f} deg, "
+            f"ratio {m.ratio:.3f}")
+
+
+class BranchInfoBox(QGroupBox):
+    """Shows the session's current branch; updated on the session's events."""
+
+    def __init__(self, bridge: SessionBridge, parent: QWidget | None = None) -> None:
+        super().__init__("Current Branch Info", parent)
+        self.bridge = bridge
+        self.id_label = QLabel()
+        self.diameter_label = QLabel()
+        self.angle_label = QLabel()
+        self.ratio_label = QLabel()
+        form = QFormLayout(self)
+        form.addRow("Branch id", self.id_label)
+        form.addRow("Diameter (cm)", self.diameter_label)
+        form.addRow("Branch to trunk angle (deg)", self.angle_label)
+        form.addRow("Branch to trunk diameter ratio", self.ratio_label)
+        bridge.changed.connect(self.refresh)
+        self.refresh()
+
+    def refresh(self, *_: object) -> None:
+        session = self.bridge.session
+        current = None if session is None else session.current
+        if current is None:
+            for label in (self.id_label, self.diameter_label, self.angle_label, self.ratio_label):
+                label.setText("-")
+            return
+        m = self.bridge.measure(current)
+        self.id_label.setText(str(current))
+        self.diameter_label.setText(f"{m.diameter * 100:.2f}")
+        self.angle_label.setText(f"{math.degrees(m.angle):.1f}")
+        self.ratio_label.setText(f"{m.ratio:.3f}")

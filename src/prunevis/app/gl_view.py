@@ -1,0 +1,184 @@
+"""The 3D view: a QOpenGLWidget that hands drawing and picking to the shared TreeRenderer.
+
+Left drag orbits, right or middle drag pans, the wheel zooms; a left click without a drag picks a branch
+(``clicked(id | None, toggle)``, toggle when Ctrl is held); hovering picks too (``hovered(id | None)``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from PySide6.QtCore import QPoint, Qt, QTimer, Signal
+from PySide6.QtGui import QImage, QMouseEvent, QWheelEvent
+from PySide6.QtOpenGLWidgets import QOpenGLWidget
+from PySide6.QtWidgets import QWidget
+
+from ..render.camera import OrbitCamera, tree_bounds
+from ..render.state import ViewState
+
+DRAG_THRESHOLD_PX = 4
+ORBIT_DEG_PER_PX = 0.4
+WHEEL_STEP = 1.15  # zoom factor per wheel notch (120 eighths of a degree)
+
+
+class TreeGLView(QOpenGLWidget):
+    """Draws ``state`` of ``tree`` through ``camera``; the renderer lives in this widget's GL context."""
+
+    clicked = Signal(object, bool)
+    hovered = Signal(object)
+    cameraChanged = Signal(float)
+    frameDrawn = Signal(float)
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.camera = OrbitCamera()
+        self.state = ViewState()
+        self.tree: Any = None
+        self.renderer: Any = None
+        self.last_frame_ms = 0.0
+        self._tree_dirty = False
+        self._press_pos: QPoint | None = None
+        self._last_pos = QPoint()
+        self._dragging = False
+        self._hover_pos: QPoint | None = None
+        self._hover_timer = QTimer(self)
+        self._hover_timer.setSingleShot(True)
+        self._hover_timer.setInterval(40)
+        self._hover_timer.timeout.connect(self._pick_hover)
+        self.setMouseTracking(True)
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        self.setMinimumSize(320, 240)
+
+    # ---- data ------------------------------------------------------------------------------------
+    def set_tree(self, tree: Any) -> None:
+        """Show ``tree`` and fit the camera round it."""
+        self.tree = tree
+        self._tree_dirty = True
+        self.camera.fit(*tree_bounds(tree))
+        self.cameraChanged.emit(float(self.camera.azimuth_deg))
+        self.update()
+
+    def set_state(self, state: ViewState) -> None:
+        self.state = state
+        self.update()
+
+    def reset_view(self) -> None:
+        self.camera.reset()
+        self.cameraChanged.emit(float(self.camera.azimuth_deg))
+        self.update()
+
+    def grab_frame(self) -> QImage:
+        """The last rendered frame, (height, width) in physical pixels."""
+        return self.grabFramebuffer()
+
+    def pixel_size(self) -> tuple[int, int]:
+        ratio = self.devicePixelRatioF()
+        return max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio))
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """(n, 2) widget coordinates (logical pixels, top-left origin) of (n, 3) points in metres."""
+        w, h = self.pixel_size()
+        return np.asarray(self.camera.project(np.atleast_2d(points), w, h)) / self.devicePixelRatioF()
+
+    # ---- GL --------------------------------------------------------------------------------------
+    def initializeGL(self) -> None:
+        from ..render.renderer import TreeRenderer
+
+        self.renderer = TreeRenderer()
+        self._tree_dirty = True
+        self.context().aboutToBeDestroyed.connect(self._release)
+
+    def _release(self) -> None:
+        if self.renderer is not None:
+            self.makeCurrent()
+            self.renderer.release()
+            self.renderer = None
+            self.doneCurrent()
+
+    def _sync_tree(self) -> None:
+        if self._tree_dirty and self.renderer is not None and self.tree is not None:
+            self.renderer.set_tree(self.tree)
+            self._tree_dirty = False
+
+    def paintGL(self) -> None:
+        start = time.perf_counter()
+        self._sync_tree()
+        w, h = self.pixel_size()
+        if self.tree is not None and self.renderer is not None:
+            self.renderer.draw(w, h, self.camera, self.state, framebuffer=self.defaultFramebufferObject())
+        else:
+            from OpenGL import GL
+
+            GL.glClearColor(0.16, 0.17, 0.19, 1.0)
+            GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+        self.last_frame_ms = (time.perf_counter() - start) * 1000.0
+        self.frameDrawn.emit(self.last_frame_ms)
+
+    def pick(self, pos: QPoint) -> int | None:
+        """Branch id under widget position ``pos`` (logical pixels), None for trunk or empty space."""
+        if self.renderer is None or self.tree is None or not self.isValid():
+            return None
+        ratio = self.devicePixelRatioF()
+        w, h = self.pixel_size()
+        self.makeCurrent()
+        try:
+            self._sync_tree()
+            hit = self.renderer.pick(int(pos.x() * ratio), int(pos.y() * ratio), w, h, self.camera, self.state)
+        finally:
+            self.doneCurrent()
+        return None if hit is None else int(hit)
+
+    # ---- mouse -----------------------------------------------------------------------------------
+    def mousePressEvent(self, event: QMouseEvent) -> None:
+        self._press_pos = event.position().toPoint()
+        self._last_pos = self._press_pos
+        self._dragging = False
+        event.accept()
+
+    def mouseMoveEvent(self, event: QMouseEvent) -> None:
+        pos = event.position().toPoint()
+        buttons = event.buttons()
+        if buttons == Qt.MouseButton.NoButton:
+            self._hover_pos = pos
+            self._hover_timer.start()
+            return
+        if self._press_pos is not None and (pos - self._press_pos).manhattanLength() >= DRAG_THRESHOLD_PX:
+            self._dragging = True
+        if not self._dragging:
+            return
+        delta = pos - self._last_pos
+        self._last_pos = pos
+        if buttons & Qt.MouseButton.LeftButton:
+            self.camera.orbit(-delta.x() * ORBIT_DEG_PER_PX, delta.y() * ORBIT_DEG_PER_PX)
+            self.cameraChanged.emit(float(self.camera.azimuth_deg))
+        elif buttons & (Qt.MouseButton.RightButton | Qt.MouseButton.MiddleButton):
+            self.camera.pan(delta.x() / max(1, self.width()), delta.y() / max(1, self.height()))
+        self.update()
+
+    def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        was_click = not self._dragging and self._press_pos is not None
+        self._press_pos = None
+        self._dragging = False
+        if was_click and event.button() == Qt.MouseButton.LeftButton:
+            toggle = bool(event.modifiers() & Qt.KeyboardModifier.ControlModifier)
+            self.clicked.emit(self.pick(event.position().toPoint()), toggle)
+        event.accept()
+
+    def wheelEvent(self, event: QWheelEvent) -> None:
+        notches = event.angleDelta().y() / 120.0
+        if notches:
+            self.camera.zoom(WHEEL_STEP ** notches)
+            self.update()
+        event.accept()
+
+    def leaveEvent(self, event: Any) -> None:
+        self._hover_timer.stop()
+        self._hover_pos = None
+        self.hovered.emit(None)
+        super().leaveEvent(event)
+
+    def _pick_hover(self) -> None:
+        if self._hover_pos is not None:
+            self.hovered.emit(self.pick(self._hover_pos))

@@ -1,0 +1,91 @@
+"""Loading a tree off the GUI thread, with a progress dialog while it takes long."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from PySide6.QtCore import QObject, Qt, QThread, Signal
+from PySide6.QtWidgets import QProgressDialog, QWidget
+
+from ..errors import PrunevisError
+
+
+class LoadThread(QThread):
+    """Reads ``path`` with ``load_tree`` and measures it; emits ``loaded(tree)`` or ``failed(message)``."""
+
+    loaded = Signal(object)
+    failed = Signal(str)
+
+    def __init__(self, path: Path, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.path = Path(path)
+
+    def run(self) -> None:
+        from ..model import load_tree
+        from ..pruning.measure import measure_tree
+
+        try:
+            tree = load_tree(self.path)
+            if not tree.branches:
+                raise PrunevisError(f"{self.path}: the tree has no primary branches to prune")
+            measure_tree(tree)  # fails here, off the GUI thread, rather than in the session
+        except PrunevisError as exc:
+            self.failed.emit(str(exc))
+        except (OSError, ValueError, KeyError, IndexError, UnicodeDecodeError) as exc:
+            self.failed.emit(f"{self.path}: cannot read the tree: {type(exc).__name__}: {exc}")
+        else:
+            self.loaded.emit(tree)
+
+
+class TreeLoader(QObject):
+    """Runs one LoadThread at a time; shows a busy progress dialog after ``delay_ms``."""
+
+    loaded = Signal(object, object)  # tree, path
+    failed = Signal(str, object)  # message, path
+
+    def __init__(self, parent_widget: QWidget, delay_ms: int = 400) -> None:
+        super().__init__(parent_widget)
+        self.parent_widget = parent_widget
+        self.delay_ms = delay_ms
+        self.thread: LoadThread | None = None
+        self.progress: QProgressDialog | None = None
+
+    @property
+    def busy(self) -> bool:
+        return self.thread is not None
+
+    def start(self, path: Path) -> bool:
+        """Start loading ``path``; False when a load is already running."""
+        if self.thread is not None:
+            return False
+        thread = LoadThread(Path(path), self)
+        thread.loaded.connect(lambda tree: self._done(thread, tree, None), Qt.ConnectionType.QueuedConnection)
+        thread.failed.connect(lambda msg: self._done(thread, None, msg), Qt.ConnectionType.QueuedConnection)
+        self.thread = thread
+        progress = QProgressDialog(f"Loading {Path(path).name} ...", "", 0, 0, self.parent_widget)
+        progress.setWindowTitle("Opening tree")
+        progress.setCancelButton(None)
+        progress.setWindowModality(Qt.WindowModality.WindowModal)
+        progress.setMinimumDuration(self.delay_ms)
+        progress.setValue(0)
+        self.progress = progress
+        thread.start()
+        return True
+
+    def _done(self, thread: LoadThread, tree: Any, message: str | None) -> None:
+        thread.wait()
+        self.thread = None
+        if self.progress is not None:
+            self.progress.reset()
+            self.progress.deleteLater()
+            self.progress = None
+        thread.deleteLater()
+        if message is None:
+            self.loaded.emit(tree, thread.path)
+        else:
+            self.failed.emit(message, thread.path)
+
+    def wait(self) -> None:
+        if self.thread is not None:
+            self.thread.wait()

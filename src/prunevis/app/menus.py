@@ -1,0 +1,142 @@
+"""The window's actions and menus (File, Edit, View, Help) and the handlers that open dialogs."""
+
+from __future__ import annotations
+
+from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import QDialog, QFileDialog, QMessageBox
+
+from ..errors import PrunevisError
+
+if TYPE_CHECKING:
+    from .main_window import MainWindow
+
+Key = QKeySequence.StandardKey
+
+
+def _action(window: MainWindow, text: str, slot: Any = None, shortcut: Any = None, checkable: bool = False,
+            tip: str = "") -> QAction:
+    action = QAction(text, window)
+    if shortcut is not None:
+        action.setShortcut(QKeySequence(shortcut))
+    action.setCheckable(checkable)
+    if tip:
+        action.setToolTip(tip)
+        action.setStatusTip(tip)
+    if slot is not None:
+        action.triggered.connect(lambda *_: slot())
+    window.addAction(action)
+    return action
+
+
+def build_actions(window: MainWindow) -> dict[str, QAction]:
+    """Every action of the window by name; the panels' buttons and check boxes trigger these."""
+    run = window.run_session
+    return {
+        "open": _action(window, "&Open Directory...", window.choose_directory, Key.Open),
+        "open_plan": _action(window, "Open &Pruning Plan...", partial(choose_plan, window)),
+        "export_plan": _action(window, "&Export Pruning Plan...", partial(choose_export, window), "Ctrl+E"),
+        "screenshot": _action(window, "Save &Screenshot...", partial(choose_screenshot, window), "Ctrl+Shift+S"),
+        "quit": _action(window, "&Quit", window.close, Key.Quit),
+        "undo": _action(window, "Undo", partial(run, "undo"), "Ctrl+Z"),
+        "redo": _action(window, "Redo", partial(run, "redo"), "Ctrl+Shift+Z"),
+        "severity": _action(window, "Severity ranges...", partial(edit_severity, window)),
+        "mld": _action(window, "MLD coefficients...", partial(edit_mld, window)),
+        "cut_current": _action(window, "Cut Current Branch", partial(run, "cut_current"), "Delete"),
+        "cut_selected": _action(window, "Cut All Selected Branch(es)", partial(run, "cut_selected"),
+                                "Shift+Delete"),
+        "reset": _action(window, "Reset", partial(run, "reset"), "Ctrl+R", tip="Restore every cut branch"),
+        "reset_view": _action(window, "Reset View", window.view_reset, "Home"),
+        "analyze": _action(window, "Analyze", shortcut="A", checkable=True, tip="Show only the selected branches"),
+        "highlight_rank": _action(window, "Highlight Diameter Rank", shortcut="H", checkable=True,
+                                  tip="Contours from red (thickest) to green (thinnest)"),
+        "show_ids": _action(window, "Show Branch IDs", shortcut="I", checkable=True),
+        "manual_mode": _action(window, "Manual Mode", lambda: window.tabs.setCurrentIndex(0), "Ctrl+1"),
+        "auto_mode": _action(window, "Automatic Mode", lambda: window.tabs.setCurrentIndex(1), "Ctrl+2"),
+        "shortcuts": _action(window, "&Keyboard Shortcuts", partial(show_shortcuts, window), "F1"),
+    }
+
+
+def build_menus(window: MainWindow) -> None:
+    a = window.actions
+    bar = window.menuBar()
+    file_menu = bar.addMenu("&File")
+    file_menu.addAction(a["open"])
+    window.recent_menu = file_menu.addMenu("Open &Recent")
+    window.recent_menu.aboutToShow.connect(lambda: fill_recent(window))
+    fill_recent(window)
+    file_menu.addSeparator()
+    file_menu.addAction(a["open_plan"])
+    file_menu.addAction(a["export_plan"])
+    file_menu.addAction(a["screenshot"])
+    file_menu.addSeparator()
+    file_menu.addAction(a["quit"])
+    edit = bar.addMenu("&Edit")
+    for name in ("undo", "redo", None, "cut_current", "cut_selected", "reset", None, "severity", "mld"):
+        edit.addSeparator() if name is None else edit.addAction(a[name])
+    view = bar.addMenu("&View")
+    for name in ("reset_view", None, "analyze", "highlight_rank", "show_ids", None, "manual_mode", "auto_mode"):
+        view.addSeparator() if name is None else view.addAction(a[name])
+    bar.addMenu("&Help").addAction(a["shortcuts"])
+
+
+def fill_recent(window: MainWindow) -> None:
+    menu = window.recent_menu
+    menu.clear()
+    recent = window.recent()
+    for path in recent:
+        menu.addAction(path, partial(window.open_tree, path))
+    menu.setEnabled(bool(recent))
+
+
+def edit_severity(window: MainWindow) -> None:
+    from .severity_dialog import SeverityDialog
+
+    dialog = SeverityDialog(window.settings, window)
+    if dialog.exec() == QDialog.DialogCode.Accepted:
+        window.set_settings(dialog.result_settings())
+    dialog.deleteLater()
+
+
+def edit_mld(window: MainWindow) -> None:
+    from .mld_dialog import MldDialog
+
+    dialog = MldDialog(window.settings, window)
+    if dialog.exec() == QDialog.DialogCode.Accepted:
+        window.set_settings(dialog.result_settings())
+    dialog.deleteLater()
+
+
+def show_shortcuts(window: MainWindow) -> None:
+    from .shortcuts_dialog import ShortcutsDialog
+
+    dialog = ShortcutsDialog(window.actions.values(), window)
+    dialog.exec()
+    dialog.deleteLater()
+
+
+def choose_screenshot(window: MainWindow) -> None:
+    path, _ = QFileDialog.getSaveFileName(window, "Save screenshot", "prunevis.png", "Images (*.png *.jpg)")
+    if path:
+        window.save_screenshot(Path(path))
+
+
+def choose_export(window: MainWindow) -> None:
+    path, _ = QFileDialog.getSaveFileName(window, "Export pruning plan", "pruning-plan.json",
+                                          "Pruning plan (*.json *.csv)")
+    if path:
+        window.export_plan(Path(path))
+
+
+def choose_plan(window: MainWindow) -> None:
+    path, _ = QFileDialog.getOpenFileName(window, "Open pruning plan", "", "Pruning plan (*.json *.csv)")
+    if path:
+        window.open_plan(Path(path))
+
+
+def report_error(window: MainWindow, title: str, exc: Exception) -> None:
+    message = str(exc) if isinstance(exc, PrunevisError) else f"{type(exc).__name__}: {exc}"
+    QMessageBox.critical(window, title, message)
