@@ -1,0 +1,105 @@
+"""Branch features and pruning measures of either side of an evaluation.
+
+A side is a Tree (measured with the pruning engine; where it carries GroundTruth, its truth values replace
+the measured ones) or a caliper sheet (values only, no geometry). Both end up as the same two things: a list
+of ``BranchFeature`` for the matcher and a ``TreeMeasures`` for the pruning algorithms.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+
+import numpy as np
+
+from ..model.tree import Tree
+from ..pruning.measure import BranchArrays, BranchMeasures, TreeMeasures, measure_tree
+from .caliper import CaliperTruth
+from .match import BranchFeature
+
+
+@dataclass(frozen=True, eq=False)
+class Side:
+    """One side of an evaluation: ``features`` by branch, ``measures`` for LTR and cut decisions,
+    ``geometric`` (union points and directions known: match by geometry), ``label`` for reports."""
+
+    features: tuple[BranchFeature, ...]
+    measures: TreeMeasures
+    geometric: bool
+    label: str
+    tree: Tree | None = None
+
+    @property
+    def by_id(self) -> dict[int, BranchFeature]:
+        return {f.id: f for f in self.features}
+
+
+def _arrays_with(measures: TreeMeasures, diameter: np.ndarray, angle: np.ndarray, union_height: np.ndarray,
+                 trunk_diameter: float) -> TreeMeasures:
+    """``measures`` with per-branch diameter (m), angle (rad), union height (m) and the trunk diameter at
+    30 cm (m) replaced; LCSA, TCSA, TC and the diameter ratio follow."""
+    a = measures.arrays
+    ratio_base = np.where(a.trunk_diameter_at_union > 0, a.trunk_diameter_at_union, trunk_diameter)
+    arrays = replace(a, diameter=diameter, lcsa=np.pi * diameter**2 / 4.0, angle=angle,
+                     union_height=union_height, ratio=diameter / np.where(ratio_base > 0, ratio_base, np.inf))
+    branches = {
+        int(arrays.ids[i]): BranchMeasures(int(arrays.ids[i]), float(arrays.diameter[i]), float(arrays.lcsa[i]),
+                                           float(arrays.angle[i]), float(arrays.ratio[i]), arrays.union_point[i],
+                                           float(arrays.union_height[i]))
+        for i in range(len(arrays))
+    }
+    return TreeMeasures(trunk_diameter, math.pi * trunk_diameter**2 / 4.0, math.pi * trunk_diameter,
+                        MappingProxyType(branches), arrays)
+
+
+def tree_side(tree: Tree, label: str = "", use_truth: bool = True) -> Side:
+    """Measure ``tree`` with the pruning engine; with ``use_truth``, its GroundTruth values (where given)
+    replace the measured ones."""
+    measures = measure_tree(tree)
+    a = measures.arrays
+    truth = tree.truth if use_truth else None
+    if truth is not None:
+        diameter = a.diameter.copy()
+        angle = a.angle.copy()
+        height = a.union_height.copy()
+        for k, bid in enumerate(a.ids.tolist()):
+            bt = truth.branches.get(int(bid))
+            if bt is None:
+                continue
+            diameter[k] = bt.diameter
+            if bt.angle is not None:
+                angle[k] = bt.angle
+            if bt.union_height is not None:
+                height[k] = bt.union_height
+        trunk_d = truth.trunk_diameter_30cm if truth.trunk_diameter_30cm is not None else measures.trunk_diameter_30cm
+        measures = _arrays_with(measures, diameter, angle, height, float(trunk_d))
+        a = measures.arrays
+    features = tuple(
+        BranchFeature(int(a.ids[k]), float(a.diameter[k]), a.union_point[k].copy(), a.direction[k].copy(),
+                      float(a.union_height[k]), float(a.angle[k]))
+        for k in range(len(a)))
+    return Side(features, measures, True, label or tree.name, tree)
+
+
+def caliper_side(caliper: CaliperTruth, label: str = "") -> Side:
+    """A side from a caliper sheet: ids 1..n bottom to top, no geometry; angles unknown (NaN)."""
+    n = len(caliper.diameters)
+    ids = np.arange(1, n + 1, dtype=np.int64)
+    diameter = np.asarray(caliper.diameters, dtype=float)
+    heights = (np.full(n, np.nan) if caliper.union_heights is None
+               else np.asarray(caliper.union_heights, dtype=float))
+    trunk_d = caliper.trunk_diameter_30cm if caliper.trunk_diameter_30cm is not None else math.nan
+    zeros = np.zeros((n, 3))
+    trunk_at_union = np.full(n, trunk_d)
+    arrays = BranchArrays(ids=ids, diameter=diameter, lcsa=np.pi * diameter**2 / 4.0, angle=np.full(n, np.nan),
+                          ratio=diameter / trunk_at_union, union_point=zeros, union_height=heights,
+                          direction=zeros, trunk_direction=np.tile([0.0, 0.0, 1.0], (n, 1)),
+                          trunk_diameter_at_union=trunk_at_union, first_center=zeros)
+    measures = _arrays_with(TreeMeasures(trunk_d, 0.0, 0.0, MappingProxyType({}), arrays), diameter,
+                            arrays.angle, heights, trunk_d)
+    features = tuple(
+        BranchFeature(int(ids[k]), float(diameter[k]), None, None,
+                      None if caliper.union_heights is None else float(heights[k]), None)
+        for k in range(n))
+    return Side(features, measures, False, label or caliper.name)
