@@ -1,0 +1,339 @@
+"""TreeRenderer: background, shadow, tree, ground and contour passes in OpenGL 3.3 core (no Qt, no EGL).
+
+GL objects are created lazily in the current context at the first ``draw``; ``set_tree`` only marks
+the geometry dirty and the upload happens at draw time (vispy's ``_prepare_draw``). The whole tree
+is one vertex buffer with a part index per vertex, so one draw call draws every part and the part-ID
+buffer gives the contours of all branches in one edge pass.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+from OpenGL import GL
+
+from ..model import Tree
+from . import colors
+from .camera import OrbitCamera, _lookat
+from .geometry import VERTEX_DTYPE, TreeGeometry, build_geometry
+from .gl import Program, cube_map, texture_2d, update_texture_rgba32f
+from .state import ViewState, part_table
+from .targets import SceneTarget, ShadowTarget
+from .textures import bark_texture, sky_cube_faces
+
+PASSES = ("background", "shadow", "ground", "tree", "composite")
+UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS = range(6)
+
+
+def ortho(half: float, near: float, far: float) -> np.ndarray:
+    """4x4 orthographic projection of a square of half-size ``half`` (metres), depth near..far."""
+    m = np.eye(4)
+    m[0, 0] = m[1, 1] = 1.0 / half
+    m[2, 2] = -2.0 / (far - near)
+    m[2, 3] = -(far + near) / (far - near)
+    return m
+
+
+def light_view_proj(bounds: tuple[np.ndarray, np.ndarray], light_dir: np.ndarray) -> np.ndarray:
+    """4x4 light-space matrix: an orthographic box round the bounding sphere, looking along -light_dir."""
+    lo, hi = bounds
+    center = (lo + hi) / 2.0
+    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-3)
+    d = np.asarray(light_dir, np.float64) / np.linalg.norm(light_dir)
+    up = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
+    view = _lookat(center + d * 2.0 * radius, center, up)
+    return ortho(radius, 0.5 * radius, 6.0 * radius) @ view
+
+
+class _GpuMesh:
+    """Vertex array, vertex and index buffers, and the part table texture of one TreeGeometry."""
+
+    def __init__(self, geometry: TreeGeometry) -> None:
+        self.geometry = geometry
+        self.count = len(geometry.indices)
+        self.vao = int(GL.glGenVertexArrays(1))
+        self.vbo, self.ibo = (int(b) for b in GL.glGenBuffers(2))
+        GL.glBindVertexArray(self.vao)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, geometry.vertices.nbytes, geometry.vertices, GL.GL_STATIC_DRAW)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.ibo)
+        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, geometry.indices.nbytes, geometry.indices, GL.GL_STATIC_DRAW)
+        stride = VERTEX_DTYPE.itemsize
+        for loc, name, size in ((0, "position", 3), (1, "normal", 3), (2, "uv", 2), (3, "has_uv", 1)):
+            GL.glEnableVertexAttribArray(loc)
+            GL.glVertexAttribPointer(loc, size, GL.GL_FLOAT, GL.GL_FALSE, stride,
+                                     ctypes.c_void_p(VERTEX_DTYPE.fields[name][1]))
+        GL.glEnableVertexAttribArray(4)
+        GL.glVertexAttribIPointer(4, 1, GL.GL_INT, stride, ctypes.c_void_p(VERTEX_DTYPE.fields["part"][1]))
+        GL.glBindVertexArray(0)
+        self.parts = texture_2d(np.zeros((2, max(len(geometry.part_ids), 1), 4), np.float32), mipmap=False,
+                                repeat=False)
+        self._table_key: bytes | None = None
+
+    def set_table(self, table: np.ndarray) -> None:
+        key = table.tobytes()
+        if key != self._table_key:
+            update_texture_rgba32f(self.parts, table)
+            self._table_key = key
+
+    def draw(self) -> None:
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_PARTS)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self.parts)
+        GL.glBindVertexArray(self.vao)
+        GL.glDrawElements(GL.GL_TRIANGLES, self.count, GL.GL_UNSIGNED_INT, None)
+
+    def release(self) -> None:
+        GL.glDeleteVertexArrays(1, [self.vao])
+        GL.glDeleteBuffers(2, [self.vbo, self.ibo])
+        GL.glDeleteTextures(1, [self.parts])
+
+
+class TreeRenderer:
+    """Draws a tree with the view state's contours into the current GL context.
+
+    ``light_direction`` (3,) points towards the light (world, +z up); the shadow follows it.
+    """
+
+    def __init__(self, shadow_map_size: int = 2048, sides: int = 12) -> None:
+        self.shadow_map_size = shadow_map_size
+        self.sides = sides
+        self.light_direction = np.array([0.45, -0.55, 0.70])
+        self.ambient = 0.32
+        self.shadow_strength = 0.6
+        self.triplanar_scale = 12.0  # bark texture repeats per metre where a mesh has no UVs
+        self._tree: Tree | None = None
+        self._overlay_tree: Tree | None = None
+        self._geometry: TreeGeometry | None = None
+        self._diameters = np.zeros(0)
+        self._dirty = False
+        self._programs: dict[str, Program] = {}
+        self._mesh: _GpuMesh | None = None
+        self._overlay: _GpuMesh | None = None
+        self._empty_vao = 0
+        self._bark = self._sky = 0
+        self._scene: SceneTarget | None = None
+        self._shadow: ShadowTarget | None = None
+
+    # -- data -----------------------------------------------------------------------------------
+    def set_tree(self, tree: Tree | None) -> None:
+        """Show ``tree`` (None: nothing); the upload happens at the next draw."""
+        self._tree = tree
+        self._geometry = build_geometry(tree, self.sides) if tree is not None else None
+        self._diameters = np.array([0.0] + [b.diameter for b in tree.branches]) if tree is not None else np.zeros(0)
+        self._dirty = True
+
+    @property
+    def geometry(self) -> TreeGeometry | None:
+        return self._geometry
+
+    def set_light_direction(self, direction: np.ndarray) -> None:
+        """Direction towards the light (3,), any length; the shadow follows at the next draw."""
+        d = np.asarray(direction, np.float64).reshape(3)
+        if not np.isfinite(d).all() or np.linalg.norm(d) < 1e-9:
+            raise ValueError("light direction must be a finite non-zero vector")
+        self.light_direction = d / np.linalg.norm(d)
+
+    # -- GL objects -----------------------------------------------------------------------------
+    def _program(self, name: str) -> Program:
+        prog = self._programs.get(name)
+        if prog is None:
+            prog = self._programs[name] = Program(name)
+            GL.glBindVertexArray(self._empty_vao)
+            prog.use()
+            for uniform, unit in (("u_bark", UNIT_BARK), ("u_sky", UNIT_SKY), ("u_parts", UNIT_PARTS),
+                                  ("u_shadow_map", UNIT_SHADOW), ("u_scene_color", UNIT_COLOR), ("u_ids", UNIT_IDS)):
+                prog.set(uniform, unit)
+            prog.validate()
+        return prog
+
+    def _prepare(self, width: int, height: int, state: ViewState) -> None:
+        if not self._empty_vao:
+            self._empty_vao = int(GL.glGenVertexArrays(1))
+            self._bark = texture_2d(bark_texture())
+            self._sky = cube_map(sky_cube_faces())
+            GL.glEnable(GL.GL_TEXTURE_CUBE_MAP_SEAMLESS)
+            for name in PASSES:
+                self._program(name)
+        if self._dirty:
+            if self._mesh is not None:
+                self._mesh.release()
+            self._mesh = _GpuMesh(self._geometry) if self._geometry is not None else None
+            self._dirty = False
+        if state.overlay is not self._overlay_tree:
+            if self._overlay is not None:
+                self._overlay.release()
+            self._overlay_tree = state.overlay
+            self._overlay = _GpuMesh(build_geometry(state.overlay, self.sides)) if state.overlay else None
+            if self._overlay is not None:
+                table = np.zeros((2, len(self._overlay.geometry.part_ids), 4), np.float32)
+                table[0, :, 0] = 1.0
+                self._overlay.set_table(table)
+        if self._scene is None or (self._scene.width, self._scene.height) != (width, height):
+            if self._scene is not None:
+                self._scene.release()
+            self._scene = SceneTarget(width, height)
+        if self._shadow is None:
+            self._shadow = ShadowTarget(self.shadow_map_size)
+        if self._mesh is not None:
+            self._mesh.set_table(part_table(self._mesh.geometry.part_ids, self._diameters, state))
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_BARK)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self._bark)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SKY)
+        GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, self._sky)
+
+    # -- passes ---------------------------------------------------------------------------------
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._geometry is not None:
+            return self._geometry.bounds
+        return np.array([-0.5, -0.5, 0.0]), np.array([0.5, 0.5, 1.0])
+
+    def _ground(self) -> tuple[np.ndarray, float]:
+        lo, hi = self._bounds()
+        z = self._tree.ground_z if self._tree is not None else float(lo[2])
+        center = np.array([(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, z])
+        return center, 1.6 * max(float(np.linalg.norm(hi - lo)) / 2.0, 0.25)
+
+    def _draw_shadow(self, light_vp: np.ndarray) -> None:
+        assert self._shadow is not None and self._mesh is not None
+        self._shadow.bind()
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
+        GL.glPolygonOffset(1.5, 2.0)
+        prog = self._program("shadow").use()
+        prog.set("u_light_view_proj", light_vp)
+        self._mesh.draw()
+        GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
+
+    def _draw_scene(self, camera: OrbitCamera, aspect: float, state: ViewState, light_vp: np.ndarray,
+                    background: bool = True) -> None:
+        view, proj = camera.view_matrix(), camera.projection_matrix(aspect)
+        view_proj = proj @ view
+        eye = camera.eye()
+        light = self.light_direction
+        if background:
+            rot = view.copy()
+            rot[:3, 3] = 0.0
+            GL.glDisable(GL.GL_DEPTH_TEST)
+            GL.glDepthMask(GL.GL_FALSE)
+            prog = self._program("background").use()
+            prog.set("u_inv_view_rot_proj", np.linalg.inv(proj @ rot))
+            GL.glBindVertexArray(self._empty_vao)
+            GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+            GL.glDepthMask(GL.GL_TRUE)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthFunc(GL.GL_LESS)
+        center, half = self._ground()
+        prog = self._program("ground").use()
+        for name, value in (("u_view_proj", view_proj), ("u_center", center), ("u_half", half),
+                            ("u_color", np.array(colors.GROUND)), ("u_light_dir", light),
+                            ("u_light_color", np.ones(3)), ("u_eye", eye), ("u_ambient", self.ambient),
+                            ("u_shadow", int(state.shadow and self._mesh is not None)),
+                            ("u_shadow_strength", self.shadow_strength), ("u_light_view_proj", light_vp)):
+            prog.set(name, value)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SHADOW)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self._shadow.depth if self._shadow else 0)
+        GL.glBindVertexArray(self._empty_vao)
+        GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
+        if self._mesh is None:
+            return
+        prog = self._program("tree").use()
+        for name, value in (("u_view_proj", view_proj), ("u_light_dir", light), ("u_light_color", np.ones(3)),
+                            ("u_eye", eye), ("u_ambient", self.ambient), ("u_triplanar_scale", self.triplanar_scale),
+                            ("u_tint", np.ones(4))):
+            prog.set(name, value)
+        self._mesh.draw()
+        if self._overlay is not None and background:
+            GL.glEnable(GL.GL_BLEND)
+            GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+            GL.glDepthMask(GL.GL_FALSE)
+            GL.glColorMaski(1, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE)
+            prog.set("u_tint", np.array([0.7, 1.3, 0.7, 0.35]))
+            self._overlay.draw()
+            GL.glColorMaski(1, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
+            GL.glDepthMask(GL.GL_TRUE)
+            GL.glDisable(GL.GL_BLEND)
+
+    def _draw_composite(self, framebuffer: int, width: int, height: int) -> None:
+        assert self._scene is not None
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, framebuffer)
+        GL.glViewport(0, 0, width, height)
+        GL.glDisable(GL.GL_DEPTH_TEST)
+        prog = self._program("composite").use()
+        prog.set("u_radius", max(2, round(min(width, height) / 320)))
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_COLOR)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.color)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_IDS)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.ids)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_PARTS)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self._mesh.parts if self._mesh is not None else 0)
+        GL.glBindVertexArray(self._empty_vao)
+        GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+
+    # -- public ---------------------------------------------------------------------------------
+    def draw(self, width: int, height: int, camera: OrbitCamera, state: ViewState | None = None,
+             framebuffer: int = 0) -> None:
+        """Draw one frame of ``width`` x ``height`` pixels into ``framebuffer`` (0: the default one)."""
+        state = state or ViewState()
+        width, height = max(int(width), 1), max(int(height), 1)
+        self._prepare(width, height, state)
+        light_vp = light_view_proj(self._bounds(), self.light_direction)
+        if state.shadow and self._mesh is not None:
+            self._draw_shadow(light_vp)
+        assert self._scene is not None
+        self._scene.bind()
+        self._scene.clear()
+        self._draw_scene(camera, width / height, state, light_vp)
+        self._draw_composite(framebuffer, width, height)
+        GL.glBindVertexArray(0)
+
+    def pick(self, x: float, y: float, width: int, height: int, camera: OrbitCamera,
+             state: ViewState | None = None) -> int | None:
+        """Branch id drawn at pixel (x, y) (origin top-left), None for trunk, ground or sky.
+
+        Draws ground and tree into the part-ID buffer with a one-pixel scissor, then reads that pixel.
+        """
+        state = state or ViewState()
+        width, height = max(int(width), 1), max(int(height), 1)
+        px, py = int(math.floor(x)), height - 1 - int(math.floor(y))
+        if self._geometry is None or not (0 <= px < width and 0 <= py < height):
+            return None
+        previous = int(GL.glGetIntegerv(GL.GL_FRAMEBUFFER_BINDING))
+        self._prepare(width, height, state)
+        assert self._scene is not None
+        self._scene.bind()
+        GL.glEnable(GL.GL_SCISSOR_TEST)
+        GL.glScissor(px, py, 1, 1)
+        self._scene.clear()
+        self._draw_scene(camera, width / height, ViewState(**{**state.__dict__, "shadow": False}),
+                         np.eye(4), background=False)
+        GL.glDisable(GL.GL_SCISSOR_TEST)
+        part = self._scene.read_id(px, py) - 1
+        GL.glBindVertexArray(0)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, previous)
+        ids = self._geometry.part_ids
+        if part < 1 or part >= len(ids):
+            return None
+        return int(ids[part])
+
+    def release(self) -> None:
+        """Free every GL object (the context that created them must be current); drawing again recreates them."""
+        for prog in self._programs.values():
+            prog.delete()
+        self._programs.clear()
+        for mesh in (self._mesh, self._overlay):
+            if mesh is not None:
+                mesh.release()
+        self._mesh = self._overlay = None
+        self._overlay_tree = None
+        for target in (self._scene, self._shadow):
+            if target is not None:
+                target.release()
+        self._scene = self._shadow = None
+        if self._empty_vao:
+            GL.glDeleteVertexArrays(1, [self._empty_vao])
+            GL.glDeleteTextures(2, [self._bark, self._sky])
+            self._empty_vao = self._bark = self._sky = 0
+        self._dirty = self._geometry is not None

@@ -1,0 +1,93 @@
+"""Turntables (frames all round a tree) and PNG encoding for headless output."""
+
+from __future__ import annotations
+
+import io
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PrunevisError
+from ..model import Tree
+from ..model.atomic import write_bytes_atomic
+from .camera import default_camera
+from .headless import HeadlessContext
+from .state import ViewState
+
+
+def encode_png(image: np.ndarray) -> bytes:
+    """PNG bytes of an (h, w, 3) uint8 RGB image."""
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8)).save(buffer, format="PNG")
+    return buffer.getvalue()
+
+
+def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400), state: ViewState | None = None,
+                     elevation_deg: float | None = None, backend: str = "auto"):
+    """Yield ``frames`` (h, w, 3) uint8 images, the camera turning 360/frames degrees each, from -90 deg."""
+    from .renderer import TreeRenderer
+
+    if frames < 1:
+        raise PrunevisError("a turntable needs at least one frame")
+    camera = default_camera(tree, -90.0, elevation_deg)
+    with HeadlessContext(size, backend) as ctx:
+        renderer = TreeRenderer()
+        try:
+            renderer.set_tree(tree)
+            for _ in range(frames):
+                renderer.draw(ctx.width, ctx.height, camera, state or ViewState(), ctx.fbo)
+                yield ctx.read()
+                camera.orbit(360.0 / frames, 0.0)
+        finally:
+            renderer.release()
+
+
+def write_turntable(tree: Tree, out: Path, frames: int, size: tuple[int, int], state: ViewState | None = None,
+                    elevation_deg: float | None = None, fps: float = 12.0, backend: str = "auto") -> list[Path]:
+    """Write a turntable: ``out`` ending in .gif/.mp4 is one animation, anything else a folder of
+    frame_0000.png ... Returns the paths written. Each file appears complete or not at all."""
+    out = Path(out)
+    suffix = out.suffix.lower()
+    images = turntable_frames(tree, frames, size, state, elevation_deg, backend)
+    if suffix in (".gif", ".mp4"):
+        return [_write_animation(out, images, fps)]
+    if out.exists() and not out.is_dir():
+        raise PrunevisError(f"{out}: exists and is not a folder (a turntable writes frame_NNNN.png into it)")
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for k, image in enumerate(images):
+        path = out / f"frame_{k:04d}.png"
+        write_bytes_atomic(path, encode_png(image))
+        paths.append(path)
+    return paths
+
+
+def _write_animation(out: Path, images, fps: float) -> Path:
+    import imageio.v2 as imageio
+
+    if fps <= 0:
+        raise PrunevisError("--fps must be positive")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".prunevis-tmp-", suffix=out.suffix, dir=out.parent)
+    os.close(fd)
+    try:
+        if out.suffix.lower() == ".gif":
+            writer = imageio.get_writer(tmp, mode="I", duration=1000.0 / fps, loop=0)
+        else:
+            try:
+                writer = imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=8)
+            except (ImportError, ValueError, RuntimeError) as exc:
+                raise PrunevisError(f"{out}: MP4 needs the imageio-ffmpeg package ({exc})") from None
+        with writer:
+            for image in images:
+                writer.append_data(image)
+        os.replace(tmp, out)
+        tmp = ""
+    finally:
+        if tmp and os.path.exists(tmp):
+            os.unlink(tmp)
+    return out
