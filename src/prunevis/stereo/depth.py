@@ -1,0 +1,51 @@
+"""Depth for the stereo route: OpenCV StereoSGBM on a rectified pair, and hole filling inside a mask."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import PrunevisError
+from .camera import Camera
+
+
+def sgbm_depth(left: np.ndarray, right: np.ndarray, camera: Camera, max_disparity_px: int = 128,
+               block_size: int = 5) -> np.ndarray:
+    """(h, w) depth in metres of the left image of a rectified pair (NaN where matching failed).
+
+    left, right : (h, w, 3) uint8 RGB. Depth z = fx * baseline / disparity. ``max_disparity_px`` is rounded
+    up to a multiple of 16 (StereoSGBM's rule); it sets the nearest depth that can be seen.
+    """
+    import cv2
+
+    if camera.baseline_m is None:
+        raise PrunevisError("binocular depth needs a calibration with baseline_m")
+    if left.shape != right.shape:
+        raise PrunevisError(f"left and right images differ in size: {left.shape} vs {right.shape}")
+    num = int(np.ceil(max(16, max_disparity_px) / 16.0) * 16)
+    channels = 3
+    matcher = cv2.StereoSGBM_create(
+        minDisparity=0, numDisparities=num, blockSize=block_size,
+        P1=8 * channels * block_size**2, P2=32 * channels * block_size**2, disp12MaxDiff=1,
+        uniquenessRatio=5, speckleWindowSize=60, speckleRange=2, mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
+    gl = cv2.cvtColor(np.ascontiguousarray(left), cv2.COLOR_RGB2BGR)
+    gr = cv2.cvtColor(np.ascontiguousarray(right), cv2.COLOR_RGB2BGR)
+    disparity = matcher.compute(gl, gr).astype(np.float64) / 16.0
+    depth = np.full(disparity.shape, np.nan)
+    good = disparity > 0.5
+    depth[good] = camera.fx * camera.baseline_m / disparity[good]
+    return depth
+
+
+def fill_depth(depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(h, w) depth in metres with every ``mask`` pixel lacking depth given its nearest valid mask pixel's.
+
+    Pixels outside ``mask`` become NaN. Raises PrunevisError when no mask pixel has a depth.
+    """
+    from scipy import ndimage
+
+    valid = mask & np.isfinite(depth)
+    if not valid.any():
+        raise PrunevisError("no pixel of the branch mask has a depth")
+    _, (rows, cols) = ndimage.distance_transform_edt(~valid, return_indices=True)
+    filled = depth[rows, cols]
+    return np.where(mask, filled, np.nan)

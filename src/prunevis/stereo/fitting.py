@@ -1,0 +1,97 @@
+"""Step 5 of the citrus route: curve fitting of each centre-line piece and its key points.
+
+The paper's Figure 6: a piece is replaced by segments whose distance to every centre-line point stays
+under a threshold, keeping only segment end points. Douglas-Peucker does exactly that split (the point
+farthest from the chord becomes a key point until every point is within the threshold); the fit is done
+in the image, in pixels, as the paper does it, and each key point then gets its 3D position from depth and
+its radius from the distance transform: r = r_px * z / f.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import Camera
+from .skeleton import Piece
+
+
+def point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k,) distances of points (k, d) to the segments a-b, a and b (d,) or (k, d)."""
+    ab = b - a
+    denom = np.maximum(np.sum(ab * ab, axis=-1), 1e-300)
+    t = np.clip(np.sum((points - a) * ab, axis=-1) / denom, 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[..., None] * ab), axis=-1)
+
+
+def douglas_peucker(points: np.ndarray, tolerance: float) -> np.ndarray:
+    """Sorted indices of the key points of the polyline ``points`` (k, d): the ends and every split point.
+
+    Every point lies within ``tolerance`` (units of ``points``) of the segment between its key points.
+    """
+    k = len(points)
+    if k <= 2:
+        return np.arange(k)
+    keep = np.zeros(k, bool)
+    keep[[0, k - 1]] = True
+    stack = [(0, k - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        d = point_segment_distance(points[i + 1:j], points[i], points[j])
+        m = int(np.argmax(d))
+        if d[m] > tolerance:
+            split = i + 1 + m
+            keep[split] = True
+            stack += [(i, split), (split, j)]
+    return np.flatnonzero(keep)
+
+
+def segment_deviation(points: np.ndarray, key_index: np.ndarray) -> float:
+    """Largest distance of ``points`` (k, d) to the fitted segment covering them (units of ``points``)."""
+    if len(key_index) < 2:
+        return 0.0
+    seg = np.clip(np.searchsorted(key_index, np.arange(len(points)), side="right") - 1, 0, len(key_index) - 2)
+    return float(point_segment_distance(points, points[key_index[seg]], points[key_index[seg + 1]]).max())
+
+
+@dataclass(frozen=True)
+class FittedPiece:
+    """A centre-line piece after curve fitting.
+
+    key_index : (q,) indices into ``piece.pixels``; key_points : (q, 3) camera frame, metres (on the
+    branch axis: the surface depth plus the radius); key_radii : (q,) metres; deviation_px / deviation_m:
+    the largest distance of the piece's centre-line points to its fitted segments in the image / in 3D.
+    """
+
+    piece: Piece
+    key_index: np.ndarray
+    key_points: np.ndarray
+    key_radii: np.ndarray
+    deviation_px: float
+    deviation_m: float
+
+
+def _smooth(values: np.ndarray, size: int) -> np.ndarray:
+    from scipy import ndimage
+
+    return ndimage.median_filter(values, size=min(size, len(values)) | 1, mode="nearest")
+
+
+def fit_piece(piece: Piece, depth: np.ndarray, camera: Camera, tolerance_px: float = 1.5,
+              smooth_px: int = 9) -> FittedPiece:
+    """Fit ``piece`` and give its key points 3D positions and radii.
+
+    depth : (h, w) metres, filled inside the mask; depth and radius along the piece are median-filtered
+    over ``smooth_px`` pixels first (stereo depth is noisy at the edges of thin branches).
+    """
+    rows, cols = piece.pixels[:, 0], piece.pixels[:, 1]
+    key = douglas_peucker(piece.pixels.astype(np.float64), tolerance_px)
+    z_surface = _smooth(depth[rows, cols], smooth_px)
+    r_px = _smooth(piece.radius_px, smooth_px)
+    r_m = r_px * z_surface / camera.focal
+    centre = camera.back_project(rows, cols, z_surface + r_m)
+    return FittedPiece(piece, key, centre[key], r_m[key], segment_deviation(piece.pixels.astype(float), key),
+                       segment_deviation(centre, key))

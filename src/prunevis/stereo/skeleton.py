@@ -1,0 +1,152 @@
+"""Steps 2-4 of the citrus route: distance transform, thinning, junction removal, short-shoot removal.
+
+Thinning is scikit-image's ``thin`` (Guo and Hall's two-subiteration parallel algorithm, as in Lam, Lee
+and Suen 1992). Like the paper's Yokoi connectivity-number thinning it deletes only simple pixels (the
+8-connectivity of the image is preserved), and it yields a strictly one-pixel-wide 8-connected line:
+unlike ``skeletonize`` (Zhang-Suen) it leaves no staircase corners with a redundant 4-neighbour, which
+would otherwise count as junctions (more than two neighbours) on every diagonal bend.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EIGHT = np.ones((3, 3), bool)
+
+
+def centre_line(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Thinned centre line (h, w) bool and Euclidean distance transform (h, w) float, pixels, of ``mask``."""
+    from scipy import ndimage
+    from skimage.morphology import thin
+
+    mask = np.asarray(mask, bool)
+    skeleton = np.zeros_like(mask)
+    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+    if len(rows):
+        box = (slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2))
+        skeleton[box] = thin(mask[box])
+    return skeleton, ndimage.distance_transform_edt(mask)
+
+
+def neighbour_count(skeleton: np.ndarray) -> np.ndarray:
+    """(h, w) int: the number of 8-neighbours of each pixel that are on ``skeleton``."""
+    from scipy import ndimage
+
+    kernel = np.ones((3, 3), np.int32)
+    kernel[1, 1] = 0
+    return ndimage.convolve(skeleton.astype(np.int32), kernel, mode="constant") * skeleton
+
+
+def remove_junctions(skeleton: np.ndarray, edt: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """The skeleton without its junction pixels (more than two 8-neighbours), and how many there were.
+
+    With ``edt`` (the mask's distance transform, pixels) the pixels inside each junction's maximal disc
+    (closer to the junction than its distance to the edge) go too: there a thin branch's centre line runs
+    inside its parent and its distance transform measures the parent, not itself.
+    """
+    from scipy import ndimage
+
+    junction = skeleton & (neighbour_count(skeleton) > 2)
+    out = skeleton & ~junction
+    if edt is not None and junction.any():
+        dist, (rows, cols) = ndimage.distance_transform_edt(~junction, return_indices=True)
+        out &= ~(dist < edt[rows, cols])
+    return out, int(junction.sum())
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One branch piece of the centre line, ordered from one end to the other.
+
+    pixels : (k, 2) int rows, cols; radius_px : (k,) float, distance transform minus half a pixel;
+    length_px : float, the path length along the pixels (1 per straight step, sqrt 2 per diagonal one).
+    """
+
+    pixels: np.ndarray
+    radius_px: np.ndarray
+    length_px: float
+
+    @property
+    def median_radius_px(self) -> float:
+        return float(np.median(self.radius_px))
+
+
+def order_pieces(skeleton: np.ndarray, edt: np.ndarray) -> list[Piece]:
+    """Split ``skeleton`` (h, w) bool into its 8-connected pieces, each ordered along its longest path.
+
+    All pieces at once: one graph of the skeleton pixels, two multi-source Dijkstra runs (farthest pixel
+    from any seed, then farthest from that end) find both ends of every piece. Pixels off the longest
+    path (spurs of a pixel or two left by junction removal) are dropped.
+    """
+    from scipy import ndimage
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols = np.nonzero(skeleton)
+    n = len(rows)
+    if n == 0:
+        return []
+    index = np.full(skeleton.shape, -1, np.int64)
+    index[rows, cols] = np.arange(n)
+    padded = np.pad(index, 1, constant_values=-1)
+    src, dst, wgt = [], [], []
+    for dr, dc in ((0, 1), (1, -1), (1, 0), (1, 1)):
+        other = padded[rows + 1 + dr, cols + 1 + dc]
+        ok = other >= 0
+        src.append(np.arange(n)[ok])
+        dst.append(other[ok])
+        wgt.append(np.full(int(ok.sum()), np.hypot(dr, dc)))
+    s, d, w = np.concatenate(src), np.concatenate(dst), np.concatenate(wgt)
+    graph = coo_matrix((np.concatenate([w, w]), (np.concatenate([s, d]), np.concatenate([d, s]))), shape=(n, n))
+    graph = graph.tocsr()
+    labels, count = ndimage.label(skeleton, structure=EIGHT)
+    node_label = labels[rows, cols]
+    _, seeds = np.unique(node_label, return_index=True)
+    dist = dijkstra(graph, directed=False, indices=seeds, min_only=True)
+    ends = _argmax_per_label(dist, node_label)
+    dist2, pred, _ = dijkstra(graph, directed=False, indices=ends, min_only=True, return_predecessors=True)
+    far = _argmax_per_label(dist2, node_label)
+    radius = np.maximum(edt[rows, cols] - 0.5, 0.5)
+    pieces = []
+    for end in far:
+        path = [int(end)]
+        while pred[path[-1]] >= 0:
+            path.append(int(pred[path[-1]]))
+        idx = np.array(path[::-1])
+        pieces.append(Piece(np.column_stack([rows[idx], cols[idx]]), radius[idx], float(dist2[end])))
+    return pieces
+
+
+def _argmax_per_label(values: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Node index of the largest value within each label (labels in ascending order)."""
+    order = np.lexsort((values, labels))
+    last = np.r_[labels[order][1:] != labels[order][:-1], True]
+    return order[last]
+
+
+def free_ends(pieces: list[Piece], skeleton: np.ndarray, split: np.ndarray) -> np.ndarray:
+    """(n, 2) bool: whether each end (first, last pixel) of each piece is free, i.e. not next to a
+    pixel that junction removal took out of ``skeleton`` (``split`` is the skeleton after removal)."""
+    from scipy import ndimage
+
+    near = ndimage.binary_dilation(skeleton & ~split, structure=EIGHT, iterations=2)
+    ends = np.array([[p.pixels[0], p.pixels[-1]] for p in pieces], np.int64).reshape(-1, 2, 2)
+    return ~near[ends[..., 0], ends[..., 1]]
+
+
+def remove_short_shoots(pieces: list[Piece], min_length_to_radius: float = 4.0,
+                        free: np.ndarray | None = None) -> tuple[list[Piece], int]:
+    """Pieces whose length-to-radius ratio is at least ``min_length_to_radius``, and how many were cut.
+
+    With ``free`` (n, 2) from ``free_ends`` only shoots are judged (pieces with a free end, the paper's
+    short branches at the periphery); a piece between two junctions is kept whatever its length.
+    """
+    keep = []
+    for i, p in enumerate(pieces):
+        interior = free is not None and not free[i].any()
+        long_enough = p.length_px >= min_length_to_radius * p.median_radius_px
+        if len(p.pixels) >= 2 and (interior or long_enough):
+            keep.append(p)
+    return keep, len(pieces) - len(keep)

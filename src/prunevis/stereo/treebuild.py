@@ -1,0 +1,130 @@
+"""From fitted pieces to a tree directory and an obstacle model.
+
+Mapping (the pieces are disconnected once junctions are removed):
+- all pieces go to the obstacle model, one frustum module per fitted segment;
+- the trunk is the chain grown from the most voluminous piece (sum of pi r^2 L) through pieces that
+  continue it upward and downward (end gap under 4 radii + 1 cm, direction within 40 degrees, radius at
+  least 40 % of the end it continues), ordered bottom to top; the gaps it bridges become modules too;
+- every other piece with an end touching the trunk (within 2 trunk radii + 1 cm of its axis) is a primary
+  branch, first circle at that end, ids 1, 2, ... by union height; pieces touching nothing (secondary
+  shoots and pieces cut off at junctions) stay in the obstacle model only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PrunevisError
+from ..model import Branch, Cylinder, Mesh, StackedCircles, Tree, Trunk
+from .camera import CAMERA_TO_ZUP
+from .fitting import point_segment_distance
+from .modules import paper_frustum_modules
+from .obstacle import ObstacleModel
+from .pipeline import StereoResult
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    points: np.ndarray  # (q, 3) metres, tree frame
+    radii: np.ndarray  # (q,) metres
+    piece: int
+
+
+def _chains(result: StereoResult) -> tuple[list[Chain], np.ndarray]:
+    cam = result.camera
+    t = CAMERA_TO_ZUP if cam.camera_to_tree is None else np.asarray(cam.camera_to_tree)
+    chains = []
+    for i, p in enumerate(result.pieces):
+        pts = p.key_points @ t[:3, :3].T + t[:3, 3]
+        chains.append(Chain(pts, p.key_radii, i))
+    return chains, t
+
+
+def _volume(c: Chain) -> float:
+    seg = np.linalg.norm(np.diff(c.points, axis=0), axis=1)
+    return float(np.sum(np.pi * (0.5 * (c.radii[1:] + c.radii[:-1])) ** 2 * seg))
+
+
+def _flip(c: Chain) -> Chain:
+    return Chain(c.points[::-1], c.radii[::-1], c.piece)
+
+
+def _extend(trunk: Chain, pool: dict[int, Chain], upward: bool) -> Chain:
+    while True:
+        end = trunk.points[-1] if upward else trunk.points[0]
+        inner = trunk.points[-2] if upward else trunk.points[1]
+        r_end = float(trunk.radii[-1] if upward else trunk.radii[0])
+        d = end - inner
+        d /= max(float(np.linalg.norm(d)), 1e-12)
+        best, best_score = None, -np.inf
+        for key, c in pool.items():
+            for cand in (c, _flip(c)):
+                gap = float(np.linalg.norm(cand.points[0] - end))
+                own = cand.points[1] - cand.points[0]
+                own /= max(float(np.linalg.norm(own)), 1e-12)
+                if gap > 4 * r_end + 0.01 or own @ d < np.cos(np.radians(40)) or cand.radii[0] < 0.4 * r_end:
+                    continue
+                score = float(cand.radii[0]) * float(own @ d)
+                if score > best_score:
+                    best, best_score = (key, cand), score
+        if best is None:
+            return trunk
+        key, cand = best
+        del pool[key]
+        if upward:
+            trunk = Chain(np.concatenate([trunk.points, cand.points]), np.concatenate([trunk.radii, cand.radii]), -1)
+        else:
+            cand = _flip(cand)
+            trunk = Chain(np.concatenate([cand.points, trunk.points]), np.concatenate([cand.radii, trunk.radii]), -1)
+
+
+def _mesh(points: np.ndarray, radii: np.ndarray, sides: int) -> Mesh:
+    v, f = paper_frustum_modules(points[:-1], radii[:-1], points[1:], radii[1:], sides)
+    return Mesh(v, f.astype(np.int64))
+
+
+def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, ObstacleModel, dict]:
+    """The tree (trunk + primary branches, metres, +z up), the obstacle model of every piece (same frame)
+    and the mapping {"trunk_pieces", "branch_pieces", "secondary_pieces"} (piece indices)."""
+    chains, _ = _chains(result)
+    if not chains:
+        raise PrunevisError("no branch piece survived short-shoot removal; nothing to model")
+    seed = max(range(len(chains)), key=lambda i: _volume(chains[i]))
+    trunk = chains[seed] if chains[seed].points[-1, 2] >= chains[seed].points[0, 2] else _flip(chains[seed])
+    pool = {i: c for i, c in enumerate(chains) if i != seed}
+    trunk = _extend(_extend(trunk, pool, True), pool, False)
+    trunk_ids = sorted(set(range(len(chains))) - set(pool))
+    tp, tr = trunk.points, trunk.radii
+    branches, branch_ids, secondary = [], [], []
+    for key, c in sorted(pool.items()):
+        ends = np.stack([c.points[0], c.points[-1]])
+        dist = np.stack([point_segment_distance(ends, tp[j], tp[j + 1]) for j in range(len(tp) - 1)], 1)
+        j = np.argmin(dist, axis=1)
+        slack = dist[[0, 1], j] - 2 * np.maximum(tr[j], tr[j + 1]) - 0.01
+        if slack.min() > 0:
+            secondary.append(key)
+            continue
+        c = c if slack[0] <= slack[1] else _flip(c)
+        branches.append(c)
+        branch_ids.append(key)
+    order = np.argsort([b.points[0, 2] for b in branches], kind="stable")
+    tree_branches = []
+    for new_id, k in enumerate(order, start=1):
+        b = branches[k]
+        axis = b.points[1] - b.points[0]
+        cyl = Cylinder(b.points[0], axis, float(b.radii[0]), float(np.linalg.norm(axis)))
+        tree_branches.append(Branch(new_id, StackedCircles(b.points, b.radii), cyl, _mesh(b.points, b.radii, sides)))
+    tree = Tree(name, Trunk(StackedCircles(tp, tr), _mesh(tp, tr, sides)), tuple(tree_branches),
+                ground_z=float(tp[:, 2].min() - tr[0]), source="prunevis stereo (citrus route)")
+    p0 = [c.points[:-1] for c in chains] + [tp[:-1]]
+    p1 = [c.points[1:] for c in chains] + [tp[1:]]
+    r0 = [c.radii[:-1] for c in chains] + [tr[:-1]]
+    r1 = [c.radii[1:] for c in chains] + [tr[1:]]
+    piece = [np.full(len(c.points) - 1, c.piece) for c in chains] + [np.full(len(tp) - 1, -1)]
+    obstacles = ObstacleModel(np.concatenate(p0), np.concatenate(r0), np.concatenate(p1), np.concatenate(r1),
+                              np.concatenate(piece), "tree")
+    mapping = {"trunk_pieces": trunk_ids, "branch_pieces": [branch_ids[k] for k in order],
+               "secondary_pieces": secondary}
+    return tree, obstacles, mapping
