@@ -1,0 +1,239 @@
+"""Accuracy benchmark: seeded synthetic trees, synth -> reconstruct -> evaluate, at three noise levels.
+
+    scripts/bench accuracy                      # 20 trees x (default, hard, harder), fused captures
+    python benchmarks/bench_accuracy.py --trees 3 --levels default --fusion 4 --out bench-out/quick
+
+Each tree: ``prunevis synth OUT --seed N --views front,back --fusion F --noise LEVEL`` then
+``prunevis reconstruct OUT --out RECON``, evaluated against OUT's ground truth (prunevis.evaluate). The
+figures are pooled over all trees of a level (every true branch of every tree counts once); LTR errors are
+per tree. The default level is checked against the targets of the issue and is the baseline the harder
+levels are given as ratios to. The real captures in ../shared/real (no truth) are reconstructed too:
+counts, trunk diameter and a picture, or the error. Writes OUT/report.md (+ plots) and OUT/accuracy.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+REAL = ROOT.parent / "shared" / "real"
+LEVELS = ("default", "hard", "harder")
+# (key, label, target, "min" | "max"): the issue's targets for the default noise level, branches >= 1 cm
+TARGETS = (
+    ("within_5mm_fraction", "within 5 mm", 0.95, "min"),
+    ("diameter_abs_err_mm_median", "median abs. diameter err (mm)", 2.0, "max"),
+    ("recall_1cm", "found (>= 1 cm)", 0.97, "min"),
+    ("angle_abs_err_deg_median", "median abs. angle err (deg)", 5.0, "max"),
+    ("ltr_abs_rel_err_median", "median abs. LTR rel. err", 0.10, "max"),
+)
+EXTRA = (("precision", "precision"), ("ltr_within_10pct_fraction", "trees LTR within 10%"),
+         ("cut_agreement_ltr_mean", "cut agreement LTR"), ("cut_agreement_mld_mean", "cut agreement MLD"),
+         ("trunk_abs_err_mm_median", "median abs. trunk err (mm)"))
+REAL_INPUTS = (("datr-apple", REAL / "datr-apple" / "frame_00001_points.ply"),)
+
+
+def say(text: str) -> None:
+    """One line of the benchmark's output (flushed: runs are long)."""
+    sys.stdout.write(text + "\n")
+    sys.stdout.flush()
+
+
+def prunevis(*args: str, timeout: float = 1800.0) -> tuple[bool, str, float]:
+    """Run ``prunevis ARGS`` in a child process: (ok, last lines of its output, seconds)."""
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run([sys.executable, "-m", "prunevis", *args], capture_output=True, text=True,
+                              timeout=timeout, cwd=ROOT)
+    except subprocess.TimeoutExpired:
+        return False, f"timed out after {timeout:.0f} s", time.perf_counter() - t0
+    tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-3:])
+    return proc.returncode == 0, tail, time.perf_counter() - t0
+
+
+def one_tree(seed: int, level: str, fusion: int, work: Path) -> dict:
+    """synth -> reconstruct -> evaluate one tree; returns {"seed", "ok", "error"|"evaluation", "seconds"}."""
+    from prunevis.errors import PrunevisError
+    from prunevis.evaluate.metrics import evaluate
+    from prunevis.model import load_tree
+
+    truth_dir, recon_dir = work / f"{level}-{seed:03d}" / "truth", work / f"{level}-{seed:03d}" / "recon"
+    ok, tail, t_synth = prunevis("synth", str(truth_dir), "--seed", str(seed), "--views", "front,back",
+                                 "--fusion", str(fusion), "--noise", level)
+    if not ok:
+        return {"seed": seed, "ok": False, "error": f"synth: {tail}", "seconds": t_synth}
+    ok, tail, t_recon = prunevis("reconstruct", str(truth_dir), "--out", str(recon_dir))
+    if not ok:
+        return {"seed": seed, "ok": False, "error": f"reconstruct: {tail}", "seconds": t_synth + t_recon}
+    try:
+        result = evaluate(load_tree(recon_dir), load_tree(truth_dir))
+    except PrunevisError as exc:
+        return {"seed": seed, "ok": False, "error": f"evaluate: {exc}", "seconds": t_synth + t_recon}
+    return {"seed": seed, "ok": True, "evaluation": result, "seconds": t_synth + t_recon,
+            "recon_seconds": t_recon}
+
+
+def _median_abs(values: list) -> float | None:
+    arr = np.abs(np.array([v for v in values if v is not None], dtype=float))
+    return float(np.median(arr)) if len(arr) else None
+
+
+def _mean(values: list) -> float | None:
+    arr = np.array([v for v in values if v is not None], dtype=float)
+    return float(arr.mean()) if len(arr) else None
+
+
+def aggregate(runs: list[dict]) -> dict:
+    """Pooled figures of one level (see the module docstring)."""
+    from prunevis.evaluate.metrics import row_stats
+
+    done = [r for r in runs if r["ok"]]
+    rows = [row for r in done for row in r["evaluation"].rows]
+    out = {"trees": len(runs), "trees_ok": len(done), **row_stats(rows)} if rows else {"trees": len(runs),
+                                                                                      "trees_ok": len(done)}
+    summaries = [r["evaluation"].summary for r in done]
+    rel = [s["ltr_rel_err"] for s in summaries]
+    out["ltr_abs_rel_err_median"] = _median_abs(rel)
+    known = [abs(v) for v in rel if v is not None]
+    out["ltr_within_10pct_fraction"] = (sum(v <= 0.10 for v in known) / len(known)) if known else None
+    out["cut_agreement_ltr_mean"] = _mean([s["cut_agreement_ltr"] for s in summaries])
+    out["cut_agreement_mld_mean"] = _mean([s["cut_agreement_mld"] for s in summaries])
+    out["trunk_abs_err_mm_median"] = _median_abs([s["trunk_diameter_err_mm"] for s in summaries])
+    out["recon_seconds_median"] = _median_abs([r.get("recon_seconds") for r in done])
+    out["failures"] = [f"seed {r['seed']}: {r['error']}" for r in runs if not r["ok"]]
+    return out
+
+
+def _cell(value: float | None, key: str) -> str:
+    if value is None:
+        return "n/a"
+    return f"{value:.1%}" if key.endswith(("fraction", "recall_1cm", "precision")) else f"{value:.3f}"
+
+
+def summary_table(levels: dict[str, dict]) -> list[str]:
+    """Markdown table: one row per figure, one column per level, the target and (harder levels) the ratio
+    to the default level measured in this run."""
+    names = list(levels)
+    base = levels.get("default")
+    head = ["figure", "target", *names, *(f"{n}/default" for n in names if n != "default" and base)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for key, label, target, sense in (*TARGETS, *((k, lbl, None, "") for k, lbl in EXTRA)):
+        cells = [label, "" if target is None else ("\u2265 " if sense == "min" else "\u2264 ") + _cell(target, key)]
+        for n in names:
+            v = levels[n].get(key)
+            met = "" if target is None or v is None else (" ok" if (v >= target if sense == "min" else v <= target)
+                                                          else " MISSED")
+            cells.append(_cell(v, key) + (met if n == "default" else ""))
+        for n in names:
+            if n != "default" and base:
+                v, b = levels[n].get(key), base.get(key)
+                cells.append("n/a" if v is None or not b else f"{v / b:.2f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def real_runs(out: Path) -> list[str]:
+    """Reconstruct each real capture (no truth): counts, trunk diameter, a picture, or the failure."""
+    from prunevis.evaluate.overlay import render_overlay
+    from prunevis.model import load_tree
+    from prunevis.pruning.measure import measure_tree
+
+    lines = []
+    for name, path in REAL_INPUTS:
+        if not path.exists():
+            lines.append(f"- {name}: {path} is absent; skipped.")
+            continue
+        recon = out / "real" / name
+        ok, tail, secs = prunevis("reconstruct", str(path), "--out", str(recon))
+        if not ok:
+            lines.append(f"- {name} ({path.name}): reconstruction failed after {secs:.0f} s: `{tail.splitlines()[-1]}`")
+            continue
+        tree = load_tree(recon)
+        m = measure_tree(tree)
+        d = np.array([b.diameter for b in tree.branches]) * 1e3
+        lines.append(f"- {name} ({path.name}): {len(tree.branches)} primary branches, trunk diameter at 30 cm "
+                     f"{m.trunk_diameter_30cm * 1e3:.1f} mm, branch diameters "
+                     + (f"{d.min():.1f}-{d.max():.1f} mm (median {np.median(d):.1f})" if len(d) else "none")
+                     + f"; {secs:.0f} s.")
+        png = out / f"real-{name}.png"
+        why = render_overlay(recon, None, png)
+        lines += ["", f"![{name}]({png.name})" if why is None else f"  No picture: {why}", ""]
+    return lines
+
+
+def write_report(out: Path, levels: dict[str, dict], runs: dict[str, list[dict]], args: argparse.Namespace,
+                 real: list[str]) -> Path:
+    from prunevis.evaluate.metrics import Evaluation
+    from prunevis.evaluate.report import plot_diameters, plot_errors
+
+    lines = ["# Accuracy benchmark", "",
+             f"{args.trees} seeded synthetic trees (seeds {args.seed0}..{args.seed0 + args.trees - 1}), two Kinect "
+             f"views (front, back), {args.fusion} fused frames per view; figures pooled over the trees of a level, "
+             "branches of 1 cm or more where the figure says so. Anchor: Akbar, Elfiky and Kak (WACV 2016) "
+             "report 89.4% of primary-branch diameters within 5 mm on real trees.", ""]
+    lines += summary_table(levels)
+    for level, level_runs in runs.items():
+        pooled = [row for r in level_runs if r["ok"] for row in r["evaluation"].rows]
+        lines += ["", f"## Noise level {level}", ""]
+        if pooled:
+            fake = Evaluation(tuple(pooled), {}, None, None)  # type: ignore[arg-type]
+            plot_diameters(fake, out / f"diameters-{level}.png")
+            plot_errors(fake, out / f"errors-{level}.png")
+            lines += [f"![diameters]({f'diameters-{level}.png'})", "", f"![errors]({f'errors-{level}.png'})", ""]
+        lines += ["| seed | true | recon | matched | within 5 mm | LTR rel. err | note |", "|" + "---|" * 7]
+        for r in level_runs:
+            if r["ok"]:
+                s = r["evaluation"].summary
+                lines.append(f"| {r['seed']} | {s['branches_true']} | {s['branches_recon']} | {s['branches_matched']}"
+                             f" | {_cell(s['within_5mm_fraction'], 'fraction')} | {_cell(s['ltr_rel_err'], 'x')} | |")
+            else:
+                lines.append(f"| {r['seed']} | | | | | | failed: {r['error'].splitlines()[-1]} |")
+    lines += ["", "## Real captures (no truth)", "", *real]
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trees", type=int, default=20)
+    parser.add_argument("--seed0", type=int, default=1, help="first seed (default 1)")
+    parser.add_argument("--levels", default=",".join(LEVELS), help="noise levels, comma-separated")
+    parser.add_argument("--fusion", type=int, default=8, help="depth frames fused per view (default 8)")
+    parser.add_argument("--out", default=str(ROOT / "bench-out" / "accuracy"))
+    parser.add_argument("--no-real", action="store_true", help="skip the real captures")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs: dict[str, list[dict]] = {}
+    t0 = time.perf_counter()
+    for level in [v.strip() for v in args.levels.split(",") if v.strip()]:
+        runs[level] = []
+        for seed in range(args.seed0, args.seed0 + args.trees):
+            r = one_tree(seed, level, args.fusion, out / "trees")
+            runs[level].append(r)
+            status = "ok" if r["ok"] else "FAILED " + r["error"].splitlines()[-1]
+            say(f"{level:>8} seed {seed:3d}: {status} ({r['seconds']:.0f} s)")
+    levels = {name: aggregate(level_runs) for name, level_runs in runs.items()}
+    real = [] if args.no_real else real_runs(out)
+    say("\n".join(summary_table(levels)))
+    for name, agg in levels.items():
+        for f in agg["failures"]:
+            say(f"{name}: {f}")
+    report = write_report(out, levels, runs, args, real)
+    (out / "accuracy.json").write_text(json.dumps(levels, indent=1, default=lambda v: None if v is None or (
+        isinstance(v, float) and math.isnan(v)) else str(v)) + "\n")
+    say("\n".join(real))
+    say(f"report: {report} ({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
