@@ -75,21 +75,34 @@ def test_first_circle_is_lcsa_offset_from_trunk_surface(seed):
 @given(seed=seeds)
 def test_truth_angle_and_union_match_the_definition(seed):
     tree = generate_tree(seed, sides=5)
+    c = tree.trunk.circles.centers
     for b in tree.branches:
         bt = tree.truth.branches[b.id]
-        # walk back along the cylinder axis to where it meets the trunk centre line
-        s = np.linspace(0.0, 0.3, 3001)
-        line = b.cylinder.base[None, :] - s[:, None] * b.cylinder.axis[None, :]
-        dist = np.array([_radial(tree, p)[0] for p in line[::10]])
-        k = int(np.argmin(dist)) * 10
-        fine = np.array([_radial(tree, p)[0] for p in line[max(0, k - 10):k + 11]])
-        u = line[max(0, k - 10) + int(np.argmin(fine))]
-        assert fine.min() < 1e-3
-        assert bt.union_height == pytest.approx(u[2], abs=1e-3)
-        _, d, _ = _trunk_line(tree, u[2])
+        # u: the centre-line point nearest the first circle (segment by segment); d: that segment, up
+        p = b.circles.centers[0]
+        best = None
+        for a, e in zip(c[:-1], c[1:]):
+            t = np.clip((p - a) @ (e - a) / ((e - a) @ (e - a)), 0.0, 1.0)
+            q = a + t * (e - a)
+            if best is None or np.linalg.norm(q - p) < best[0] - 1e-15:
+                best = (np.linalg.norm(q - p), q, (e - a) / np.linalg.norm(e - a))
+        _, u, d = best
+        assert bt.union_height == pytest.approx(u[2], abs=1e-7)
         n = b.cylinder.axis if b.cylinder.axis @ (b.mesh.vertices.mean(0) - u) > 0 else -b.cylinder.axis
         expected = np.arccos(np.clip(d @ n, -1, 1))
-        assert bt.angle == pytest.approx(expected, abs=np.radians(0.05))
+        assert bt.angle == pytest.approx(expected, abs=1e-7)
+
+
+def test_truth_equals_the_pruning_engine():
+    measure = pytest.importorskip("prunevis.pruning.measure")
+    for seed in (0, 7):
+        tree = generate_tree(seed, sides=5)
+        m = measure.measure_tree(tree)
+        assert m.trunk_diameter_30cm == pytest.approx(tree.truth.trunk_diameter_30cm, rel=1e-9)
+        for bid, bt in tree.truth.branches.items():
+            assert m.branches[bid].angle == pytest.approx(bt.angle, abs=1e-9)
+            assert m.branches[bid].union_height == pytest.approx(bt.union_height, abs=1e-9)
+            assert m.branches[bid].diameter == pytest.approx(bt.diameter, rel=1e-12)
 
 
 @FAST

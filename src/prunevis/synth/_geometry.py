@@ -46,6 +46,24 @@ def trunk_axis_at(trunk: StackedCircles, height: float) -> tuple[np.ndarray, np.
     return point, direction, float(np.interp(h, z, radii))
 
 
+def union_on_centreline(trunk: StackedCircles, first_center: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The union as the engine defines it: u (3,), the point of the trunk centre line (the polyline of
+    the circle centres, ordered by height) nearest the branch's first circle centre (3,), and d (3,),
+    the unit direction of the centre-line segment holding u, pointing up (ties go to the lower segment).
+    """
+    order = np.argsort(trunk.centers[:, 2], kind="stable")
+    vertices = trunk.centers[order]
+    if len(vertices) < 2:
+        return vertices[0].copy(), np.array([0.0, 0.0, 1.0])
+    a, seg = vertices[:-1], np.diff(vertices, axis=0)
+    len2 = np.einsum("ij,ij->i", seg, seg)
+    t = np.clip(np.einsum("ij,ij->i", np.asarray(first_center) - a, seg) / np.maximum(len2, 1e-24), 0.0, 1.0)
+    closest = a + t[:, None] * seg
+    k = int(np.argmin(np.linalg.norm(closest - first_center, axis=1)))
+    d = seg[k] / np.linalg.norm(seg[k])
+    return closest[k], (-d if d[2] < 0 else d)
+
+
 def trunk_diameter_at(trunk: StackedCircles, height_above_ground: float, ground_z: float = 0.0) -> float:
     """Trunk diameter (metres) ``height_above_ground`` metres above the ground, interpolated in z."""
     return 2.0 * float(np.interp(ground_z + height_above_ground, trunk.centers[:, 2], trunk.radii))

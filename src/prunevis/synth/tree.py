@@ -23,6 +23,7 @@ from ._geometry import (
     perpendicular_frame,
     trunk_axis_at,
     trunk_diameter_at,
+    union_on_centreline,
 )
 
 __all__ = ["branch_to_trunk_angle", "generate_tree", "truth_of", "LCSA_OFFSET_M"]
@@ -177,41 +178,21 @@ def generate_tree(seed: int, n_branches: int | None = None, height_m: float | No
 
 
 def truth_of(tree: Tree) -> GroundTruth:
-    """Ground truth recomputed from a tree's stored geometry, as the engine defines each figure.
+    """Ground truth recomputed from a tree's stored geometry, each figure as the engine defines it
+    (``prunevis.pruning.measure``).
 
     Per branch: diameter = 2 r of the first circle; union point u = the trunk centre-line point nearest
-    the cylinder's axis line; union height = u_z − ground_z; angle from ``branch_to_trunk_angle`` with
-    d the trunk direction at u, N the cylinder axis and c the far end (mesh centroid). Trunk diameter
-    interpolated 30 cm above the ground.
+    the first circle's centre (``union_on_centreline``); union height = u_z - ground_z; angle from
+    ``branch_to_trunk_angle`` with d the direction of the centre-line segment holding u, N the cylinder
+    axis and c the far end (mesh centroid). Trunk diameter interpolated 30 cm above the ground.
     """
     out = {}
     for b in tree.branches:
+        union, trunk_dir = union_on_centreline(tree.trunk.circles, b.circles.centers[0])
         if b.cylinder is None:
-            out[b.id] = BranchTruth(b.diameter)
+            out[b.id] = BranchTruth(b.diameter, float(union[2] - tree.ground_z))
             continue
-        union = union_point(tree.trunk.circles, b.cylinder.base, b.cylinder.axis)
-        _, trunk_dir, _ = trunk_axis_at(tree.trunk.circles, float(union[2]))
         angle = branch_to_trunk_angle(trunk_dir, b.cylinder.axis, union, b.far_end)
         out[b.id] = BranchTruth(b.diameter, float(union[2] - tree.ground_z), angle)
     d30 = trunk_diameter_at(tree.trunk.circles, 0.3, tree.ground_z)
     return GroundTruth(d30, out)
-
-
-def union_point(trunk: StackedCircles, base: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """(3,) metres: the point of the trunk centre line (the polyline of circle centres) nearest the
-    line through ``base`` along unit ``axis``."""
-    p, q = trunk.centers[:-1], trunk.centers[1:]
-    seg = q - p
-    w = p - base
-    a = np.einsum("ij,ij->i", seg, seg)
-    b = seg @ axis
-    c = 1.0
-    d = np.einsum("ij,ij->i", seg, w)
-    e = w @ axis
-    denom = a * c - b * b
-    t = np.where(denom > 1e-15, (b * e - c * d) / np.maximum(denom, 1e-15), 0.0)
-    t = np.clip(t, 0.0, 1.0)
-    points = p + t[:, None] * seg
-    rel = points - base
-    dist = np.linalg.norm(rel - (rel @ axis)[:, None] * axis, axis=1)
-    return points[int(np.argmin(dist))]
