@@ -109,3 +109,13 @@ def test_matching_gates_far_and_misdirected_branches():
     assert match_by_geometry(near, t) == [(7, 1)]
     assert match_by_geometry(far, t) == [] and match_by_geometry(far, t, gate_m=0.3) == [(7, 1)]
     assert match_by_geometry(turned, t) == [] and match_by_geometry(turned, t, max_angle_rad=math.pi) == [(7, 1)]
+
+
+def test_rows_by_recon_id_for_the_window():
+    from prunevis.evaluate.metrics import rows_by_recon_id
+
+    truth = simple_tree(4)
+    result = evaluate(with_spurious(with_diameter_offsets(truth, {1: 0.004})), truth)
+    rows = rows_by_recon_id(result)
+    assert sorted(rows) == [0, 1, 2, 3, 99]
+    assert rows[1].diameter_err == pytest.approx(0.004) and rows[99].status == "spurious"

@@ -234,3 +234,8 @@ def evaluate(recon: Any, truth: Any, target_ltr: float = 1.25, mld: Any = None, 
 
     truth_side = caliper_side(truth) if isinstance(truth, CaliperTruth) else tree_side(truth)
     return evaluate_sides(tree_side(recon, use_truth=False), truth_side, target_ltr, mld, gate_m, max_angle_rad)
+
+
+def rows_by_recon_id(result: Evaluation) -> dict[int, BranchRow]:
+    """The matched and spurious rows keyed by reconstructed branch id (for a window's branch info)."""
+    return {r.recon_id: r for r in result.rows if r.recon_id is not None}
