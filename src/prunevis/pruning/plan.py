@@ -1,0 +1,225 @@
+"""Pruning plans for robots: which branches to cut, where (cut point, cut-plane normal) and from which side.
+
+Written as JSON (schema: ``prunevis/schemas/plan.schema.json``, validated on read) or CSV; writes are atomic.
+Units are in the field names; points are in the tree directory's frame (metres, +z up).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PrunevisError, PruningError
+from ..model.atomic import write_text_atomic
+from ..model.tree import Tree
+from .measure import BranchArrays, TreeMeasures, ltr, measure_tree
+from .settings import Settings
+
+PLAN_FORMAT = "prunevis-plan"
+PLAN_VERSION = 1
+CSV_COLUMNS = ("branch", "diameter_cm", "lcsa_cm2", "angle_deg", "ratio", "union_height_m",
+               "cut_point_x_m", "cut_point_y_m", "cut_point_z_m", "cut_normal_x", "cut_normal_y", "cut_normal_z",
+               "approach_x", "approach_y", "approach_z")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A pruning plan as plain JSON-ready data: see ``plan.schema.json`` for every field."""
+
+    tree: str
+    ltr_before: float
+    ltr_after: float
+    rule: dict
+    frame: dict
+    trunk: dict
+    cuts: tuple[dict, ...] = ()
+    tree_path: str | None = None
+    band_after: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def branch_ids(self) -> list[int]:
+        return [int(c["branch"]) for c in self.cuts]
+
+    def to_dict(self) -> dict:
+        out = {"format": PLAN_FORMAT, "version": PLAN_VERSION, "tree": self.tree, "tree_path": self.tree_path,
+               "ltr_before": self.ltr_before, "ltr_after": self.ltr_after, "band_after": self.band_after,
+               "rule": self.rule, "frame": self.frame, "trunk": self.trunk, "cuts": [dict(c) for c in self.cuts]}
+        if out["band_after"] is None:
+            del out["band_after"]
+        return {**self.extra, **out}
+
+
+def cut_geometry(arrays: BranchArrays, index: np.ndarray, cut_distance_m: float | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cut points (k, 3) m, cut normals (k, 3) and approach directions (k, 3) of branches ``index``.
+
+    The cut point lies on the branch axis (through the first circle centre along N): at the first circle when
+    ``cut_distance_m`` is None, else ``cut_distance_m`` beyond where the axis leaves the trunk surface (trunk
+    radius at the union, about the trunk direction; the first circle when the axis never meets the trunk).
+    The approach is horizontal, from outside the canopy toward the cut point (radially inward); for a point
+    straight above the trunk it is the branch axis' horizontal part reversed, else -x.
+    """
+    c0 = arrays.first_center[index]
+    n = arrays.direction[index]
+    u = arrays.union_point[index]
+    d = arrays.trunk_direction[index]
+    radius = arrays.trunk_diameter_at_union[index] / 2.0
+    s = np.zeros(len(index))
+    if cut_distance_m is not None:
+        def perp(v: np.ndarray) -> np.ndarray:
+            return v - np.einsum("kj,kj->k", v, d)[:, None] * d
+
+        w0, pn = perp(c0 - u), perp(n)
+        a = np.einsum("kj,kj->k", pn, pn)
+        b = 2.0 * np.einsum("kj,kj->k", w0, pn)
+        c = np.einsum("kj,kj->k", w0, w0) - radius**2
+        disc = b * b - 4.0 * a * c
+        ok = (a > 1e-12) & (disc >= 0.0)
+        s_surface = np.where(ok, (-b + np.sqrt(np.where(ok, disc, 0.0))) / (2.0 * np.where(ok, a, 1.0)), 0.0)
+        s = s_surface + float(cut_distance_m)
+    point = c0 + s[:, None] * n
+    horizontal = (point - u) * np.array([1.0, 1.0, 0.0])
+    fallback = n * np.array([1.0, 1.0, 0.0])
+    length = np.linalg.norm(horizontal, axis=1)
+    fb_length = np.linalg.norm(fallback, axis=1)
+    out = np.where((length > 1e-9)[:, None], horizontal / np.maximum(length, 1e-12)[:, None],
+                   np.where((fb_length > 1e-9)[:, None], fallback / np.maximum(fb_length, 1e-12)[:, None],
+                            np.array([1.0, 0.0, 0.0])))
+    return point, n.copy(), -out
+
+
+def _round(values: Iterable[float], digits: int = 6) -> list[float]:
+    return [round(float(v), digits) for v in values]
+
+
+def tree_frame(tree: Tree) -> dict:
+    """The frame block of a plan: the tree directory's frame, with sensor_to_tree when the truth has it."""
+    s2t = None if tree.truth is None or tree.truth.sensor_to_tree is None else \
+        np.asarray(tree.truth.sensor_to_tree, dtype=float).reshape(4, 4).tolist()
+    return {"name": "tree", "description": "the tree directory's frame: metres, +z up",
+            "units": "m", "up": [0.0, 0.0, 1.0], "ground_z_m": float(tree.ground_z), "sensor_to_tree": s2t}
+
+
+def make_plan(tree: Tree, cut_ids: Iterable[int], *, measures: TreeMeasures | None = None,
+              rule: dict | None = None, settings: Settings | None = None, cut_distance_m: float | None = None,
+              base_cut_ids: Iterable[int] = ()) -> Plan:
+    """A plan cutting ``cut_ids`` (in that order) from ``tree`` whose ``base_cut_ids`` are already gone.
+
+    ``rule`` describes how the cuts were chosen (default ``{"kind": "manual"}``); ``cut_distance_m`` places
+    the cut point (None: ``settings.cut_distance_m``, and None there: at the first circle).
+    """
+    measures = measures or measure_tree(tree)
+    settings = settings or Settings()
+    if cut_distance_m is None:
+        cut_distance_m = settings.cut_distance_m
+    if cut_distance_m is not None and not (math.isfinite(cut_distance_m) and cut_distance_m >= 0):
+        raise PruningError(f"cut distance must be >= 0 m, got {cut_distance_m}")
+    base = [int(b) for b in base_cut_ids]
+    ids = list(dict.fromkeys(int(b) for b in cut_ids))
+    arr = measures.arrays
+    index = arr.index_of(ids)
+    points, normals, approach = cut_geometry(arr, index, cut_distance_m)
+    cuts = tuple({
+        "branch": b, "diameter_cm": round(float(arr.diameter[i]) * 100, 4),
+        "lcsa_cm2": round(float(arr.lcsa[i]) * 1e4, 4), "angle_deg": round(math.degrees(float(arr.angle[i])), 3),
+        "ratio": round(float(arr.ratio[i]), 5), "union_height_m": round(float(arr.union_height[i]), 5),
+        "cut_point_m": _round(p), "cut_normal": _round(nv), "approach": _round(a),
+    } for b, i, p, nv, a in zip(ids, index, points, normals, approach))
+    after = ltr(measures, base + ids)
+    rule = dict(rule or {"kind": "manual"})
+    rule.setdefault("cut_distance_m", cut_distance_m)
+    trunk = {"diameter_cm": round(measures.trunk_diameter_30cm * 100, 4),
+             "tcsa_cm2": round(measures.tcsa * 1e4, 4), "circumference_cm": round(measures.tc * 100, 4)}
+    return Plan(tree=tree.name, ltr_before=round(ltr(measures, base), 6), ltr_after=round(after, 6), rule=rule,
+                frame=tree_frame(tree), trunk=trunk, cuts=cuts,
+                tree_path=None if tree.path is None else str(tree.path), band_after=settings.band(after).name)
+
+
+def plan_to_json(plan: Plan) -> str:
+    return json.dumps(plan.to_dict(), indent=2) + "\n"
+
+
+def plan_to_csv(plan: Plan) -> str:
+    """One row per cut, the columns of ``CSV_COLUMNS`` (the rest of the plan is in the JSON form)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for c in plan.cuts:
+        writer.writerow([c["branch"], c["diameter_cm"], c.get("lcsa_cm2", ""), c.get("angle_deg", ""),
+                         c.get("ratio", ""), c.get("union_height_m", ""), *c["cut_point_m"], *c["cut_normal"],
+                         *c["approach"]])
+    return buf.getvalue()
+
+
+def write_plan(plan: Plan, path: Path | str) -> Path:
+    """Write ``plan`` atomically: CSV when ``path`` ends in .csv, JSON otherwise."""
+    p = Path(path)
+    write_text_atomic(p, plan_to_csv(plan) if p.suffix.lower() == ".csv" else plan_to_json(plan))
+    return p
+
+
+def plan_schema() -> dict:
+    """The published JSON schema of plan files."""
+    return json.loads(resources.files("prunevis").joinpath("schemas/plan.schema.json").read_text("utf-8"))
+
+
+def validate_plan_dict(data: object, where: str = "plan") -> None:
+    """Raise PrunevisError (one line naming ``where``) unless ``data`` follows the schema."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(plan_schema())
+    errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
+    if errors:
+        err = errors[0]
+        at = "/".join(str(p) for p in err.absolute_path) or "top level"
+        raise PrunevisError(f"{where}: not a valid pruning plan at {at}: {err.message}")
+
+
+def plan_from_dict(data: dict, where: str = "plan") -> Plan:
+    validate_plan_dict(data, where)
+    known = {"format", "version", "tree", "tree_path", "ltr_before", "ltr_after", "band_after", "rule", "frame",
+             "trunk", "cuts"}
+    return Plan(tree=data["tree"], ltr_before=float(data["ltr_before"]), ltr_after=float(data["ltr_after"]),
+                rule=data["rule"], frame=data["frame"], trunk=data["trunk"], cuts=tuple(data["cuts"]),
+                tree_path=data.get("tree_path"), band_after=data.get("band_after"),
+                extra={k: v for k, v in data.items() if k not in known})
+
+
+def read_plan(path: Path | str) -> Plan:
+    """Read and validate a JSON plan file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PrunevisError(f"{p}: cannot read plan: {getattr(exc, 'strerror', None) or exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PrunevisError(f"{p}:{exc.lineno}: plan is not valid JSON: {exc.msg}") from None
+    return plan_from_dict(data, str(p))
+
+
+def apply_plan(session: object, plan: Plan, diameter_tolerance_cm: float = 0.05) -> frozenset[int]:
+    """Cut the plan's branches in ``session`` as one undo step; returns the ids cut.
+
+    Raises PruningError when a branch is unknown or its diameter differs from the plan's by more than
+    ``diameter_tolerance_cm`` (the plan was made for another tree).
+    """
+    measures = session.measures  # type: ignore[attr-defined]
+    ids = plan.branch_ids
+    index = measures.arrays.index_of(ids)
+    for cut, i in zip(plan.cuts, index):
+        have = float(measures.arrays.diameter[i]) * 100
+        if abs(have - float(cut["diameter_cm"])) > diameter_tolerance_cm:
+            raise PruningError(f"plan for {plan.tree!r} does not fit this tree: branch {cut['branch']} is "
+                               f"{have:.2f} cm here, {float(cut['diameter_cm']):.2f} cm in the plan")
+    return session.cut_branches(ids)  # type: ignore[attr-defined]
