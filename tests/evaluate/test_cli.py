@@ -70,3 +70,17 @@ def test_qsm_table_evaluated_against_itself_as_truth_directory(tmp_path, capsys)
     data = json.loads(capsys.readouterr().out)
     assert data["branches_true"] == data["branches_matched"] == 9
     assert data["diameter_abs_err_mm_median"] == pytest.approx(0.0, abs=1e-3)
+
+
+def test_align_by_trunk_base_brings_a_shifted_tree_back(tmp_path, capsys):
+    from prunevis.evaluate.align import translate_tree
+
+    truth = simple_tree(6)
+    moved = write_tree_dir(translate_tree(truth, [4.0, 19.0, 0.6]), tmp_path / "moved")
+    truth_dir = write_tree_dir(truth, tmp_path / "truth")
+    assert main(["evaluate", str(moved), str(truth_dir), "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["branches_matched"] == 0
+    assert main(["evaluate", str(moved), str(truth_dir), "--align", "trunk", "--json", "-"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["branches_matched"] == 6 and data["diameter_abs_err_mm_median"] == pytest.approx(0, abs=1e-6)
+    assert data["union_height_abs_err_mm_median"] == pytest.approx(0, abs=1e-3)

@@ -20,6 +20,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON to FILE ('-': stdout)")
     parser.add_argument("--target-ltr", type=float, default=None,
                         help="target LTR of the pruning decisions (default: the settings' target, 1.25)")
+    parser.add_argument("--align", choices=("none", "trunk"), default="none",
+                        help="'trunk': translate RECON so its trunk base lies on TRUTH's (trees made in "
+                        "different frames; no rotation). Default: none, the trees share a frame")
     parser.add_argument("--gate-cm", type=float, default=10.0,
                         help="largest union distance of a match, cm (default 10)")
     parser.add_argument("--max-angle-deg", type=float, default=60.0,
@@ -48,7 +51,7 @@ def _summary_lines(summary: dict) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import PrunevisError
-    from ..evaluate.caliper import is_caliper_csv, read_caliper_csv
+    from ..evaluate.caliper import CaliperTruth, is_caliper_csv, read_caliper_csv
     from ..evaluate.metrics import evaluate
     from ..model import load_tree
     from ..pruning.settings import load_settings
@@ -61,6 +64,10 @@ def run(args: argparse.Namespace) -> int:
     target = settings.target_ltr if args.target_ltr is None else args.target_ltr
     recon = load_tree(args.recon)
     truth = read_caliper_csv(args.truth) if is_caliper_csv(Path(args.truth)) else load_tree(args.truth)
+    if args.align == "trunk" and not isinstance(truth, CaliperTruth):
+        from ..evaluate.align import align_by_trunk_base
+
+        recon = align_by_trunk_base(recon, truth)
     result = evaluate(recon, truth, target, settings.mld, args.gate_cm / 100.0, math.radians(args.max_angle_deg))
     to_stdout = args.json == "-"
     if not to_stdout:
