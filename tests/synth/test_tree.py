@@ -188,6 +188,18 @@ def test_cli_refuses_missing_extras_before_writing(tmp_path, monkeypatch, capsys
     assert not (tmp_path / "t").exists()
 
 
+def test_cli_replaces_a_tree_but_not_other_folders(tmp_path, capsys):
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "keep.txt").write_text("mine")
+    assert main(["synth", str(tmp_path / "docs"), "--seed", "1", "--sides", "4"]) == 2
+    assert (tmp_path / "docs" / "keep.txt").read_text() == "mine"
+    assert "not a tree directory" in capsys.readouterr().err
+    out = tmp_path / "tree"
+    assert main(["synth", str(out), "--seed", "1", "--branches", "10", "--sides", "4"]) == 0
+    assert main(["synth", str(out), "--seed", "2", "--branches", "11", "--sides", "4"]) == 0
+    assert len(read_tree_dir(out).branches) == 11
+
+
 def test_cli_calls_extras_after_the_tree(tmp_path, monkeypatch):
     calls = []
 

@@ -47,7 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--name", help="tree name (default synth-SEED)")
     cap = parser.add_argument_group("simulated capture (any of these writes OUT/capture)")
     cap.add_argument("--views", type=_views, metavar="LIST", help="Kinect views, comma-separated (default front,back)")
-    cap.add_argument("--fusion", type=_positive_int, metavar="N", help="depth frames fused per view (default 1)")
+    cap.add_argument("--fusion", type=_positive_int, metavar="N",
+                     help="depth frames fused per view (default: one frame)")
     cap.add_argument("--noise", choices=NOISE_LEVELS, help="depth noise level (default 'default')")
     parser.add_argument("--stereo", action="store_true", help="also write a simulated stereo pair to OUT/stereo")
     parser.add_argument("--photos", type=_positive_int, metavar="N", help="also render N turntable photos")
@@ -75,8 +76,10 @@ def run(args: argparse.Namespace) -> int:
     wanted = [k for k, on in (("capture", want_capture), ("stereo", args.stereo), ("photos", args.photos))
               if on]
     writers = {k: _extra(k) for k in wanted}  # fail before writing anything if a part is missing
-    tree = generate_tree(args.seed, args.branches, args.height, not args.no_shoots, args.sides, args.name)
     out = Path(args.out)
+    if out.exists() and not (out.is_dir() and ((out / "tree.json").is_file() or not any(out.iterdir()))):
+        raise PrunevisError(f"{out}: exists and is not a tree directory; refusing to replace it")
+    tree = generate_tree(args.seed, args.branches, args.height, not args.no_shoots, args.sides, args.name)
     write_tree_dir(tree, out, sides=args.sides)
     tree = replace(tree, path=out)
     truth = tree.truth
@@ -84,8 +87,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"{out}: {tree.name}, {len(tree.branches)} branches, trunk {truth.trunk_diameter_30cm * 100:.2f} cm "
           f"at 30 cm, height {tree.trunk.circles.centers[-1, 2]:.2f} m")
     if "capture" in writers:
-        writers["capture"](tree, out / "capture", views=args.views or ["front", "back"], fusion=args.fusion or 1,
-                           noise=args.noise or "default", seed=args.seed)
+        options = {} if args.fusion is None else {"fusion": args.fusion}  # else the simulator's default
+        writers["capture"](tree, out / "capture", views=args.views or ["front", "back"],
+                           noise=args.noise or "default", seed=args.seed, **options)
         print(f"{out / 'capture'}: simulated capture")
     if "stereo" in writers:
         writers["stereo"](tree, out / "stereo", seed=args.seed)
