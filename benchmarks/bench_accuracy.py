@@ -37,7 +37,8 @@ TARGETS = (
 EXTRA = (("precision", "precision"), ("ltr_within_10pct_fraction", "trees LTR within 10%"),
          ("cut_agreement_ltr_mean", "cut agreement LTR"), ("cut_agreement_mld_mean", "cut agreement MLD"),
          ("trunk_abs_err_mm_median", "median abs. trunk err (mm)"))
-REAL_INPUTS = (("datr-apple", REAL / "datr-apple" / "frame_00001_points.ply"),)
+# (name, input, extra reconstruct arguments): the DATR cloud is in millimetres, camera frame (y down)
+REAL_INPUTS = (("datr-apple", REAL / "datr-apple" / "frame_00001_points.ply", ("--units", "mm", "--up=-y")),)
 
 
 def say(text: str) -> None:
@@ -146,12 +147,12 @@ def real_runs(out: Path) -> list[str]:
     from prunevis.pruning.measure import measure_tree
 
     lines = []
-    for name, path in REAL_INPUTS:
+    for name, path, extra in REAL_INPUTS:
         if not path.exists():
             lines.append(f"- {name}: {path} is absent; skipped.")
             continue
         recon = out / "real" / name
-        ok, tail, secs = prunevis("reconstruct", str(path), "--out", str(recon))
+        ok, tail, secs = prunevis("reconstruct", str(path), "--out", str(recon), *extra)
         if not ok:
             lines.append(f"- {name} ({path.name}): reconstruction failed after {secs:.0f} s: `{tail.splitlines()[-1]}`")
             continue
