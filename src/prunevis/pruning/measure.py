@@ -233,21 +233,28 @@ def _nearest_on_polyline(points: np.ndarray, vertices: np.ndarray) -> tuple[np.n
     """Nearest points of per-tree polylines.
 
     points : (T, B, 3); vertices : (T, m, 3), m >= 2. Returns (nearest (T, B, 3), segment index (T, B),
-    parameter t in [0, 1] along that segment (T, B)).
+    parameter t in [0, 1] along that segment (T, B)). Works on (T, B, segments) arrays only.
     """
-    a = vertices[:, :-1]  # (T, s, 3)
-    seg = vertices[:, 1:] - a
-    seg_len2 = np.einsum("tsk,tsk->ts", seg, seg)
-    rel = points[:, :, None, :] - a[:, None, :, :]  # (T, B, s, 3)
-    dot = np.einsum("tbsk,tsk->tbs", rel, seg)
-    safe = np.where(seg_len2 > _EPS * _EPS, seg_len2, 1.0)[:, None, :]
-    t = np.clip(np.where(seg_len2[:, None, :] > _EPS * _EPS, dot / safe, 0.0), 0.0, 1.0)
-    closest = a[:, None, :, :] + t[..., None] * seg[:, None, :, :]
-    dist2 = np.einsum("tbsk,tbsk->tbs", points[:, :, None, :] - closest, points[:, :, None, :] - closest)
+    origin = vertices[:, :1]  # work relative to each polyline's start, for precision
+    points = points - origin
+    a = vertices[:, :-1] - origin  # (T, s, 3)
+    seg = vertices[:, 1:] - vertices[:, :-1]
+    seg_len2 = np.einsum("tsk,tsk->ts", seg, seg)[:, None, :]
+    a_seg = np.einsum("tsk,tsk->ts", a, seg)[:, None, :]
+    a_a = np.einsum("tsk,tsk->ts", a, a)[:, None, :]
+    p_seg = np.einsum("tbk,tsk->tbs", points, seg)
+    p_a = np.einsum("tbk,tsk->tbs", points, a)
+    p_p = np.einsum("tbk,tbk->tb", points, points)[:, :, None]
+    dot = p_seg - a_seg  # (p - a) . seg
+    long = seg_len2 > _EPS * _EPS
+    t = np.clip(np.where(long, dot / np.where(long, seg_len2, 1.0), 0.0), 0.0, 1.0)
+    rel2 = p_p - 2.0 * p_a + a_a  # |p - a|^2
+    dist2 = rel2 - 2.0 * t * dot + t * t * seg_len2  # |p - a - t seg|^2
     k = np.argmin(dist2, axis=2)  # first minimum: the lower segment wins ties
-    nearest = np.take_along_axis(closest, k[:, :, None, None], axis=2)[:, :, 0, :]
     t_k = np.take_along_axis(t, k[:, :, None], axis=2)[:, :, 0]
-    return nearest, k, t_k
+    a_k = np.take_along_axis(a, k[:, :, None], axis=1)
+    seg_k = np.take_along_axis(seg, k[:, :, None], axis=1)
+    return a_k + t_k[..., None] * seg_k + origin, k, t_k
 
 
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
