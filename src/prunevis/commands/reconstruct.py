@@ -1,0 +1,69 @@
+"""``prunevis reconstruct IN --out TREE_DIR``: depth views or a point cloud to a stacked-circle tree."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+HELP = "reconstruct a stacked-circle tree from a capture (front/back depth views) or a point cloud"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", help="capture directory, tree directory holding capture/, or a point-cloud "
+                        "file (.ply .pcd .xyz .las) or directory of them")
+    parser.add_argument("--out", required=True, metavar="TREE_DIR", help="tree directory to write")
+    parser.add_argument("--units", choices=["m", "cm", "mm"], default="m", help="units of a point-cloud file")
+    parser.add_argument("--up", default="+z", choices=["+x", "-x", "+y", "-y", "+z", "-z"],
+                        help="axis of a point-cloud file that points up (the DATR cloud: -y)")
+    parser.add_argument("--save-intermediate", action="store_true",
+                        help="also write intermediate/*.ply (levelled views, skeletons, merged cloud, parts)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    parser.add_argument("--merge", choices=["auto", "poses", "skeleton"], default="auto",
+                        help="initial alignment of the views: poses when all have pose.json (auto), or the "
+                        "skeleton features")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="override a parameter of the config (docs/reconstruction.md), repeatable")
+
+
+def _overrides(items: list[str]) -> dict[str, object]:
+    from ..errors import PrunevisError
+    from ..recon.config import ReconConfig
+
+    types = {k: type(v) for k, v in ReconConfig().as_dict().items()}
+    out: dict[str, object] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in types:
+            raise PrunevisError(f"--set {item!r}: expected NAME=VALUE with a known parameter name")
+        try:
+            out[name] = types[name](value)
+        except ValueError:
+            raise PrunevisError(f"--set {item!r}: {value!r} is not a {types[name].__name__}") from None
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..recon.config import ReconConfig
+    from ..recon.pipeline import reconstruct
+    from ..recon.writer import write_reconstruction
+
+    cfg = ReconConfig(seed=args.seed, merge_initial=args.merge).replace(**_overrides(args.set))
+    start = time.perf_counter()
+
+    def progress(i: int, n: int, stage: str) -> None:
+        print(f"reconstruct: [{i}/{n}] {stage} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
+
+    result = reconstruct(args.input, cfg, args.units, args.up, progress)
+    write_reconstruction(result, args.out, args.save_intermediate)
+    prov = result.provenance
+    for m in prov["merge"]:
+        print(f"merge {m['view']}: initial {m['initial']}, residual {100 * m['residual_m']:.2f} cm, "
+              f"overlap {100 * m['overlap']:.0f}%")
+    tree = result.tree
+    print(f"{args.out}: trunk of {len(tree.trunk.circles)} circles "
+          f"({200 * tree.trunk.circles.radii[0]:.2f} cm at the base), {len(tree.branches)} primary branches "
+          f"in {time.perf_counter() - start:.1f} s")
+    for b in tree.branches:
+        print(f"  branch {b.id}: diameter {100 * b.diameter:.2f} cm, {len(b.circles)} circles")
+    return 0

@@ -1,0 +1,153 @@
+"""RANSAC circles and the adaptive layered-circle model (after Elfiky et al.).
+
+A structure running along +z is cut into layers; each layer's points inside a bounding window
+predicted from the neighbouring circles get a RANSAC circle, so branch points beside a trunk (or
+twigs beside a branch) do not inflate it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import ReconConfig
+
+
+@dataclass(frozen=True)
+class Circle2D:
+    center: np.ndarray  # (2,) metres
+    radius: float  # metres
+    inliers: int
+
+
+def circumcircles(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Circles through point triples. a, b, c : (k, 2). Returns centres (k, 2) and radii (k,)
+    (NaN for collinear triples)."""
+    d = 2.0 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
+    sa, sb, sc = (a**2).sum(1), (b**2).sum(1), (c**2).sum(1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ux = (sa * (b[:, 1] - c[:, 1]) + sb * (c[:, 1] - a[:, 1]) + sc * (a[:, 1] - b[:, 1])) / d
+        uy = (sa * (c[:, 0] - b[:, 0]) + sb * (a[:, 0] - c[:, 0]) + sc * (b[:, 0] - a[:, 0])) / d
+    centers = np.column_stack([ux, uy])
+    radii = np.linalg.norm(a - centers, axis=1)
+    bad = np.abs(d) < 1e-12
+    radii[bad] = np.nan
+    return centers, radii
+
+
+def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations: int = 10) -> tuple[np.ndarray, float]:
+    """Geometric least-squares circle (Gauss-Newton) from a start. xy : (n, 2) metres."""
+    c = np.asarray(center, dtype=np.float64).copy()
+    r = float(radius)
+    for _ in range(iterations):
+        diff = xy - c
+        dist = np.linalg.norm(diff, axis=1)
+        dist = np.maximum(dist, 1e-12)
+        jac = np.column_stack([-diff / dist[:, None], -np.ones(len(xy))])
+        res = dist - r
+        step, *_ = np.linalg.lstsq(jac, -res, rcond=None)
+        c += step[:2]
+        r += step[2]
+        if np.abs(step).max() < 1e-7:
+            break
+    return c, abs(r)
+
+
+def ransac_circle(xy: np.ndarray, rng: np.random.Generator, iterations: int = 200, inlier_m: float = 0.003,
+                  radius_range: tuple[float, float] = (0.001, 0.5)) -> Circle2D | None:
+    """Best circle through (n, 2) points: ``iterations`` random triples, scored by points within
+    ``inlier_m`` of the circle, refined on the inliers. None when fewer than 5 points or no triple
+    gives a radius inside ``radius_range`` (metres)."""
+    n = len(xy)
+    if n < 5:
+        return None
+    idx = rng.integers(0, n, size=(iterations, 3))
+    centers, radii = circumcircles(xy[idx[:, 0]], xy[idx[:, 1]], xy[idx[:, 2]])
+    ok = np.isfinite(radii) & (radii >= radius_range[0]) & (radii <= radius_range[1])
+    if not ok.any():
+        return None
+    centers, radii = centers[ok], radii[ok]
+    dist = np.linalg.norm(xy[None, :, :] - centers[:, None, :], axis=2)
+    counts = (np.abs(dist - radii[:, None]) < inlier_m).sum(axis=1)
+    best = int(np.argmax(counts))
+    inl = np.abs(dist[best] - radii[best]) < inlier_m
+    if inl.sum() < 3:
+        return None
+    c, r = refine_circle(xy[inl], centers[best], float(radii[best]))
+    if not (radius_range[0] <= r <= radius_range[1]) or not np.isfinite(c).all():
+        c, r = centers[best], float(radii[best])
+    final = np.abs(np.linalg.norm(xy - c, axis=1) - r) < inlier_m
+    return Circle2D(c, r, int(final.sum()))
+
+
+@dataclass(frozen=True)
+class LayeredCircles:
+    """centers : (m, 3) metres (z = layer middle); radii : (m,) metres; point_counts : (m,) window sizes."""
+
+    centers: np.ndarray
+    radii: np.ndarray
+    point_counts: np.ndarray
+
+
+def running_median(values: np.ndarray, width: int) -> np.ndarray:
+    """Running median of odd ``width`` (edges use the available neighbours)."""
+    if width <= 1 or len(values) < 3:
+        return values.copy()
+    half = width // 2
+    pad = np.pad(values, half, mode="edge")
+    windows = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
+    return np.median(windows, axis=1)
+
+
+def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
+                    z_start: float, start_center: np.ndarray, start_radius: float,
+                    max_radius: float = 0.3) -> LayeredCircles:
+    """Stack circles up +z through ``points`` (n, 3) from ``z_start`` in layers of ``layer_m``.
+
+    The first window is centred on ``start_center`` (2,) with radius scaled from ``start_radius``; each
+    next window is predicted from the last two accepted circles (centre moving linearly, radius the
+    median of the last three). A circle whose radius jumps by more than ``cfg.radius_jump`` from that
+    median, or whose centre leaves the window, is rejected; ``cfg.max_missed_layers`` rejections in a
+    row, or running out of points, end the stack.
+    """
+    order = np.argsort(points[:, 2], kind="stable")
+    pts = points[order]
+    z = pts[:, 2]
+    centers: list[np.ndarray] = []
+    radii: list[float] = []
+    counts: list[int] = []
+    ref_c, ref_r = np.asarray(start_center, dtype=np.float64), float(start_radius)
+    missed = 0
+    z_top = float(z[-1]) if len(z) else z_start
+    z0 = z_start
+    while z0 < z_top and missed <= cfg.max_missed_layers:
+        lo, hi = np.searchsorted(z, [z0, z0 + layer_m])
+        z0 += layer_m
+        slab = pts[lo:hi, :2]
+        if len(centers) >= 2:
+            pred = centers[-1][:2] + (centers[-1][:2] - centers[-2][:2])
+        elif centers:
+            pred = centers[-1][:2]
+        else:
+            pred = ref_c
+        window_r = cfg.window_radius_factor * ref_r + cfg.window_margin_m
+        win = slab[np.linalg.norm(slab - pred, axis=1) < window_r]
+        lo_r = ref_r * (1 - cfg.radius_jump) if centers else 0.001
+        hi_r = ref_r * (1 + cfg.radius_jump) if centers else max_radius
+        circle = ransac_circle(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (max(lo_r, 0.001), hi_r))
+        good = circle is not None and circle.inliers >= max(5, 0.3 * len(win))
+        if good and np.linalg.norm(circle.center - pred) > ref_r + cfg.window_margin_m:
+            good = False
+        if not good:
+            missed += 1
+            continue
+        missed = 0
+        centers.append(np.array([circle.center[0], circle.center[1], z0 - 0.5 * layer_m]))
+        radii.append(circle.radius)
+        counts.append(len(win))
+        ref_r = float(np.median(radii[-3:]))
+    if not centers:
+        return LayeredCircles(np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64))
+    r = running_median(np.asarray(radii), cfg.radius_median)
+    return LayeredCircles(np.asarray(centers), r, np.asarray(counts))

@@ -1,0 +1,109 @@
+"""Point-cloud files: readers keyed by extension, and the conversion to metres with +z up.
+
+PLY and PCD go through Open3D, XYZ (and .txt/.pts: the first three numbers of each line) through
+numpy, LAS/LAZ through laspy when it is installed. A directory is read as the union of the cloud
+files directly inside it (names starting with ``outlier`` are skipped: TreeViz keeps copies of its
+slices under that name).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PrunevisError, TreeFormatError
+
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+UP_AXES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0), "+z": (2, 1.0), "-z": (2, -1.0)}
+
+
+def _read_open3d(path: Path) -> np.ndarray:
+    import open3d as o3d
+
+    cloud = o3d.io.read_point_cloud(str(path))
+    pts = np.asarray(cloud.points, dtype=np.float64)
+    if len(pts) == 0:
+        raise TreeFormatError(path, "no points could be read (empty or not a point cloud)")
+    return pts
+
+
+def _read_xyz(path: Path) -> np.ndarray:
+    rows = []
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for lineno, line in enumerate(handle, 1):
+            text = line.split("#", 1)[0].replace(",", " ").split()
+            if not text:
+                continue
+            try:
+                rows.append([float(v) for v in text[:3]])
+            except ValueError:
+                raise TreeFormatError(path, f"expected numbers x y z, found {line.strip()[:40]!r}", lineno) from None
+            if len(rows[-1]) < 3:
+                raise TreeFormatError(path, "expected at least three numbers x y z", lineno)
+    if not rows:
+        raise TreeFormatError(path, "no points")
+    return np.asarray(rows, dtype=np.float64)
+
+
+def _read_las(path: Path) -> np.ndarray:
+    try:
+        import laspy
+    except ModuleNotFoundError:
+        raise PrunevisError(f"{path}: reading LAS/LAZ needs the laspy package (pip install laspy)") from None
+    try:
+        las = laspy.read(str(path))
+    except Exception as exc:  # laspy raises its own error types
+        raise TreeFormatError(path, f"not a readable LAS file: {exc}") from None
+    return np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)]).astype(np.float64)
+
+
+READERS: dict[str, Callable[[Path], np.ndarray]] = {
+    ".ply": _read_open3d, ".pcd": _read_open3d, ".xyz": _read_xyz, ".txt": _read_xyz, ".pts": _read_xyz,
+    ".las": _read_las, ".laz": _read_las,
+}
+
+
+def is_cloud_file(path: Path) -> bool:
+    return Path(path).is_file() and Path(path).suffix.lower() in READERS
+
+
+def read_cloud(path: Path) -> np.ndarray:
+    """(n, 3) float64 points of a cloud file (or a directory of them), in the file's own units/axes."""
+    path = Path(path)
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if is_cloud_file(p) and not p.name.startswith("outlier")
+                       and p.suffix.lower() != ".txt")
+        if not files:
+            raise TreeFormatError(path, "no point-cloud files (.ply .pcd .xyz .las) in this directory")
+        return np.concatenate([read_cloud(p) for p in files])
+    if not path.exists():
+        raise TreeFormatError(path, "no such file")
+    reader = READERS.get(path.suffix.lower())
+    if reader is None:
+        raise TreeFormatError(path, f"unknown point-cloud extension {path.suffix!r} (known: {' '.join(READERS)})")
+    pts = reader(path)
+    finite = np.isfinite(pts).all(axis=1)
+    if not finite.any():
+        raise TreeFormatError(path, "no finite points")
+    return pts[finite]
+
+
+def up_rotation(up: str) -> np.ndarray:
+    """(3, 3) rotation taking the axis named by ``up`` (+x -x +y -y +z -z) to +z (right-handed)."""
+    if up not in UP_AXES:
+        raise PrunevisError(f"unknown up axis {up!r}; use one of {' '.join(UP_AXES)}")
+    axis, sign = UP_AXES[up]
+    new_z = np.zeros(3)
+    new_z[axis] = sign
+    new_x = np.eye(3)[0] if axis != 0 else np.eye(3)[1]
+    new_y = np.cross(new_z, new_x)
+    return np.stack([new_x, new_y, new_z])
+
+
+def to_metres_z_up(points: np.ndarray, units: str = "m", up: str = "+z") -> np.ndarray:
+    """(n, 3) points scaled to metres and rotated so ``up`` becomes +z."""
+    if units not in UNITS:
+        raise PrunevisError(f"unknown units {units!r}; use one of {' '.join(UNITS)}")
+    return (np.asarray(points, dtype=np.float64) * UNITS[units]) @ up_rotation(up).T

@@ -1,0 +1,89 @@
+"""Every parameter of the reconstruction pipeline, in one dataclass with documented defaults.
+
+Lengths are metres, angles degrees (labelled ``_deg``). docs/reconstruction.md has the same table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import PrunevisError
+
+
+@dataclass(frozen=True)
+class ReconConfig:
+    """Parameters of ``prunevis.recon.pipeline.reconstruct``.
+
+    Clouds (recon/depth.py): depth outside [min_depth_m, max_depth_m] is background; clouds are thinned
+    to ``voxel_m``; points farther than ``outlier_std`` standard deviations from their
+    ``outlier_neighbors`` nearest neighbours are flying pixels and dropped; the floor is the largest
+    plane within ``floor_tilt_deg`` of horizontal, points within ``floor_distance_m`` of it (or below)
+    are removed; points farther than ``max_radius_m`` from the trunk axis are background.
+
+    Merge (recon/merge.py): ``merge_initial`` "auto" uses the views' poses when every view has one,
+    else the skeleton features; "skeleton" always uses the features; "poses" requires poses. ICP on
+    the skeletons (trunk centres and branch axes) with correspondences up to ``icp_distance_m``.
+    The views overlap when at least ``overlap_min_fraction`` of the second view's skeleton points
+    lie within ``overlap_distance_m`` of the first's after alignment; otherwise the run fails.
+
+    Trunk (recon/circles.py): layers of ``trunk_layer_m`` parallel to the ground from
+    ``trunk_start_m`` above it; one RANSAC circle per layer (``ransac_iterations`` hypotheses,
+    inliers within ``circle_inlier_m``); the adaptive window keeps points within
+    ``window_radius_factor`` x the neighbours' radius + ``window_margin_m`` of the predicted centre;
+    a circle whose radius differs from the neighbours' median by more than ``radius_jump`` (fraction)
+    is rejected; ``max_missed_layers`` rejected layers in a row end the trunk.
+
+    Segmentation (recon/segment.py): trunk points are within the trunk radius + ``trunk_clearance_m``
+    of its axis; the rest is split into pieces connected within ``cluster_eps_m``; a piece with at
+    least ``min_branch_points`` points that comes within ``attach_distance_m`` of the trunk surface is
+    a primary branch.
+
+    Branches (recon/cylinders.py): a RANSAC cylinder (``cylinder_iterations`` hypotheses, inliers
+    within ``cylinder_inlier_m``) on the first ``cylinder_length_m`` of the branch gives its growing
+    direction; layers of ``branch_layer_m`` along it; radii are smoothed with a running median of
+    ``radius_median`` circles.
+    """
+
+    min_depth_m: float = 0.5
+    max_depth_m: float = 2.6
+    voxel_m: float = 0.003
+    outlier_neighbors: int = 12
+    outlier_std: float = 2.5
+    floor_distance_m: float = 0.02
+    floor_tilt_deg: float = 20.0
+    max_radius_m: float = 1.2
+    merge_initial: str = "auto"
+    icp_distance_m: float = 0.05
+    overlap_distance_m: float = 0.02
+    overlap_min_fraction: float = 0.3
+    trunk_layer_m: float = 0.02
+    trunk_start_m: float = 0.03
+    ransac_iterations: int = 200
+    circle_inlier_m: float = 0.003
+    window_radius_factor: float = 1.4
+    window_margin_m: float = 0.01
+    radius_jump: float = 0.35
+    max_missed_layers: int = 4
+    trunk_clearance_m: float = 0.012
+    cluster_eps_m: float = 0.012
+    min_branch_points: int = 60
+    attach_distance_m: float = 0.04
+    cylinder_iterations: int = 300
+    cylinder_inlier_m: float = 0.003
+    cylinder_length_m: float = 0.15
+    branch_layer_m: float = 0.01
+    radius_median: int = 5
+    seed: int = 0
+
+    def replace(self, **changes: Any) -> ReconConfig:
+        """A copy with ``changes``; unknown names raise PrunevisError."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise PrunevisError(f"unknown reconstruction parameter(s): {', '.join(unknown)}")
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)

@@ -1,0 +1,124 @@
+"""RANSAC cylinders for a branch's growing direction, and the per-branch stacked-circle model.
+
+A branch's basal points get a RANSAC cylinder (hypotheses from two oriented points: axis = n1 x n2);
+the branch is rotated so that axis is +z, cut into layers with the same adaptive circle fitting as
+the trunk, and the circles are rotated back: the first circle is the one nearest the trunk.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.tree import Branch, Cylinder, StackedCircles
+from .circles import layered_circles
+from .config import ReconConfig
+from .depth import _rotation_between
+
+
+@dataclass(frozen=True)
+class CylinderFit:
+    point: np.ndarray  # (3,) a point on the axis, metres
+    axis: np.ndarray  # (3,) unit
+    radius: float
+    inliers: int
+
+
+def estimate_normals(points: np.ndarray, neighbours: int = 12) -> np.ndarray:
+    """(n, 3) unit normals from local PCA of the ``neighbours`` nearest points (Open3D)."""
+    import open3d as o3d
+
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(neighbours))
+    return np.asarray(cloud.normals)
+
+
+def axis_distance(points: np.ndarray, point: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """(n,) distance of points (n, 3) from the line through ``point`` along unit ``axis``."""
+    d = points - point
+    return np.linalg.norm(d - (d @ axis)[:, None] * axis, axis=1)
+
+
+def principal_axis(points: np.ndarray) -> np.ndarray:
+    """(3,) unit direction of largest spread."""
+    centred = points - points.mean(axis=0)
+    return np.linalg.svd(centred, full_matrices=False)[2][0]
+
+
+def ransac_cylinder(points: np.ndarray, normals: np.ndarray, rng: np.random.Generator, iterations: int = 300,
+                    inlier_m: float = 0.003, radius_range: tuple[float, float] = (0.001, 0.15)) -> CylinderFit | None:
+    """Best cylinder through oriented points (n, 3) + unit normals (n, 3), all hypotheses at once."""
+    n = len(points)
+    if n < 10:
+        return None
+    i, j = rng.integers(0, n, size=(2, iterations))
+    axis = np.cross(normals[i], normals[j])
+    length = np.linalg.norm(axis, axis=1)
+    ok = length > 0.2
+    i, j, axis = i[ok], j[ok], axis[ok] / length[ok, None]
+    if len(axis) == 0:
+        return None
+    # plane perpendicular to each axis: u along n_i's projection, v = axis x u
+    ni = normals[i] - np.sum(normals[i] * axis, 1)[:, None] * axis
+    u = ni / np.maximum(np.linalg.norm(ni, axis=1), 1e-12)[:, None]
+    v = np.cross(axis, u)
+    pi, pj, nj = points[i], points[j], normals[j]
+    pj2 = np.stack([np.sum((pj - pi) * u, 1), np.sum((pj - pi) * v, 1)], 1)
+    nj2 = np.stack([np.sum(nj * u, 1), np.sum(nj * v, 1)], 1)
+    # pi + t (1, 0) = pj2 + s nj2  ->  solve for s from the v component
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = -pj2[:, 1] / nj2[:, 1]
+    centre2 = pj2 + s[:, None] * nj2
+    radius = np.abs(centre2[:, 0])
+    centre = pi + centre2[:, 0:1] * u
+    good = np.isfinite(radius) & (radius >= radius_range[0]) & (radius <= radius_range[1])
+    if not good.any():
+        return None
+    centre, axis, radius = centre[good], axis[good], radius[good]
+    d = points[None, :, :] - centre[:, None, :]
+    along = np.einsum("knc,kc->kn", d, axis)
+    dist = np.linalg.norm(d - along[:, :, None] * axis[:, None, :], axis=2)
+    counts = (np.abs(dist - radius[:, None]) < inlier_m).sum(axis=1)
+    best = int(np.argmax(counts))
+    return CylinderFit(centre[best], axis[best], float(radius[best]), int(counts[best]))
+
+
+def branch_direction(points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
+                     rng: np.random.Generator) -> tuple[np.ndarray, CylinderFit | None]:
+    """Unit growing direction (3,) of a branch from its basal points (within ``cylinder_length_m`` of
+    the union), pointing away from the trunk; and the RANSAC cylinder when one was found."""
+    basal = points[np.linalg.norm(points - attach, axis=1) < cfg.cylinder_length_m]
+    if len(basal) < 10:
+        basal = points
+    pca = principal_axis(basal)
+    fit = None
+    if len(basal) >= 20:
+        fit = ransac_cylinder(basal, estimate_normals(basal), rng, cfg.cylinder_iterations, cfg.cylinder_inlier_m)
+    axis = pca
+    if fit is not None and abs(float(fit.axis @ pca)) > np.cos(np.radians(25.0)):
+        axis = fit.axis  # trust the cylinder unless it disagrees wildly with the spread of the points
+    if float((basal.mean(axis=0) - attach) @ axis) < 0:
+        axis = -axis
+    return axis, fit
+
+
+def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
+                 rng: np.random.Generator) -> Branch | None:
+    """Stacked circles of one primary branch (points (n, 3), union point ``attach`` (3,)), or None when
+    fewer than two layers give a circle."""
+    axis, fit = branch_direction(points, attach, cfg, rng)
+    rot = _rotation_between(axis, np.array([0.0, 0.0, 1.0]))
+    local = (points - attach) @ rot.T
+    basal = local[(local[:, 2] >= 0) & (local[:, 2] < 3 * cfg.branch_layer_m)]
+    start_c = np.median(basal[:, :2], axis=0) if len(basal) else np.zeros(2)
+    start_r = fit.radius if fit is not None and fit.radius < 0.08 else 0.01
+    stack = layered_circles(local, cfg, rng, cfg.branch_layer_m, 0.0, start_c, start_r, max_radius=0.08)
+    if len(stack.radii) < 2:
+        return None
+    centres = stack.centers @ rot + attach
+    normals = np.tile(axis, (len(centres), 1))
+    circles = StackedCircles(centres, stack.radii, normals)
+    height = float(min(cfg.cylinder_length_m, np.linalg.norm(centres[-1] - centres[0])))
+    cylinder = Cylinder(centres[0], axis, float(np.median(stack.radii[:5])), max(height, cfg.branch_layer_m))
+    return Branch(branch_id, circles, cylinder)

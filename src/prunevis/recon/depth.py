@@ -1,0 +1,128 @@
+"""Depth images to clean, levelled point clouds: background, flying pixels and the floor removed."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import ReconConfig
+
+
+@dataclass(frozen=True, eq=False)
+class LevelledCloud:
+    """points : (n, 3) metres, +z up (the world frame when the view had a pose); ground_z : metres;
+    floor_found : whether a floor plane was detected (else ground_z is the lowest points' height)."""
+
+    points: np.ndarray
+    ground_z: float
+    floor_found: bool
+    transform: np.ndarray  # (4, 4) from the view's input frame to this frame
+
+
+def depth_to_points(depth: np.ndarray, intrinsics: dict[str, float]) -> np.ndarray:
+    """Back-project a depth image. depth : (h, w) metres (0 = none) -> (n, 3) camera frame, metres
+    (x right, y down, z forward), one point per valid pixel in row-major order."""
+    v, u = np.nonzero(depth > 0)
+    z = depth[v, u]
+    x = (u - intrinsics["cx"]) / intrinsics["fx"] * z
+    y = (v - intrinsics["cy"]) / intrinsics["fy"] * z
+    return np.column_stack([x, y, z])
+
+
+def clip_range(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
+    """Drop points whose camera depth (z) is outside [min_depth_m, max_depth_m]: the background."""
+    z = points[:, 2]
+    return points[(z >= cfg.min_depth_m) & (z <= cfg.max_depth_m)]
+
+
+def thin_and_denoise(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
+    """Voxel-thin to ``voxel_m`` and drop statistical outliers (flying pixels). (n, 3) -> (m, 3)."""
+    import open3d as o3d
+
+    if len(points) == 0:
+        return points
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    if cfg.voxel_m > 0:
+        cloud = cloud.voxel_down_sample(cfg.voxel_m)
+    if len(cloud.points) > cfg.outlier_neighbors + 1:
+        cloud, _ = cloud.remove_statistical_outlier(cfg.outlier_neighbors, cfg.outlier_std)
+    return np.asarray(cloud.points)
+
+
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation taking unit vector a to unit vector b (Rodrigues)."""
+    v = np.cross(a, b)
+    c = float(np.dot(a, b))
+    if np.linalg.norm(v) < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        axis = np.eye(3)[int(np.argmin(np.abs(a)))]
+        axis = axis - a * np.dot(axis, a)
+        axis /= np.linalg.norm(axis)
+        return 2 * np.outer(axis, axis) - np.eye(3)
+    k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + k + k @ k / (1 + c)
+
+
+def find_floor(points: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float] | None:
+    """The floor: a RANSAC plane (Open3D, seeded) with normal within ``floor_tilt_deg`` of +z holding at
+    least 5 % of the points, among the three largest planes. Returns (unit normal (3,) pointing up,
+    offset d with n . p + d = 0) or None."""
+    import open3d as o3d
+
+    o3d.utility.random.seed(cfg.seed)
+    rest = points
+    for _ in range(3):
+        if len(rest) < 100:
+            return None
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(rest))
+        plane, inliers = cloud.segment_plane(cfg.floor_distance_m / 2, 3, 300)
+        normal, d = np.asarray(plane[:3], dtype=np.float64), float(plane[3])
+        scale = np.linalg.norm(normal)
+        normal, d = normal / scale, d / scale
+        if normal[2] < 0:
+            normal, d = -normal, -d
+        if len(inliers) < 0.05 * len(points):
+            return None
+        if np.degrees(np.arccos(min(1.0, normal[2]))) <= cfg.floor_tilt_deg:
+            # the floor is below the tree: most points lie above the plane
+            if np.mean(points @ normal + d > 0) > 0.5:
+                return normal, d
+        keep = np.ones(len(rest), bool)
+        keep[np.asarray(inliers)] = False
+        rest = rest[keep]
+    return None
+
+
+def level_cloud(points: np.ndarray, pose: np.ndarray | None, up: np.ndarray, cfg: ReconConfig) -> LevelledCloud:
+    """Camera-frame points (n, 3) to a levelled frame with the floor removed.
+
+    With a pose the frame is the world frame (pose: camera-to-world). Without one the points are
+    rotated by ``up`` (3, 3), then levelled on the floor plane when one is found (floor at z = 0).
+    """
+    transform = np.eye(4)
+    if pose is not None:
+        transform = pose.copy()
+    else:
+        transform[:3, :3] = up
+    pts = points @ transform[:3, :3].T + transform[:3, 3]
+    floor = find_floor(pts, cfg)
+    if floor is None:
+        ground = float(np.percentile(pts[:, 2], 0.5)) if len(pts) else 0.0
+        return LevelledCloud(pts, ground, False, transform)
+    normal, d = floor
+    if pose is None:
+        level = np.eye(4)
+        level[:3, :3] = _rotation_between(normal, np.array([0.0, 0.0, 1.0]))
+        level[2, 3] = d  # plane n.p + d = 0 goes to z = 0
+        transform = level @ transform
+        pts = points @ transform[:3, :3].T + transform[:3, 3]
+        height = pts[:, 2]
+        ground = 0.0
+    else:
+        height = pts @ normal + d
+        ground = float(np.median(pts[np.abs(height) < cfg.floor_distance_m, 2])) if np.any(
+            np.abs(height) < cfg.floor_distance_m) else float(-d / max(normal[2], 1e-9))
+    keep = height > cfg.floor_distance_m
+    return LevelledCloud(pts[keep], ground, True, transform)

@@ -1,0 +1,161 @@
+"""Front/back merge: skeleton features for an initial transform, ICP on what both views see.
+
+Each levelled view gets a skeleton: trunk circle centres (unbiased even from one side, since a circle
+fitted to half a ring still finds its centre) and, per primary branch, its union point, growing
+direction, length and axis samples (centroids of 1 cm slices). The geometric attributes of a branch
+node (height of the union = distance to the root along the trunk, angle with the trunk, length) give
+correspondences between views for every candidate turn about the trunk; the best-scoring turn and
+its matched nodes give the initial transform. ICP (Open3D, point to point) then refines it on the
+skeleton points only, since front and back see opposite halves of every surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PrunevisError
+from .config import ReconConfig
+from .segment import segment_tree
+
+
+@dataclass(frozen=True, eq=False)
+class Skeleton:
+    """trunk : (t, 3) circle centres; nodes : (b, 3) union points; directions : (b, 3) unit;
+    lengths : (b,) metres; samples : (s, 3) all skeleton points (trunk centres + branch axes)."""
+
+    trunk: np.ndarray
+    nodes: np.ndarray
+    directions: np.ndarray
+    lengths: np.ndarray
+    samples: np.ndarray
+
+
+@dataclass(frozen=True)
+class MergeResult:
+    transform: np.ndarray  # (4, 4) moving -> reference
+    residual_m: float  # ICP inlier RMSE on the skeletons
+    overlap: float  # fraction of moving skeleton points near the reference skeleton
+    matched: int  # branch nodes matched for the initial transform
+    initial: str  # "poses" or "skeleton"
+
+
+def skeleton(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.random.Generator) -> Skeleton:
+    """The skeleton of one levelled view (points (n, 3), metres, +z up)."""
+    seg = segment_tree(points, ground_z, cfg, rng)
+    nodes, dirs, lengths, samples = [], [], [], [seg.trunk.centers]
+    for pts, attach in zip(seg.branch_points, seg.attach):
+        centred = pts - pts.mean(axis=0)
+        d = np.linalg.svd(centred, full_matrices=False)[2][0]
+        if float((pts.mean(axis=0) - attach) @ d) < 0:
+            d = -d
+        t = (pts - attach) @ d
+        bins = np.floor(t / 0.01).astype(np.int64)
+        uniq, inv = np.unique(bins, return_inverse=True)
+        sums = np.zeros((len(uniq), 3))
+        np.add.at(sums, inv, pts)
+        cnt = np.bincount(inv, minlength=len(uniq))
+        samples.append(sums[cnt >= 3] / cnt[cnt >= 3, None])
+        nodes.append(attach)
+        dirs.append(d)
+        lengths.append(float(t.max()))
+    return Skeleton(seg.trunk.centers, np.array(nodes).reshape(-1, 3), np.array(dirs).reshape(-1, 3),
+                    np.array(lengths), np.concatenate(samples))
+
+
+def _yaw(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _match(ref: Skeleton, mov: Skeleton, rot: np.ndarray, shift: np.ndarray) -> tuple[float, np.ndarray]:
+    """Matching cost and (k, 2) index pairs of branch nodes after turning ``mov`` by rot + shift."""
+    from scipy.optimize import linear_sum_assignment
+
+    if len(ref.nodes) == 0 or len(mov.nodes) == 0:
+        return 0.0, np.zeros((0, 2), np.int64)
+    nodes = mov.nodes @ rot.T + shift
+    dirs = mov.directions @ rot.T
+    dz = np.abs(ref.nodes[:, None, 2] - nodes[None, :, 2]) / 0.05
+    ang = np.arccos(np.clip(ref.directions @ dirs.T, -1, 1)) / np.radians(20.0)
+    dl = np.abs(ref.lengths[:, None] - mov.lengths[None, :]) / np.maximum(ref.lengths[:, None], 0.1)
+    cost = dz**2 + ang**2 + dl**2
+    rows, cols = linear_sum_assignment(cost)
+    keep = cost[rows, cols] < 3.0
+    pairs = np.column_stack([rows[keep], cols[keep]])
+    # a match scores 3 - cost; unmatched nodes score nothing
+    return float(np.sum(3.0 - cost[rows[keep], cols[keep]])), pairs
+
+
+def initial_transform(ref: Skeleton, mov: Skeleton) -> tuple[np.ndarray, int]:
+    """4x4 moving -> reference: a turn about +z and a shift, from matched branch nodes (levelled views).
+
+    Every turn in 2 deg steps is tried (trunk bases put together); the best-scoring one is refined by a
+    least-squares turn + shift over the matched nodes and the trunk centres.
+    """
+    best = (-1.0, 0.0, np.zeros((0, 2), np.int64))
+    for theta in np.radians(np.arange(0.0, 360.0, 2.0)):
+        rot = _yaw(theta)
+        shift = ref.trunk[0] - rot @ mov.trunk[0]
+        shift[2] = 0.0
+        score, pairs = _match(ref, mov, rot, shift)
+        if score > best[0]:
+            best = (score, theta, pairs)
+    _, theta, pairs = best
+    rot = _yaw(theta)
+    n = min(len(ref.trunk), len(mov.trunk))
+    src = np.concatenate([mov.trunk[:n], mov.nodes[pairs[:, 1]]])
+    dst = np.concatenate([ref.trunk[:n], ref.nodes[pairs[:, 0]]])
+    if len(pairs) >= 2:  # least-squares yaw + translation (2D Procrustes on xy)
+        a = src[:, :2] - src[:, :2].mean(0)
+        b = dst[:, :2] - dst[:, :2].mean(0)
+        h = a.T @ b
+        rot = _yaw(float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])))
+    out = np.eye(4)
+    out[:3, :3] = rot
+    out[:3, 3] = dst.mean(0) - rot @ src.mean(0)
+    out[2, 3] = 0.0  # both views are levelled on their floors
+    return out, len(pairs)
+
+
+def refine(ref: np.ndarray, mov: np.ndarray, init: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float]:
+    """ICP (Open3D, point to point) of skeleton points mov (m, 3) onto ref (r, 3) from ``init``."""
+    import open3d as o3d
+
+    src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(mov))
+    dst = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(ref))
+    est = o3d.pipelines.registration.TransformationEstimationPointToPoint()
+    crit = o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=50)
+    result = o3d.pipelines.registration.registration_icp(src, dst, cfg.icp_distance_m, init, est, crit)
+    transform = np.asarray(result.transformation)
+    if result.fitness == 0:
+        return init, float("nan")
+    return transform, float(result.inlier_rmse)
+
+
+def overlap_fraction(ref: np.ndarray, mov: np.ndarray, distance: float) -> float:
+    """Fraction of points mov (m, 3) within ``distance`` metres of some point of ref (r, 3)."""
+    from scipy.spatial import cKDTree
+
+    if len(mov) == 0 or len(ref) == 0:
+        return 0.0
+    d, _ = cKDTree(ref).query(mov, distance_upper_bound=distance)
+    return float(np.mean(np.isfinite(d)))
+
+
+def merge_views(ref: Skeleton, mov: Skeleton, use_poses: bool, cfg: ReconConfig) -> MergeResult:
+    """Align the moving view's skeleton to the reference one; fail when they do not overlap."""
+    if use_poses:
+        init, matched = np.eye(4), 0
+    else:
+        init, matched = initial_transform(ref, mov)
+    transform, residual = refine(ref.samples, mov.samples, init, cfg)
+    moved = mov.samples @ transform[:3, :3].T + transform[:3, 3]
+    overlap = overlap_fraction(ref.samples, moved, cfg.overlap_distance_m)
+    if overlap < cfg.overlap_min_fraction:
+        raise PrunevisError(
+            f"the views do not overlap: after alignment only {100 * overlap:.0f}% of the second view's skeleton "
+            f"points lie within {100 * cfg.overlap_distance_m:.1f} cm of the first's (need "
+            f"{100 * cfg.overlap_min_fraction:.0f}%)")
+    return MergeResult(transform, residual, overlap, matched, "poses" if use_poses else "skeleton")

@@ -1,0 +1,157 @@
+"""The reconstruction pipeline: capture (or point cloud) -> stacked-circle tree.
+
+Stages: load -> clouds (depth to points, background, flying pixels, floor) -> merge (skeleton
+features + ICP) -> segment (trunk circles, branch pieces) -> branches (RANSAC cylinder, layered
+circles). ``reconstruct`` returns the tree, a provenance record and the intermediate clouds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import PrunevisError
+from ..model.tree import StackedCircles, Tree, Trunk
+from .capture import find_capture, read_capture
+from .clouds import read_cloud, to_metres_z_up, up_rotation
+from .config import ReconConfig
+from .cylinders import model_branch
+from .depth import clip_range, depth_to_points, level_cloud, thin_and_denoise
+from .merge import merge_views, skeleton
+from .segment import segment_tree
+
+STAGES = ("load", "clouds", "merge", "segment", "branches")
+Progress = Callable[[int, int, str], None]
+
+
+@dataclass(frozen=True, eq=False)
+class InputView:
+    """points : (n, 3) metres in the view's own frame; camera : whether that is a depth camera frame
+    (range clipping applies); pose : (4, 4) camera-to-world or None."""
+
+    name: str
+    points: np.ndarray
+    camera: bool
+    pose: np.ndarray | None
+
+
+@dataclass(eq=False)
+class ReconResult:
+    tree: Tree
+    provenance: dict[str, Any]
+    intermediates: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def load_input(source: Path, units: str = "m", up: str = "+z") -> tuple[list[InputView], str, dict[str, Any]]:
+    """Views of a capture directory, a tree directory holding ``capture/``, or a point-cloud file or
+    directory of cloud files (``units``/``up`` apply to clouds only). Returns views, kind, metadata."""
+    source = Path(source)
+    if not source.exists():
+        raise PrunevisError(f"{source}: no such file or directory")
+    capture = find_capture(source) if source.is_dir() else None
+    if capture is not None:
+        views, meta = read_capture(capture)
+        out = []
+        for v in views:
+            if v.cloud is not None:
+                out.append(InputView(v.name, v.cloud, True, v.pose))
+            else:
+                assert v.depth is not None and v.intrinsics is not None
+                out.append(InputView(v.name, depth_to_points(v.depth, v.intrinsics), True, v.pose))
+        return out, "capture", meta
+    points = to_metres_z_up(read_cloud(source), units, up)
+    return [InputView(source.stem or "cloud", points, False, None)], "cloud", {}
+
+
+def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", up: str = "+z",
+                progress: Progress | None = None, name: str | None = None) -> ReconResult:
+    """Run every stage on ``source``; see the module docstring. Deterministic for a given ``cfg.seed``."""
+    import open3d as o3d
+
+    cfg = cfg or ReconConfig()
+    if cfg.merge_initial not in ("auto", "poses", "skeleton"):
+        raise PrunevisError(f"merge_initial must be auto, poses or skeleton, not {cfg.merge_initial!r}")
+    o3d.utility.random.seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    timings: dict[str, float] = {}
+    inter: dict[str, np.ndarray] = {}
+
+    def stage(i: int) -> float:
+        if progress is not None:
+            progress(i + 1, len(STAGES), STAGES[i])
+        return time.perf_counter()
+
+    t = stage(0)
+    views, kind, meta = load_input(source, units, up)
+    timings["load"] = time.perf_counter() - t
+
+    t = stage(1)
+    camera_up = up_rotation("-y")  # a depth camera without a pose: image rows point down
+    levelled = []
+    for v in views:
+        pts = clip_range(v.points, cfg) if v.camera else v.points
+        pts = thin_and_denoise(pts, cfg)
+        if len(pts) < 50:
+            raise PrunevisError(f"view {v.name!r}: only {len(pts)} points left after removing the background")
+        lv = level_cloud(pts, v.pose, camera_up if v.camera else np.eye(3), cfg)
+        levelled.append(lv)
+        inter[f"view_{v.name}"] = lv.points
+    timings["clouds"] = time.perf_counter() - t
+
+    t = stage(2)
+    use_poses = all(v.pose is not None for v in views) and cfg.merge_initial != "skeleton"
+    if cfg.merge_initial == "poses" and not use_poses:
+        raise PrunevisError("merge_initial is 'poses' but not every view has a pose.json")
+    merges = []
+    merged = levelled[0].points
+    ground_z = levelled[0].ground_z
+    if len(views) > 1:
+        ref = skeleton(levelled[0].points, ground_z, cfg, rng)
+        inter[f"skeleton_{views[0].name}"] = ref.samples
+        parts = [merged]
+        for v, lv in zip(views[1:], levelled[1:]):
+            mov = skeleton(lv.points, lv.ground_z, cfg, rng)
+            inter[f"skeleton_{v.name}"] = mov.samples
+            m = merge_views(ref, mov, use_poses, cfg)
+            parts.append(lv.points @ m.transform[:3, :3].T + m.transform[:3, 3])
+            merges.append({"view": v.name, "initial": m.initial, "residual_m": m.residual_m,
+                           "overlap": m.overlap, "matched_nodes": m.matched, "transform": m.transform.tolist()})
+        merged = thin_and_denoise(np.concatenate(parts), cfg.replace(outlier_std=4.0))
+    inter["merged"] = merged
+    timings["merge"] = time.perf_counter() - t
+
+    t = stage(3)
+    seg = segment_tree(merged, ground_z, cfg, rng)
+    inter["trunk_points"] = merged[seg.trunk_mask]
+    timings["segment"] = time.perf_counter() - t
+
+    t = stage(4)
+    branches = []
+    for pts, attach in zip(seg.branch_points, seg.attach):
+        b = model_branch(len(branches), pts, attach, cfg, rng)
+        if b is not None:
+            inter[f"branch_{b.id}"] = pts
+            branches.append(b)
+    timings["branches"] = time.perf_counter() - t
+
+    trunk = Trunk(StackedCircles(seg.trunk.centers, seg.trunk.radii))
+    tree_name = name or (Path(source).name if kind == "capture" and Path(source).name != "capture"
+                         else Path(source).stem)
+    tree = Tree(tree_name, trunk, tuple(branches), ground_z, source=f"reconstructed from {source}")
+    provenance = {
+        "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": kind,
+        "units": units if kind == "cloud" else "m", "up": up if kind == "cloud" else "capture",
+        "views": [{"name": v.name, "points_in": int(len(v.points)), "points_kept": int(len(lv.points)),
+                   "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z}
+                  for v, lv in zip(views, levelled)],
+        "capture": {k: meta[k] for k in ("sensor", "noise", "fusion", "seed") if k in meta},
+        "merge": merges, "config": cfg.as_dict(), "timings_s": timings,
+        "result": {"trunk_circles": len(trunk.circles), "branch_pieces": len(seg.branch_points),
+                   "branches": len(branches), "merged_points": int(len(merged))},
+    }
+    return ReconResult(tree, provenance, inter)
