@@ -106,7 +106,8 @@ def exit_distance(trunk: StackedCircles, union_point: np.ndarray, direction: np.
     to where the ray leaves the trunk surface, the trunk taken as its interpolated radius at each height
     and its local centre line (a few fixed-point steps; the trunk varies slowly)."""
     s = 0.0
-    for _ in range(8):
+    for _ in range(12):
+        previous = s
         p = union_point + s * direction
         centre, axis, radius = trunk_axis_at(trunk, float(p[2]))
         offset = union_point - centre
@@ -116,6 +117,8 @@ def exit_distance(trunk: StackedCircles, union_point: np.ndarray, direction: np.
         b = 2.0 * float(off_perp @ dir_perp)
         c = float(off_perp @ off_perp) - radius * radius
         s = (-b + np.sqrt(max(b * b - 4 * a * c, 0.0))) / (2 * a)
+        if abs(s - previous) < 1e-10:
+            break
     return float(s)
 
 
