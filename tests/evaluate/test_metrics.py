@@ -119,3 +119,11 @@ def test_rows_by_recon_id_for_the_window():
     rows = rows_by_recon_id(result)
     assert sorted(rows) == [0, 1, 2, 3, 99]
     assert rows[1].diameter_err == pytest.approx(0.004) and rows[99].status == "spurious"
+
+
+def test_within_5mm_by_class_counts_the_whole_class():
+    truth = simple_tree(6)  # 8 mm (<1cm), 12 and 16 mm (1-2cm), 20, 24, 28 mm (2-3cm)
+    s = evaluate(with_diameter_offsets(truth, {0: 0.006, 3: 0.006}), truth).summary
+    assert s["by_class"]["<1cm"]["within_5mm_fraction"] == 0.0
+    assert s["by_class"]["2-3cm"]["within_5mm_fraction"] == pytest.approx(2 / 3)
+    assert s["within_5mm_fraction"] == pytest.approx(4 / 5)  # the 8 mm branch does not count overall

@@ -5,7 +5,8 @@ Definitions (metres and radians inside; the summary is in mm, deg and unitless, 
 - recall = matched / true branches; precision = matched / reconstructed branches;
 - within_5mm_fraction: true branches of 1 cm or more whose matched diameter is within 5 mm, over all true
   branches of 1 cm or more (a missed branch counts against);
-- diameter classes by the true diameter (by the reconstructed one for spurious branches);
+- diameter classes by the true diameter (by the reconstructed one for spurious branches); within a class
+  ``within_5mm_fraction`` is over all its true branches;
 - LTR (equation 2) of each side with the engine's ``ltr``; cut agreement: Jaccard index of the sets cut by
   the LTR and the MLD algorithms at the target on each side (reconstructed ids mapped to true ones through
   the matching; a cut of a spurious branch never agrees), and the LTR the true tree reaches with the cuts
@@ -97,12 +98,14 @@ def _ratio(num: int, den: int) -> float | None:
     return num / den if den else None
 
 
-def row_stats(rows: list[BranchRow]) -> dict[str, Any]:
-    """Counts, recall, precision and error medians of ``rows`` (a whole tree or one diameter class)."""
+def row_stats(rows: list[BranchRow], within_min_diameter_m: float = COUNTED_MIN_DIAMETER_M) -> dict[str, Any]:
+    """Counts, recall, precision and error medians of ``rows`` (a whole tree or one diameter class);
+    ``within_5mm_fraction`` counts the true branches of ``within_min_diameter_m`` or more."""
     true = [r for r in rows if r.truth_id is not None]
     recon = [r for r in rows if r.recon_id is not None]
     matched = [r for r in rows if r.status == "matched"]
     counted = [r for r in true if r.diameter_true >= COUNTED_MIN_DIAMETER_M - 1e-12]
+    within_counted = [r for r in true if r.diameter_true >= within_min_diameter_m - 1e-12]
     return {
         "branches_true": len(true), "branches_recon": len(recon), "branches_matched": len(matched),
         "branches_missed": len(true) - len(matched), "branches_spurious": len(recon) - len(matched),
@@ -110,7 +113,7 @@ def row_stats(rows: list[BranchRow]) -> dict[str, Any]:
         "recall_1cm": _ratio(sum(r.status == "matched" for r in counted), len(counted)),
         "diameter_abs_err_mm_median": _median_abs((r.diameter_err for r in matched), 1e3),
         "diameter_err_mm_mean": _num(float(np.mean([r.diameter_err for r in matched])), 1e3) if matched else None,
-        "within_5mm_fraction": _ratio(sum(r.within_5mm for r in counted), len(counted)),
+        "within_5mm_fraction": _ratio(sum(r.within_5mm for r in within_counted), len(within_counted)),
         "angle_abs_err_deg_median": _median_abs((math.degrees(r.angle_err) for r in matched), 1.0),
         "union_height_abs_err_mm_median": _median_abs((r.union_height_err for r in matched), 1e3),
     }
@@ -207,7 +210,7 @@ def evaluate_sides(recon: Side, truth: Side, target_ltr: float = 1.25, mld: Any 
         summary.update(cut_agreement(recon, truth, pairs, target_ltr, mld))
     else:
         summary.update({"cut_agreement_ltr": None, "cut_agreement_mld": None})
-    summary["by_class"] = {name: row_stats([r for r in rows if _class_of(r.class_diameter) == name])
+    summary["by_class"] = {name: row_stats([r for r in rows if _class_of(r.class_diameter) == name], 0.0)
                            for name, _, _ in DIAMETER_CLASSES_CM}
     summary["branches"] = [branch_json(r) for r in rows]
     return Evaluation(tuple(rows), summary, recon, truth, tuple(pairs))
