@@ -98,7 +98,7 @@ def cut_geometry(arrays: BranchArrays, index: np.ndarray, cut_distance_m: float 
 
 
 def _round(values: Iterable[float], digits: int = 6) -> list[float]:
-    return [round(float(v), digits) for v in values]
+    return [round(float(v), digits) + 0.0 for v in values]  # + 0.0: no negative zeros
 
 
 def tree_frame(tree: Tree) -> dict:
