@@ -56,6 +56,33 @@ def test_ranges_hold_for_any_seed(seed, shoots):
         assert len(b.mesh.faces) > 0 and b.mesh.uvs is not None and b.mesh.normals is not None
 
 
+def _min_gap(tree):
+    """Smallest surface gap (m) between the circles (as spheres) of any two branches."""
+    gap = np.inf
+    bs = tree.branches
+    for i in range(len(bs)):
+        for j in range(i):
+            d = (np.linalg.norm(bs[i].circles.centers[:, None] - bs[j].circles.centers[None], axis=2)
+                 - bs[i].circles.radii[:, None] - bs[j].circles.radii[None])
+            gap = min(gap, float(d.min()))
+    return gap
+
+
+@FAST
+@given(seed=seeds, n=st.integers(10, 40), height=st.floats(1.5, 4.0))
+def test_requested_sizes_hold(seed, n, height):
+    tree = generate_tree(seed, n, height, sides=4)
+    assert len(tree.branches) == n and tree.branch_ids == list(range(n))
+    assert tree.trunk.circles.centers[-1, 2] == pytest.approx(height)
+    assert 0.03 <= tree.truth.trunk_diameter_30cm <= 0.09
+    unions = [tree.truth.branches[i].union_height for i in range(n)]
+    assert 0.3 < min(unions) and max(unions) < height
+    for b in tree.branches:
+        assert 0.006 - 1e-12 <= b.diameter <= 0.04 + 1e-12
+        assert 30.0 <= np.degrees(tree.truth.branches[b.id].angle) <= 120.0
+    assert _min_gap(tree) > 0.0
+
+
 @FAST
 @given(seed=seeds)
 def test_first_circle_is_lcsa_offset_from_trunk_surface(seed):
@@ -141,12 +168,7 @@ def test_lengths_grow_with_diameter_and_branches_keep_clear():
         length = np.array([np.linalg.norm(np.diff(b.circles.centers, axis=0), axis=1).sum() for b in tree.branches])
         rank = np.corrcoef(np.argsort(np.argsort(d)), np.argsort(np.argsort(length)))[0, 1]
         assert rank > 0.6
-        bs = tree.branches
-        for i in range(len(bs)):
-            for j in range(i):
-                gap = (np.linalg.norm(bs[i].circles.centers[:, None] - bs[j].circles.centers[None], axis=2)
-                       - bs[i].circles.radii[:, None] - bs[j].circles.radii[None])
-                assert gap.min() > 0.0, f"seed {seed}: branches {i} and {j} touch"
+        assert _min_gap(tree) > 0.0, f"seed {seed}: branches touch"
 
 
 def test_angle_definition():

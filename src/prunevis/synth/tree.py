@@ -36,6 +36,8 @@ DIAMETER_RANGE_M = (0.006, 0.04)
 TRUNK_D30_RANGE_M = (0.03, 0.09)
 HEIGHT_LIMITS_M = (0.8, 5.0)
 MAX_BRANCHES = 60
+# azimuth offsets tried, in order, when a branch would come within 3 cm of one already placed
+AZIMUTH_TRIES = np.radians([0.0, 25.0, -25.0, 50.0, -50.0, 75.0, -75.0, 100.0, -100.0, 130.0, -130.0, 160.0, -160.0])
 
 
 def _check(seed: int, n_branches: int | None, height_m: float | None, sides: int) -> None:
@@ -145,7 +147,7 @@ def generate_tree(seed: int, n_branches: int | None = None, height_m: float | No
         others_c = np.concatenate(placed_c) if placed_c else np.zeros((0, 3))
         others_r = np.concatenate(placed_r) if placed_r else np.zeros(0)
         best = None
-        for offset in np.radians([0.0, 25.0, -25.0, 50.0, -50.0, 75.0, -75.0]):
+        for offset in AZIMUTH_TRIES:
             direction = _direction(trunk_dir, float(angles[i]), azimuth0 + offset)
             start = union + (exit_distance(trunk_circles, union, direction) + LCSA_OFFSET_M) * direction
             centers, s = centre_line(start, direction, shape)
