@@ -29,7 +29,8 @@ class Camera:
     """A pinhole camera: focal lengths and principal point in pixels, image size in pixels.
 
     ``baseline_m`` is the distance between the two optical centres of a rectified pair (right camera at
-    +x of the left one); ``camera_to_tree`` (4, 4) maps left-camera coordinates to the tree's +z-up frame.
+    +x of the left one); ``camera_to_tree`` (4, 4) maps left-camera coordinates to the tree's +z-up frame;
+    ``max_disparity_px`` is the pair's largest disparity where the calibration knows it.
     """
 
     fx: float
@@ -40,6 +41,7 @@ class Camera:
     height: int
     baseline_m: float | None = None
     camera_to_tree: np.ndarray | None = None
+    max_disparity_px: int | None = None
 
     @property
     def focal(self) -> float:
@@ -64,6 +66,8 @@ class Camera:
             out["baseline_m"] = self.baseline_m
         if self.camera_to_tree is not None:
             out["camera_to_tree"] = np.asarray(self.camera_to_tree).tolist()
+        if self.max_disparity_px is not None:
+            out["max_disparity_px"] = self.max_disparity_px
         return out
 
 
@@ -107,7 +111,8 @@ def read_camera(path: Path, need_baseline: bool = False) -> Camera:
         c2t = np.asarray(c2t, dtype=float) if isinstance(c2t, list) else np.zeros(0)
         if c2t.shape != (4, 4) or not np.isfinite(c2t).all():
             raise TreeFormatError(path, "camera_to_tree must be a 4x4 matrix of numbers")
-    return Camera(fx, fy, cx, cy, width, height, baseline, c2t)
+    max_disp = int(_number(data, "max_disparity_px", path)) if "max_disparity_px" in data else None
+    return Camera(fx, fy, cx, cy, width, height, baseline, c2t, max_disp)
 
 
 def read_color(path: Path) -> tuple[np.ndarray, np.ndarray | None]:

@@ -49,3 +49,28 @@ def fill_depth(depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
     _, (rows, cols) = ndimage.distance_transform_edt(~valid, return_indices=True)
     filled = depth[rows, cols]
     return np.where(mask, filled, np.nan)
+
+
+def drop_background_depth(depth: np.ndarray, mask: np.ndarray, camera: Camera, margin_px: float = 2.0,
+                          guard_px: int = 8) -> np.ndarray:
+    """(h, w) depth with NaN on ``mask`` pixels whose disparity is not ``margin_px`` in front of the
+    background next to them: the nearest pixel with a depth that is more than ``guard_px`` from the mask
+    (closer to the mask, block matching spreads the branch's own disparity onto the background).
+
+    Block matching on a branch a few pixels wide often returns the background's disparity; the tree stands
+    in front of its background, so such values are dropped and later filled along the branch.
+    """
+    from scipy import ndimage
+
+    if camera.baseline_m is None:
+        return depth
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disparity = camera.fx * camera.baseline_m / depth
+    back = ~ndimage.binary_dilation(mask, iterations=guard_px) & np.isfinite(disparity)
+    if not back.any():
+        return depth
+    _, (rows, cols) = ndimage.distance_transform_edt(~back, return_indices=True)
+    behind = disparity[rows, cols]
+    with np.errstate(invalid="ignore"):
+        bad = mask & ~(disparity >= behind + margin_px)
+    return np.where(bad, np.nan, depth)

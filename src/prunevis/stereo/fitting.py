@@ -80,16 +80,41 @@ def _smooth(values: np.ndarray, size: int) -> np.ndarray:
     return ndimage.median_filter(values, size=min(size, len(values)) | 1, mode="nearest")
 
 
-def fit_piece(piece: Piece, depth: np.ndarray, camera: Camera, tolerance_px: float = 1.5,
-              smooth_px: int = 9) -> FittedPiece:
+def depth_along(piece: Piece, depth: np.ndarray, filled: np.ndarray, smooth_px: int = 9,
+                free: tuple[bool, bool] = (False, False)) -> np.ndarray:
+    """(k,) surface depth in metres along ``piece``: the measured values, interpolated along the piece over
+    gaps (NaN in ``depth``), values off the running median by more than 5 % dropped, then median-filtered.
+
+    A piece without any measured value runs linearly between the ``filled`` depths (nearest mask pixel
+    with a measured depth) of its two ends; a free end (a tip, see ``free_ends``) takes the other end's
+    value, since next to a junction the nearest measured pixel is on the parent branch."""
+    rows, cols = piece.pixels[:, 0], piece.pixels[:, 1]
+    z = depth[rows, cols]
+    ok = np.isfinite(z)
+    if not ok.any():
+        z0, z1 = filled[rows[0], cols[0]], filled[rows[-1], cols[-1]]
+        if free[0] != free[1]:
+            z0 = z1 = z1 if free[0] else z0
+        return np.linspace(z0, z1, len(z))
+    at = np.arange(len(z))
+    z = np.interp(at, at[ok], z[ok])
+    ref = _smooth(z, 3 * smooth_px)
+    good = ok & (np.abs(z - ref) <= 0.05 * ref)
+    if good.any():
+        z = np.interp(at, at[good], z[good])
+    return _smooth(z, smooth_px)
+
+
+def fit_piece(piece: Piece, depth: np.ndarray, filled: np.ndarray, camera: Camera, tolerance_px: float = 1.5,
+              smooth_px: int = 9, free: tuple[bool, bool] = (False, False)) -> FittedPiece:
     """Fit ``piece`` and give its key points 3D positions and radii.
 
-    depth : (h, w) metres, filled inside the mask; depth and radius along the piece are median-filtered
-    over ``smooth_px`` pixels first (stereo depth is noisy at the edges of thin branches).
+    depth : (h, w) metres with NaN where unknown; filled : the same filled inside the mask; depth and radius
+    along the piece are median-filtered over ``smooth_px`` pixels (see ``depth_along``, also for ``free``).
     """
     rows, cols = piece.pixels[:, 0], piece.pixels[:, 1]
     key = douglas_peucker(piece.pixels.astype(np.float64), tolerance_px)
-    z_surface = _smooth(depth[rows, cols], smooth_px)
+    z_surface = depth_along(piece, depth, filled, smooth_px, free)
     r_px = _smooth(piece.radius_px, smooth_px)
     r_m = r_px * z_surface / camera.focal
     centre = camera.back_project(rows, cols, z_surface + r_m)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import PrunevisError
 from .camera import Camera, check_size, read_camera, read_color, read_depth_mm
-from .depth import fill_depth, sgbm_depth
+from .depth import drop_background_depth, fill_depth, sgbm_depth
 from .fitting import FittedPiece, fit_piece
 from .segment import BarkColour, segment_branches
 from .skeleton import centre_line, free_ends, order_pieces, remove_junctions, remove_short_shoots
@@ -27,14 +27,15 @@ class StereoOptions:
     """Thresholds of the route. tolerance_px: curve-fitting distance threshold (pixels);
     min_length_to_radius: short-shoot threshold; smooth_px: median window along a piece for depth and
     radius; depth_range_m: (near, far) window of the segmentation, metres; min_area_px: smallest mask
-    component kept; max_disparity_px: StereoSGBM search range; colour: bark colour rule (None: off)."""
+    component kept; max_disparity_px: StereoSGBM search range (default: the calibration's, else 128);
+    colour: bark colour rule (None: off)."""
 
     tolerance_px: float = 1.5
     min_length_to_radius: float = 4.0
     smooth_px: int = 9
     depth_range_m: tuple[float, float] | None = None
     min_area_px: int = 60
-    max_disparity_px: int = 128
+    max_disparity_px: int | None = None
     colour: BarkColour | None = field(default_factory=BarkColour)
 
 
@@ -91,7 +92,7 @@ def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stereo
     if not mask.any():
         raise PrunevisError("segmentation found no branch pixels")
     t = time.perf_counter()
-    depth = fill_depth(depth, mask)
+    filled = fill_depth(depth, mask)
     skeleton, edt = centre_line(mask)  # thinning is the slow step: done on the mask's bounding box
     seconds["thinning"] = time.perf_counter() - t
     t = time.perf_counter()
@@ -99,11 +100,14 @@ def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stereo
     ordered = order_pieces(split, edt)
     free = free_ends(ordered, skeleton, split)
     pieces, short = remove_short_shoots(ordered, options.min_length_to_radius, free)
+    kept = {id(p) for p in pieces}
+    free = free[[id(p) in kept for p in ordered]]
     seconds["pruning"] = time.perf_counter() - t
     t = time.perf_counter()
-    fitted = [fit_piece(p, depth, camera, options.tolerance_px, options.smooth_px) for p in pieces]
+    fitted = [fit_piece(p, depth, filled, camera, options.tolerance_px, options.smooth_px, (bool(f[0]), bool(f[1])))
+              for p, f in zip(pieces, free)]
     seconds["fitting"] = time.perf_counter() - t
-    return StereoResult(camera, mask, skeleton, depth, fitted, junctions, short, seconds)
+    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds)
 
 
 def run_rgbd(color: Path, depth: Path, intrinsics: Path, options: StereoOptions = StereoOptions()) -> StereoResult:
@@ -134,9 +138,10 @@ def run_binocular(left: Path, right: Path, calib: Path, options: StereoOptions =
     check_size(camera, lrgb.shape, Path(left))
     check_size(camera, rrgb.shape, Path(right))
     t = time.perf_counter()
-    z = sgbm_depth(lrgb, rrgb, camera, options.max_disparity_px)
+    z = sgbm_depth(lrgb, rrgb, camera, options.max_disparity_px or camera.max_disparity_px or 128)
     seconds = {"stereo_matching": time.perf_counter() - t}
     t = time.perf_counter()
     mask = segment_branches(lrgb, lalpha, z, options.depth_range_m, options.colour, options.min_area_px)
+    z = drop_background_depth(z, mask, camera)
     seconds["segmentation"] = time.perf_counter() - t
     return process(mask, z, camera, options, seconds)

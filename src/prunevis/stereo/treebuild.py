@@ -3,8 +3,9 @@
 Mapping (the pieces are disconnected once junctions are removed):
 - all pieces go to the obstacle model, one frustum module per fitted segment;
 - the trunk is the chain grown from the most voluminous piece (sum of pi r^2 L) through pieces that
-  continue it upward and downward (end gap under 4 radii + 1 cm, direction within 40 degrees, radius at
-  least 40 % of the end it continues), ordered bottom to top; the gaps it bridges become modules too;
+  continue it upward and downward (end gap under 6 radii + 2 cm, chord within 40 degrees of the trunk's
+  end direction and starting ahead of it, radius at least 40 % of the end it continues; the thickest,
+  nearest such piece wins), ordered bottom to top; the gaps it bridges become modules too;
 - every other piece with an end touching the trunk (within 2 trunk radii + 1 cm of its axis) is a primary
   branch, first circle at that end, ids 1, 2, ... by union height; pieces touching nothing (secondary
   shoots and pieces cut off at junctions) stay in the obstacle model only.
@@ -23,6 +24,8 @@ from .fitting import point_segment_distance
 from .modules import paper_frustum_modules
 from .obstacle import ObstacleModel
 from .pipeline import StereoResult
+
+COS_40, COS_50 = float(np.cos(np.radians(40.0))), float(np.cos(np.radians(50.0)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,12 +64,14 @@ def _extend(trunk: Chain, pool: dict[int, Chain], upward: bool) -> Chain:
         best, best_score = None, -np.inf
         for key, c in pool.items():
             for cand in (c, _flip(c)):
-                gap = float(np.linalg.norm(cand.points[0] - end))
-                own = cand.points[1] - cand.points[0]
-                own /= max(float(np.linalg.norm(own)), 1e-12)
-                if gap > 4 * r_end + 0.01 or own @ d < np.cos(np.radians(40)) or cand.radii[0] < 0.4 * r_end:
+                step = cand.points[0] - end
+                gap = float(np.linalg.norm(step))
+                chord = cand.points[-1] - cand.points[0]
+                align = float(chord @ d) / max(float(np.linalg.norm(chord)), 1e-12)
+                ahead = float(step @ d) / max(gap, 1e-12) if gap > 2 * r_end else 1.0
+                if gap > 6 * r_end + 0.02 or align < COS_40 or ahead < COS_50 or cand.radii[0] < 0.4 * r_end:
                     continue
-                score = float(cand.radii[0]) * float(own @ d)
+                score = float(cand.radii[0]) * align / (1.0 + gap / max(r_end, 1e-6))
                 if score > best_score:
                     best, best_score = (key, cand), score
         if best is None:
