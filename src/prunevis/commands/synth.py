@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -54,14 +55,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--photos", type=_positive_int, metavar="N", help="also render N turntable photos")
 
 
-def _extra(key: str):  # -> callable
+def _extra(key: str) -> Callable[..., object]:
+    """The writer of one optional part, or PrunevisError (one line) where it is not installed."""
     module_name, func_name, what = EXTRAS[key]
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
-        if exc.name != module_name:
-            raise
-        raise PrunevisError(f"{what} ({module_name}) is not available in this installation") from None
+        if exc.name == module_name:
+            raise PrunevisError(f"{what} ({module_name}) is not available in this installation") from None
+        raise PrunevisError(f"{what} ({module_name}) needs {exc.name!r}, which is not installed") from None
     func = getattr(module, func_name, None)
     if func is None:
         raise PrunevisError(f"{what} ({module_name}.{func_name}) is not available in this installation")
