@@ -72,6 +72,8 @@ def make_window(qtbot, tmp_path: Path, dialogs: DialogRecorder) -> Iterator[Call
         window.resize(1200, 800)
         window.show()
         qtbot.waitExposed(window)
+        window.activateWindow()
+        qtbot.waitUntil(window.isActiveWindow, timeout=5000)
         windows.append(window)
         return window
 
@@ -92,8 +94,17 @@ def open_and_wait(qtbot, window, path: Path) -> object:  # noqa: ANN001
     """Open ``path`` in ``window`` and wait until it is shown; returns the tree."""
     with qtbot.waitSignal(window.treeLoaded, timeout=LOAD_TIMEOUT_MS) as blocker:
         assert window.open_tree(path)
-    qtbot.waitUntil(lambda: window.view.renderer is not None, timeout=10_000)
+    window.activateWindow()  # the progress dialog may have taken the focus (no window manager under Xvfb)
+    qtbot.waitUntil(window.isActiveWindow, timeout=5000)
+    wait_frame(qtbot, window)
     return blocker.args[0]
+
+
+def wait_frame(qtbot, window) -> None:  # noqa: ANN001
+    """Wait until the view has drawn a new frame."""
+    frames = window.view.frame_count
+    window.view.update()
+    qtbot.waitUntil(lambda: window.view.frame_count > frames, timeout=10_000)
 
 
 def branch_anchor(tree, branch_id: int) -> np.ndarray:  # noqa: ANN001

@@ -38,6 +38,7 @@ class TreeGLView(QOpenGLWidget):
         self.tree: Any = None
         self.renderer: Any = None
         self.last_frame_ms = 0.0
+        self.frame_count = 0
         self._tree_dirty = False
         self._press_pos: QPoint | None = None
         self._last_pos = QPoint()
@@ -52,10 +53,24 @@ class TreeGLView(QOpenGLWidget):
         self.setMinimumSize(320, 240)
 
     # ---- data ------------------------------------------------------------------------------------
-    def set_tree(self, tree: Any) -> None:
-        """Show ``tree`` and fit the camera round it."""
+    @staticmethod
+    def prepare_renderer(tree: Any) -> Any:
+        """A TreeRenderer already holding ``tree``'s geometry (CPU work only: safe on a worker thread)."""
+        from ..render.renderer import TreeRenderer
+
+        renderer = TreeRenderer()
+        renderer.set_tree(tree)
+        return renderer
+
+    def set_tree(self, tree: Any, renderer: Any = None) -> None:
+        """Show ``tree`` and fit the camera round it; ``renderer`` from ``prepare_renderer(tree)`` (or None)."""
         self.tree = tree
-        self._tree_dirty = True
+        if renderer is not None:
+            self._release()
+            self.renderer = renderer
+            self._tree_dirty = False
+        else:
+            self._tree_dirty = True
         self.camera.fit(*tree_bounds(tree))
         self.cameraChanged.emit(float(self.camera.azimuth_deg))
         self.update()
@@ -86,16 +101,19 @@ class TreeGLView(QOpenGLWidget):
     def initializeGL(self) -> None:
         from ..render.renderer import TreeRenderer
 
-        self.renderer = TreeRenderer()
-        self._tree_dirty = True
+        if self.renderer is None:
+            self.renderer = TreeRenderer()
+            self._tree_dirty = True
         self.context().aboutToBeDestroyed.connect(self._release)
 
     def _release(self) -> None:
-        if self.renderer is not None:
+        if self.renderer is None:
+            return
+        if self.isValid():
             self.makeCurrent()
             self.renderer.release()
-            self.renderer = None
             self.doneCurrent()
+        self.renderer = None
 
     def _sync_tree(self) -> None:
         if self._tree_dirty and self.renderer is not None and self.tree is not None:
@@ -114,6 +132,7 @@ class TreeGLView(QOpenGLWidget):
             GL.glClearColor(0.16, 0.17, 0.19, 1.0)
             GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         self.last_frame_ms = (time.perf_counter() - start) * 1000.0
+        self.frame_count += 1
         self.frameDrawn.emit(self.last_frame_ms)
 
     def pick(self, pos: QPoint) -> int | None:

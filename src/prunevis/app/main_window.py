@@ -46,10 +46,11 @@ class MainWindow(QMainWindow):
         self.settings = self._load_settings()
         self.tree: Any = None
         self.hover_id: int | None = None
+        self.applied_criteria: Any = None
         self.manual = SessionBridge("manual", self)
         self.auto = SessionBridge("automatic", self)
         self.active = self.manual
-        self.loader = TreeLoader(self)
+        self.loader = TreeLoader(self, prepare=TreeGLView.prepare_renderer)
         self.loader.loaded.connect(self._on_loaded)
         self.loader.failed.connect(self._on_load_failed)
 
@@ -136,8 +137,8 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(f"Loading {path} ...")
         return started
 
-    def _on_loaded(self, tree: Any, path: Path) -> None:
-        self.set_tree(tree)
+    def _on_loaded(self, tree: Any, path: Path, renderer: Any) -> None:
+        self.set_tree(tree, renderer)
         self.add_recent(path)
         self.treeLoaded.emit(tree)
 
@@ -146,15 +147,15 @@ class MainWindow(QMainWindow):
         QMessageBox.critical(self, "Cannot open tree", message)
         self.loadFailed.emit(message)
 
-    def set_tree(self, tree: Any) -> None:
-        """Show ``tree`` with a fresh session per mode."""
+    def set_tree(self, tree: Any, renderer: Any = None) -> None:
+        """Show ``tree`` with a fresh session per mode (``renderer``: one prepared for it, or None)."""
         from ..pruning.session import PruningSession
 
         self.tree = tree
         self.hover_id = None
         self.manual.set_session(PruningSession(tree, settings=self.settings))
         self.auto.set_session(PruningSession(tree, settings=self.settings))
-        self.view.set_tree(tree)
+        self.view.set_tree(tree, renderer)
         self.photo.set_photos(tree.photos)
         self.photo.set_azimuth(self.view.camera.azimuth_deg)
         self.setWindowTitle(f"prunevis - {tree.name}")
@@ -257,11 +258,13 @@ class MainWindow(QMainWindow):
         if session is None:
             return
         try:
-            ids = session.apply_criteria(self.auto_panel.criteria())
+            criteria = self.auto_panel.criteria()
+            ids = session.apply_criteria(criteria)
         except PrunevisError as exc:
             self.statusBar().showMessage(str(exc))
             QMessageBox.information(self, "Apply Criteria", str(exc))
             return
+        self.applied_criteria = criteria
         self.statusBar().showMessage(f"{len(ids)} branch(es) meet the criteria")
 
     # ---- files -----------------------------------------------------------------------------------
@@ -278,17 +281,24 @@ class MainWindow(QMainWindow):
         return ok
 
     def export_plan(self, path: Path) -> bool:
-        """Write the active session's cuts (or, with none, its selection) as the engine's plan file."""
+        """Write the active session's cuts (with none: its selection) as the engine's plan (JSON or CSV)."""
         from ..pruning.plan import make_plan, write_plan
 
-        if self.session is None:
+        session = self.session
+        if session is None:
             return False
+        chosen = set(session.cut) or set(session.selected)
+        order = sorted(chosen, key=lambda b: (-session.measures.branches[b].diameter, b))
+        rule = None
+        if self.active is self.auto and self.applied_criteria is not None:
+            rule = {"kind": "criteria", **self.applied_criteria.to_dict()}
         try:
-            write_plan(make_plan(self.session), Path(path))
+            plan = make_plan(session.tree, order, measures=session.measures, rule=rule, settings=self.settings)
+            write_plan(plan, Path(path))
         except (PrunevisError, OSError) as exc:
             report_error(self, "Export pruning plan", exc)
             return False
-        self.statusBar().showMessage(f"Wrote {path}")
+        self.statusBar().showMessage(f"Wrote {path}: {len(order)} cut(s), LTR after {plan.ltr_after:.2f}")
         return True
 
     def open_plan(self, path: Path) -> bool:
