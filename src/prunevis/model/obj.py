@@ -18,9 +18,19 @@ from .tree import Mesh
 MAX_OBJ_BYTES = 512 * 1024 * 1024
 
 
+def _floats_fast(rows: list[str], width: int) -> np.ndarray | None:
+    """All rows at once when each holds exactly ``width`` numbers; None sends the caller the slow way."""
+    try:
+        flat = np.array(" ".join(rows).split(), dtype=np.float64)
+    except ValueError:
+        return None
+    return flat.reshape(-1, width) if flat.size == len(rows) * width else None
+
+
 def _floats(rows: list[str], width: int, path: Path, lines: list[int], what: str) -> np.ndarray:
-    out = np.empty((len(rows), width))
-    for i, (row, line) in enumerate(zip(rows, lines)):
+    fast = _floats_fast(rows, width)
+    out = fast if fast is not None else np.empty((len(rows), width))
+    for i, (row, line) in enumerate(zip(rows, lines) if fast is None else ()):
         tokens = row.split()
         if len(tokens) < width:
             raise TreeFormatError(path, f"{what} needs {width} numbers, found {len(tokens)}", line)
@@ -89,12 +99,51 @@ def _index(token: str, count: int, path: Path, line: int) -> int:
     return i
 
 
+def _resolve(refs: np.ndarray, count: int) -> np.ndarray | None:
+    """0-based indices from 1-based or negative OBJ references, or None if any is out of range."""
+    idx = np.where(refs > 0, refs - 1, count + refs)
+    return None if ((idx < 0) | (idx >= count)).any() else idx
+
+
+def _fast_triangles(faces: list[tuple[list[str], int]], n_vertices: int,
+                    n_uvs: int | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """(m, 3) vertex and texture indices of all-triangle faces written one uniform way (``v``, ``v/vt``,
+    ``v//vn`` or ``v/vt/vn``), parsed at once; None when anything is irregular (the slow path then
+    reports the exact line)."""
+    if not faces or any(len(tokens) != 3 for tokens, _ in faces):
+        return None
+    joined = " ".join(" ".join(tokens) for tokens, _ in faces)
+    first = faces[0][0][0]
+    slashes, doubled = first.count("/"), "//" in first
+    corners = 3 * len(faces)
+    if joined.count("/") != slashes * corners or joined.count("//") != (corners if doubled else 0):
+        return None
+    fields = {0: 1, 1: 2, 2: 2 if doubled else 3}.get(slashes)
+    if fields is None:
+        return None
+    try:
+        refs = np.array(joined.replace("//", "/").replace("/", " ").split(), dtype=np.int64)
+    except ValueError:
+        return None
+    if refs.size != corners * fields:
+        return None
+    refs = refs.reshape(-1, 3, fields)
+    tri_v = _resolve(refs[..., 0], n_vertices)
+    if tri_v is None:
+        return None
+    if n_uvs is None or fields == 1 or doubled:
+        return tri_v, np.full_like(tri_v, -1)
+    tri_t = _resolve(refs[..., 1], n_uvs)
+    return None if tri_t is None else (tri_v, tri_t)
+
+
 def _part_mesh(name: str, faces: list[tuple[list[str], int]], vertices: np.ndarray,
                normals: np.ndarray | None, uvs: np.ndarray | None, path: Path) -> Mesh:
     tri_v: list[tuple[int, int, int]] = []
     tri_t: list[tuple[int, int, int]] = []
     have_t = uvs is not None
-    for tokens, line in faces:
+    fast = _fast_triangles(faces, len(vertices), None if uvs is None else len(uvs))
+    for tokens, line in faces if fast is None else ():
         if len(tokens) < 3:
             raise TreeFormatError(path, f"face of object {name!r} has fewer than 3 vertices", line)
         refs = [t.split("/") for t in tokens]
@@ -104,10 +153,10 @@ def _part_mesh(name: str, faces: list[tuple[list[str], int]], vertices: np.ndarr
         for k in range(1, len(vi) - 1):
             tri_v.append((vi[0], vi[k], vi[k + 1]))
             tri_t.append((ti[0], ti[k], ti[k + 1]))
-    tv = np.array(tri_v, dtype=np.int64)
+    tv = np.array(tri_v, dtype=np.int64) if fast is None else fast[0]
     used, local = np.unique(tv, return_inverse=True)
     part_uvs = None
-    tt = np.array(tri_t, dtype=np.int64)
+    tt = np.array(tri_t, dtype=np.int64) if fast is None else fast[1]
     if uvs is not None and (tt >= 0).all():
         part_uvs = np.zeros((len(used), 2))
         part_uvs[local.reshape(-1)] = uvs[tt.reshape(-1)]

@@ -21,16 +21,17 @@ import numpy as np
 
 from ..errors import PrunevisWarning, TreeFormatError
 from .frustum import circles_to_mesh
-from .meshmatch import Registration, register_parts, rotation_between
-from .textio import read_text
-from .tree import Branch, Cylinder, Mesh, Photo, StackedCircles, Tree, Trunk
-from .treeviz_meshes import MeshParts, read_mesh_parts
+from .meshmatch import rotation_between
+from .tree import Branch, Cylinder, Photo, StackedCircles, Tree, Trunk
+from .treeviz_meshes import read_mesh_parts
+from .treeviz_place import GROUND_Z, place_meshes
 from .treeviz_text import CYLINDER, LAYERS, PARALAYER, numbered, read_cylinder, read_paralayer
 
 OUTLIER_FACTOR = 3.0  # a circle whose radius exceeds this many times its part's median is dropped
 TURNTABLE_STEPS = 288  # photos newNNN.png: NNN = 1..288 over one full turn
 PHOTO = re.compile(r"^new(\d+)\.png$", re.IGNORECASE)
 MESH_SIDES = 16
+MIN_TRUNK_HEIGHT_M = 0.3  # when the cylinders give no height
 
 
 def detect(path: Path) -> bool:
@@ -73,13 +74,18 @@ def _read_part_circles(files: dict[int, Path], count: int, part: str, notes: _No
     return index[keep], rows[keep]
 
 
-def _trunk_circles(root: Path, height: float, z0: float, notes: _Notes) -> tuple[StackedCircles, int]:
+def _trunk_rows(root: Path, notes: _Notes) -> tuple[np.ndarray, np.ndarray, int]:
+    """Good trunk layers: (k,) layer indices, (k, 3) rows x y r, and n (the layer count)."""
     folder = root / "TrunkCircles"
     files = numbered(folder, PARALAYER)
     index, rows = _read_part_circles(files, 3, "trunk", notes, folder)
-    n = int(max(files)) + 1
+    return index, rows, int(max(files)) + 1
+
+
+def trunk_layers(index: np.ndarray, rows: np.ndarray, n: int, height: float, z0: float) -> StackedCircles:
+    """Trunk circles: layer k of n at z0 + k * height / (n - 1) (metres)."""
     z = z0 + index * (height / max(n - 1, 1))
-    return StackedCircles(np.column_stack([rows[:, 0], rows[:, 1], z]), rows[:, 2]), n
+    return StackedCircles(np.column_stack([rows[:, 0], rows[:, 1], z]), rows[:, 2])
 
 
 def _cylinders(root: Path, ids: list[int], notes: _Notes) -> dict[int, Cylinder]:
@@ -143,34 +149,20 @@ def read(path: Path) -> Tree:
     layers = _branch_ids(root)
     ids = list(layers)
     cylinders = _cylinders(root, ids, notes)
+    index, rows, n_layers = _trunk_rows(root, notes)
     parts = read_mesh_parts(root)
-    if (root / "DirTree.txt").exists():
-        read_text(root / "DirTree.txt")  # documentation only; read to refuse binary junk early
-    # Trunk height: from the trunk mesh along its long axis, else from the cylinder bases.
-    z0 = 0.0
-    reg: Registration | None = None
-    bases = np.array([c.base for c in cylinders.values()]).reshape(-1, 3)
-    if parts is not None and parts.trunk is not None:
-        height = _mesh_height(parts)
-    elif len(bases):
-        height = float(bases[:, 2].max() - z0)
-    else:
-        height = 1.0
-    trunk_circles, n_layers = _trunk_circles(root, height, z0, notes)
+    placed = place_meshes(parts, ids, cylinders, index, rows, n_layers, notes.warn)
+    trunk_mesh = placed.trunk
+    if trunk_mesh is not None:  # ground and height from the registered trunk mesh
+        z0 = float(trunk_mesh.vertices[:, 2].min())
+        height = float(trunk_mesh.vertices[:, 2].max()) - z0
+    else:  # the circle frame's own z = 0, up to the highest cylinder base
+        z0 = GROUND_Z
+        bases = [c.base[2] for c in cylinders.values()]
+        height = max(max(bases, default=0.0) - z0, MIN_TRUNK_HEIGHT_M)
+    trunk_circles = trunk_layers(index, rows, n_layers, height, z0)
     branch_circles = {bid: _branch_circles(layers[bid], bid, cylinders.get(bid), notes) for bid in ids}
-    meshes: dict[int, Mesh] = {}
-    trunk_mesh: Mesh | None = None
-    if parts is not None and parts.branches:
-        reg = register_parts(parts, trunk_circles, [cylinders.get(b) for b in ids], z0)
-        if not reg.matched:
-            notes.warn(f"{parts.source}: mesh parts could not be matched to the cylinders by geometry "
-                       f"({reg.reason}); using the file order")
-        for i, bid in enumerate(ids):
-            j = reg.assignment.get(i)
-            if j is not None:
-                meshes[bid] = reg.apply(parts.branches[j])
-        if parts.trunk is not None:
-            trunk_mesh = reg.apply(parts.trunk)
+    meshes = dict(placed.branches)
     missing = [bid for bid in ids if bid not in meshes]
     if trunk_mesh is None or missing:
         what = (["the trunk"] if trunk_mesh is None else []) + ([f"branches {missing}"] if missing else [])
@@ -182,12 +174,3 @@ def read(path: Path) -> Tree:
     branches = tuple(Branch(bid, branch_circles[bid], cylinders.get(bid), meshes[bid]) for bid in ids)
     return Tree(root.name, Trunk(trunk_circles, trunk_mesh), branches, ground_z=z0, source="treeviz",
                 photos=_photos(root), path=root, warnings=tuple(notes.messages))
-
-
-def _mesh_height(parts: MeshParts) -> float:
-    from .meshmatch import up_axis
-
-    assert parts.trunk is not None
-    up = up_axis(parts.trunk.vertices)
-    heights = parts.trunk.vertices[:, up]
-    return float(heights.max() - heights.min())
