@@ -1,5 +1,5 @@
 #version 330 core
-// Lit ground with the tree's shadow (shadow map, 5x5 PCF), fading into the sky at its rim.
+// Lit ground with the tree's shadow (shadow map, 4 bilinear PCF taps), fading into the sky at its rim.
 in vec3 v_world;
 uniform vec3 u_center;
 uniform float u_half;
@@ -24,10 +24,11 @@ float lit_fraction() {
     q.z = min(q.z, 0.9999) - 0.002;
     vec2 texel = 1.0 / vec2(textureSize(u_shadow_map, 0));
     float sum = 0.0;
-    for (int i = -2; i <= 2; ++i)
-        for (int j = -2; j <= 2; ++j)
-            sum += texture(u_shadow_map, vec3(q.xy + vec2(i, j) * texel, q.z));
-    return sum / 25.0;
+    sum += texture(u_shadow_map, vec3(q.xy + vec2(-1.0, -1.0) * texel, q.z));
+    sum += texture(u_shadow_map, vec3(q.xy + vec2(1.0, -1.0) * texel, q.z));
+    sum += texture(u_shadow_map, vec3(q.xy + vec2(-1.0, 1.0) * texel, q.z));
+    sum += texture(u_shadow_map, vec3(q.xy + vec2(1.0, 1.0) * texel, q.z));
+    return sum * 0.25;
 }
 
 void main() {

@@ -69,7 +69,8 @@ class OrbitCamera:
         self.distance = float(np.clip(self.distance / factor, 1e-3, 1e4))
 
     def pan(self, dx: float, dy: float) -> None:
-        """Shift the view by screen fractions: dx of the view's height to the right, dy up."""
+        """Drag the scene with the pointer: it moves dx to the right and dy up, both in fractions of the
+        view's height (so a mouse drag of (mx, my) pixels is ``pan(mx / height, -my / height)``)."""
         right, up = self._basis()[:2]
         span = 2.0 * self.distance * math.tan(math.radians(self.fov_deg) / 2.0)
         self.target = self.target - (dx * right + dy * up) * span

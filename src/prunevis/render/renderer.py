@@ -17,7 +17,7 @@ from OpenGL import GL
 from ..model import Tree
 from . import colors
 from .camera import OrbitCamera, _lookat
-from .geometry import VERTEX_DTYPE, TreeGeometry, build_geometry
+from .geometry import VERTEX_DTYPE, TreeGeometry, build_geometry, screen_rect
 from .gl import Program, cube_map, texture_2d, update_texture_rgba32f
 from .state import ViewState, part_table
 from .targets import SceneTarget, ShadowTarget
@@ -71,12 +71,14 @@ class _GpuMesh:
         self.parts = texture_2d(np.zeros((2, max(len(geometry.part_ids), 1), 4), np.float32), mipmap=False,
                                 repeat=False)
         self._table_key: bytes | None = None
+        self.table = np.zeros((2, len(geometry.part_ids), 4), np.float32)
 
     def set_table(self, table: np.ndarray) -> None:
         key = table.tobytes()
         if key != self._table_key:
             update_texture_rgba32f(self.parts, table)
             self._table_key = key
+            self.table = table
 
     def draw(self) -> None:
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_PARTS)
@@ -115,6 +117,7 @@ class TreeRenderer:
         self._bark = self._sky = 0
         self._scene: SceneTarget | None = None
         self._shadow: ShadowTarget | None = None
+        self._shadow_key: bytes | None = None  # the shadow map depends on geometry, visibility and light only
 
     # -- data -----------------------------------------------------------------------------------
     def set_tree(self, tree: Tree | None) -> None:
@@ -160,6 +163,7 @@ class TreeRenderer:
             if self._mesh is not None:
                 self._mesh.release()
             self._mesh = _GpuMesh(self._geometry) if self._geometry is not None else None
+            self._shadow_key = None
             self._dirty = False
         if state.overlay is not self._overlay_tree:
             if self._overlay is not None:
@@ -176,6 +180,7 @@ class TreeRenderer:
             self._scene = SceneTarget(width, height)
         if self._shadow is None:
             self._shadow = ShadowTarget(self.shadow_map_size)
+            self._shadow_key = None
         if self._mesh is not None:
             self._mesh.set_table(part_table(self._mesh.geometry.part_ids, self._diameters, state))
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_BARK)
@@ -197,6 +202,10 @@ class TreeRenderer:
 
     def _draw_shadow(self, light_vp: np.ndarray) -> None:
         assert self._shadow is not None and self._mesh is not None
+        key = self._mesh.table[0].tobytes() + light_vp.tobytes()
+        if key == self._shadow_key:
+            return
+        self._shadow_key = key
         self._shadow.bind()
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
@@ -255,13 +264,24 @@ class TreeRenderer:
             GL.glDepthMask(GL.GL_TRUE)
             GL.glDisable(GL.GL_BLEND)
 
-    def _draw_composite(self, framebuffer: int, width: int, height: int) -> None:
+    def _outline_rect(self, view_proj: np.ndarray, width: int, height: int) -> tuple[float, float, float, float]:
+        """GL pixel rectangle holding every visible outlined part (the edge search runs only there)."""
+        if self._mesh is None:
+            return (0.0, 0.0, -1.0, -1.0)
+        table = self._mesh.table
+        wanted = (table[0, :, 0] > 0.5) & (table[1, :, 3] > 0.0)
+        if not wanted.any():
+            return (0.0, 0.0, -1.0, -1.0)
+        g = self._mesh.geometry
+        return screen_rect(g.part_lo[wanted], g.part_hi[wanted], view_proj, width, height)
+
+    def _draw_composite(self, framebuffer: int, width: int, height: int, view_proj: np.ndarray) -> None:
         assert self._scene is not None
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, framebuffer)
         GL.glViewport(0, 0, width, height)
         GL.glDisable(GL.GL_DEPTH_TEST)
         prog = self._program("composite").use()
-        prog.set("u_radius", max(2, round(min(width, height) / 320)))
+        prog.set("u_rect", np.array(self._outline_rect(view_proj, width, height)))
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_COLOR)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.color)
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_IDS)
@@ -286,7 +306,8 @@ class TreeRenderer:
         self._scene.bind()
         self._scene.clear()
         self._draw_scene(camera, width / height, state, light_vp)
-        self._draw_composite(framebuffer, width, height)
+        view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
+        self._draw_composite(framebuffer, width, height, view_proj)
         GL.glBindVertexArray(0)
 
     def pick(self, x: float, y: float, width: int, height: int, camera: OrbitCamera,
@@ -318,8 +339,21 @@ class TreeRenderer:
             return None
         return int(ids[part])
 
+    def branch_id_image(self) -> np.ndarray:
+        """(h, w) int64 branch id of every pixel of the last ``draw`` (top row first): -1 trunk, -2 nothing.
+
+        Reads the whole part-ID buffer back (for tests and tools; ``pick`` is the fast path)."""
+        if self._scene is None or self._geometry is None:
+            raise RuntimeError("nothing drawn yet")
+        part = self._scene.read_ids().astype(np.int64) - 1
+        lookup = np.concatenate([[-2], self._geometry.part_ids])
+        return lookup[np.clip(part + 1, 0, len(lookup) - 1)]
+
     def release(self) -> None:
         """Free every GL object (the context that created them must be current); drawing again recreates them."""
+        if self._programs:
+            GL.glUseProgram(0)  # a program in use is only flagged for deletion
+            GL.glBindVertexArray(0)
         for prog in self._programs.values():
             prog.delete()
         self._programs.clear()
@@ -332,6 +366,7 @@ class TreeRenderer:
             if target is not None:
                 target.release()
         self._scene = self._shadow = None
+        self._shadow_key = None
         if self._empty_vao:
             GL.glDeleteVertexArrays(1, [self._empty_vao])
             GL.glDeleteTextures(2, [self._bark, self._sky])

@@ -56,6 +56,15 @@ class SceneTarget:
         GL.glReadBuffer(GL.GL_COLOR_ATTACHMENT0)
         return int(np.frombuffer(data, dtype=np.int32)[0])
 
+    def read_ids(self) -> np.ndarray:
+        """(h, w) int32 part index + 1 of every pixel, top row first."""
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.fbo)
+        GL.glReadBuffer(GL.GL_COLOR_ATTACHMENT1)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 4)
+        data = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RED_INTEGER, GL.GL_INT)
+        GL.glReadBuffer(GL.GL_COLOR_ATTACHMENT0)
+        return np.frombuffer(data, dtype=np.int32).reshape(self.height, self.width)[::-1].copy()
+
     def release(self) -> None:
         GL.glDeleteFramebuffers(1, [self.fbo])
         GL.glDeleteTextures(2, [self.color, self.ids])
