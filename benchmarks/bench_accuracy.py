@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import subprocess
 import sys
 import time
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+ANSI = re.compile(r"\x1b\[[0-9;]*m")
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "real"
 LEVELS = ("default", "hard", "harder")
@@ -55,7 +57,11 @@ def prunevis(*args: str, timeout: float = 1800.0) -> tuple[bool, str, float]:
                               timeout=timeout, cwd=ROOT)
     except subprocess.TimeoutExpired:
         return False, f"timed out after {timeout:.0f} s", time.perf_counter() - t0
-    tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-3:])
+    lines = [ln.strip() for ln in ANSI.sub("", proc.stdout + proc.stderr).splitlines()]
+    lines = [ln for ln in lines if ln and not set(ln) <= set("^~ ")]
+    errors = [ln for ln in lines if "error" in ln.lower()]
+    keep = lines[-2:] + [e for e in errors[-1:] if e not in lines[-2:]] if proc.returncode else lines[-3:]
+    tail = "\n".join(ln if len(ln) <= 240 else ln[:237] + "..." for ln in keep)
     return proc.returncode == 0, tail, time.perf_counter() - t0
 
 
