@@ -200,3 +200,26 @@ def test_synthetic_tree_click_hover_and_table(qtbot, make_window, tmp_path, seed
     qtbot.mouseClick(table.viewport(), Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ControlModifier, rect.center())
     assert session.selected == (other, bid) and session.current == bid
     assert window.view.state.selected == (other, bid) and window.view.state.current == bid
+
+
+def test_show_ids_labels_the_drawn_branches(qtbot, make_window, tree4) -> None:  # noqa: ANN001
+    window = make_window()
+    open_and_wait(qtbot, window, tree4)
+    wait_frame(qtbot, window)
+    plain = frame_array(window)
+    click_check(qtbot, window.manual_panel.ids_box)
+    assert window.actions["show_ids"].isChecked() and window.view.state.show_ids
+    wait_frame(qtbot, window)
+    labelled = frame_array(window)
+    points = window.view.label_points()
+    assert set(points) == set(window.tree.branch_ids)
+    for bid, (x, y) in points.items():
+        x, y = round(x), round(y)
+        if 4 <= x < labelled.shape[1] - 4 and 4 <= y < labelled.shape[0] - 4:
+            patch_new = labelled[y - 4:y + 5, x - 4:x + 5].astype(int)
+            patch_old = plain[y - 4:y + 5, x - 4:x + 5].astype(int)
+            assert (patch_new.min(axis=2) > 200).any(), f"no white label text at branch {bid}"
+            assert np.abs(patch_new - patch_old).sum() > 0
+    session = window.manual.session
+    session.cut_branches([window.tree.branch_ids[0]])
+    assert window.tree.branch_ids[0] not in window.view.label_points()

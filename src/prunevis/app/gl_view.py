@@ -11,16 +11,27 @@ from typing import Any
 
 import numpy as np
 from PySide6.QtCore import QPoint, Qt, QTimer, Signal
-from PySide6.QtGui import QImage, QMouseEvent, QWheelEvent
+from PySide6.QtGui import QColor, QImage, QMouseEvent, QPainter, QWheelEvent
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 from PySide6.QtWidgets import QWidget
 
 from ..render.camera import OrbitCamera, tree_bounds
+from ..render.colors import LABEL
 from ..render.state import ViewState
 
 DRAG_THRESHOLD_PX = 4
 ORBIT_DEG_PER_PX = 0.4
 WHEEL_STEP = 1.15  # zoom factor per wheel notch (120 eighths of a degree)
+
+
+def label_anchor(branch: Any) -> np.ndarray:
+    """(3,) metres: where a branch's id label goes, on what is drawn: the mesh vertex nearest the mesh's
+    centroid, or (no mesh) the circle centre two thirds of the way along."""
+    if branch.mesh is not None and len(branch.mesh.vertices):
+        verts = branch.mesh.vertices
+        return verts[int(np.argmin(np.linalg.norm(verts - verts.mean(axis=0), axis=1)))]
+    centers = branch.circles.centers
+    return centers[min(len(centers) - 1, (2 * len(centers)) // 3)]
 
 
 class TreeGLView(QOpenGLWidget):
@@ -65,6 +76,7 @@ class TreeGLView(QOpenGLWidget):
     def set_tree(self, tree: Any, renderer: Any = None) -> None:
         """Show ``tree`` and fit the camera round it; ``renderer`` from ``prepare_renderer(tree)`` (or None)."""
         self.tree = tree
+        self._anchors = {b.id: label_anchor(b) for b in tree.branches}
         if renderer is not None:
             self._release()
             self.renderer = renderer
@@ -126,6 +138,8 @@ class TreeGLView(QOpenGLWidget):
         w, h = self.pixel_size()
         if self.tree is not None and self.renderer is not None:
             self.renderer.draw(w, h, self.camera, self.state, framebuffer=self.defaultFramebufferObject())
+            if self.state.show_ids:
+                self._draw_ids()
         else:
             from OpenGL import GL
 
@@ -134,6 +148,32 @@ class TreeGLView(QOpenGLWidget):
         self.last_frame_ms = (time.perf_counter() - start) * 1000.0
         self.frame_count += 1
         self.frameDrawn.emit(self.last_frame_ms)
+
+    def label_points(self) -> dict[int, np.ndarray]:
+        """{branch id: (2,) widget position} of the id labels of the branches drawn now."""
+        state, tree = self.state, self.tree
+        ids = [b.id for b in tree.branches if b.id not in state.cut and (not state.analyze or b.id in state.selected)]
+        if not ids:
+            return {}
+        anchors = np.array([self._anchors[b] for b in ids])
+        return dict(zip(ids, self.project(anchors)))
+
+    def _draw_ids(self) -> None:
+        painter = QPainter(self)
+        try:
+            font = painter.font()
+            font.setBold(True)
+            painter.setFont(font)
+            metrics = painter.fontMetrics()
+            for bid, (x, y) in self.label_points().items():
+                text = str(bid)
+                box = metrics.boundingRect(text).adjusted(-3, -1, 3, 1)
+                box.moveCenter(QPoint(round(x), round(y)))
+                painter.fillRect(box, QColor(0, 0, 0, 150))
+                painter.setPen(QColor(*(round(c * 255) for c in LABEL)))
+                painter.drawText(box, Qt.AlignmentFlag.AlignCenter, text)
+        finally:
+            painter.end()
 
     def pick(self, pos: QPoint) -> int | None:
         """Branch id under widget position ``pos`` (logical pixels), None for trunk or empty space."""
