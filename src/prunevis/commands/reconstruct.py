@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 
@@ -10,6 +11,9 @@ HELP = "reconstruct a stacked-circle tree from a capture (front/back depth views
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    # let "--up -y" through: argparse would take "-y" for an option; treat it like a negative number
+    if hasattr(parser, "_negative_number_matcher"):
+        parser._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[xyz]$")
     parser.add_argument("input", help="capture directory, tree directory holding capture/, or a point-cloud "
                         "file (.ply .pcd .xyz .las) or directory of them")
     parser.add_argument("--out", required=True, metavar="TREE_DIR", help="tree directory to write")

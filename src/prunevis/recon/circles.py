@@ -140,7 +140,7 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
         if good and np.linalg.norm(circle.center - pred) > ref_r + cfg.window_margin_m:
             good = False
         if not good:
-            missed += 1
+            missed += 1 if centers else 0  # nothing yet: keep climbing to the first good layer
             continue
         missed = 0
         centers.append(np.array([circle.center[0], circle.center[1], z0 - 0.5 * layer_m]))

@@ -5,8 +5,9 @@ fitted to half a ring still finds its centre) and, per primary branch, its union
 direction, length and axis samples (centroids of 1 cm slices). The geometric attributes of a branch
 node (height of the union = distance to the root along the trunk, angle with the trunk, length) give
 correspondences between views for every candidate turn about the trunk; the best-scoring turn and
-its matched nodes give the initial transform. ICP (Open3D, point to point) then refines it on the
+its matched nodes give the initial transform. A trimmed point-to-point ICP then refines it on the
 skeleton points only, since front and back see opposite halves of every surface.
+Both views are levelled on their floors first, so the transform is a turn about +z and a shift.
 """
 
 from __future__ import annotations
@@ -41,8 +42,35 @@ class MergeResult:
     initial: str  # "poses" or "skeleton"
 
 
-def skeleton(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.random.Generator) -> Skeleton:
-    """The skeleton of one levelled view (points (n, 3), metres, +z up)."""
+HALF_CYLINDER_OFFSET = np.pi / 4  # mean depth of a cylinder's visible half, sampled evenly across the image
+
+
+def _axis_samples(pts: np.ndarray, attach: np.ndarray, d: np.ndarray, camera: np.ndarray | None) -> np.ndarray:
+    """Centroids (s, 3) of 1 cm slices of a branch along unit ``d``, moved away from the camera by
+    pi/4 r: the centroid of the visible half of a cylinder of radius r lies that far in front of its
+    axis (r = sqrt(3) x the spread across the view, as for points even across the width 2 r)."""
+    t = (pts - attach) @ d
+    bins = np.floor(t / 0.01).astype(np.int64)
+    uniq, inv = np.unique(bins, return_inverse=True)
+    cnt = np.bincount(inv, minlength=len(uniq))
+    sums = np.zeros((len(uniq), 3))
+    np.add.at(sums, inv, pts)
+    means = sums / cnt[:, None]
+    if camera is None:
+        return means[cnt >= 3]
+    view = means.mean(axis=0) - camera
+    view -= (view @ d) * d
+    view /= max(float(np.linalg.norm(view)), 1e-9)
+    across = np.cross(d, view)
+    spread = (pts - means[inv]) @ across
+    radius = np.sqrt(3.0) * float(np.std(spread))
+    return means[cnt >= 3] + HALF_CYLINDER_OFFSET * radius * view
+
+
+def skeleton(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.random.Generator,
+             camera: np.ndarray | None = None) -> Skeleton:
+    """The skeleton of one levelled view (points (n, 3), metres, +z up); ``camera`` (3,) is the
+    viewpoint in the same frame (branch axes are corrected for seeing only their near half)."""
     seg = segment_tree(points, ground_z, cfg, rng)
     nodes, dirs, lengths, samples = [], [], [], [seg.trunk.centers]
     for pts, attach in zip(seg.branch_points, seg.attach):
@@ -50,16 +78,10 @@ def skeleton(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.rand
         d = np.linalg.svd(centred, full_matrices=False)[2][0]
         if float((pts.mean(axis=0) - attach) @ d) < 0:
             d = -d
-        t = (pts - attach) @ d
-        bins = np.floor(t / 0.01).astype(np.int64)
-        uniq, inv = np.unique(bins, return_inverse=True)
-        sums = np.zeros((len(uniq), 3))
-        np.add.at(sums, inv, pts)
-        cnt = np.bincount(inv, minlength=len(uniq))
-        samples.append(sums[cnt >= 3] / cnt[cnt >= 3, None])
+        samples.append(_axis_samples(pts, attach, d, camera))
         nodes.append(attach)
         dirs.append(d)
-        lengths.append(float(t.max()))
+        lengths.append(float(((pts - attach) @ d).max()))
     return Skeleton(seg.trunk.centers, np.array(nodes).reshape(-1, 3), np.array(dirs).reshape(-1, 3),
                     np.array(lengths), np.concatenate(samples))
 
@@ -119,19 +141,43 @@ def initial_transform(ref: Skeleton, mov: Skeleton) -> tuple[np.ndarray, int]:
     return out, len(pairs)
 
 
-def refine(ref: np.ndarray, mov: np.ndarray, init: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float]:
-    """ICP (Open3D, point to point) of skeleton points mov (m, 3) onto ref (r, 3) from ``init``."""
-    import open3d as o3d
+def _yaw_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """4x4 turn about +z and shift that best maps src (k, 3) onto dst (k, 3) (least squares)."""
+    a = src[:, :2] - src[:, :2].mean(0)
+    b = dst[:, :2] - dst[:, :2].mean(0)
+    h = a.T @ b
+    out = np.eye(4)
+    out[:3, :3] = _yaw(float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])))
+    out[:3, 3] = dst.mean(0) - out[:3, :3] @ src.mean(0)
+    return out
 
-    src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(mov))
-    dst = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(ref))
-    est = o3d.pipelines.registration.TransformationEstimationPointToPoint()
-    crit = o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=50)
-    result = o3d.pipelines.registration.registration_icp(src, dst, cfg.icp_distance_m, init, est, crit)
-    transform = np.asarray(result.transformation)
-    if result.fitness == 0:
-        return init, float("nan")
-    return transform, float(result.inlier_rmse)
+
+def refine(ref: np.ndarray, mov: np.ndarray, init: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float]:
+    """Trimmed ICP of skeleton points mov (m, 3) onto ref (r, 3) from ``init``, over a turn about +z
+    and a shift (both views are levelled, so tilt is not free). Correspondences: nearest points within
+    ``icp_distance_m``, halved down to 1 cm as it converges, the worst 30 % dropped. Returns the 4x4
+    transform and the RMS distance (m) of the kept pairs."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(ref)
+    transform = init.copy()
+    limit = cfg.icp_distance_m
+    rms = float("nan")
+    for _ in range(60):
+        moved = mov @ transform[:3, :3].T + transform[:3, 3]
+        dist, idx = tree.query(moved, distance_upper_bound=limit)
+        ok = np.isfinite(dist)
+        if ok.sum() < 6:
+            break
+        keep = ok & (dist <= np.quantile(dist[ok], 0.7))
+        step = _yaw_fit(moved[keep], ref[idx[keep]])
+        transform = step @ transform
+        rms = float(np.sqrt(np.mean(dist[keep] ** 2)))
+        if np.linalg.norm(step[:3, 3]) < 1e-5 and abs(step[1, 0]) < 1e-5:
+            if limit <= 0.01:
+                break
+            limit = max(0.01, limit / 2)
+    return transform, rms
 
 
 def overlap_fraction(ref: np.ndarray, mov: np.ndarray, distance: float) -> float:

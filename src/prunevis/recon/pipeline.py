@@ -21,7 +21,7 @@ from .capture import find_capture, read_capture
 from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
 from .cylinders import model_branch
-from .depth import clip_range, depth_to_points, level_cloud, thin_and_denoise
+from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin_and_denoise
 from .merge import merge_views, skeleton
 from .segment import segment_tree
 
@@ -68,6 +68,21 @@ def load_input(source: Path, units: str = "m", up: str = "+z") -> tuple[list[Inp
     return [InputView(source.stem or "cloud", points, False, None)], "cloud", {}
 
 
+def slice_spacing(points: np.ndarray, max_slices: int = 200) -> float | None:
+    """The spacing (m) of a cloud made of horizontal slices (every point of a slice at one height, as
+    TreeViz writes its layer_K.pcd files), or None for an ordinary cloud."""
+    levels = np.unique(np.round(points[:, 2], 4))
+    if len(levels) < 2 or len(levels) > max_slices or len(points) < 10 * len(levels):
+        return None
+    gaps = np.diff(levels)
+    return float(np.median(gaps)) if gaps.min() > 0.004 else None
+
+
+def _camera(view: InputView, lv: LevelledCloud) -> np.ndarray | None:
+    """(3,) the depth camera's position in the levelled frame (None for a cloud file)."""
+    return lv.transform[:3, 3].copy() if view.camera else None
+
+
 def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", up: str = "+z",
                 progress: Progress | None = None, name: str | None = None) -> ReconResult:
     """Run every stage on ``source``; see the module docstring. Deterministic for a given ``cfg.seed``."""
@@ -111,11 +126,11 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     merged = levelled[0].points
     ground_z = levelled[0].ground_z
     if len(views) > 1:
-        ref = skeleton(levelled[0].points, ground_z, cfg, rng)
+        ref = skeleton(levelled[0].points, ground_z, cfg, rng, _camera(views[0], levelled[0]))
         inter[f"skeleton_{views[0].name}"] = ref.samples
         parts = [merged]
         for v, lv in zip(views[1:], levelled[1:]):
-            mov = skeleton(lv.points, lv.ground_z, cfg, rng)
+            mov = skeleton(lv.points, lv.ground_z, cfg, rng, _camera(v, lv))
             inter[f"skeleton_{v.name}"] = mov.samples
             m = merge_views(ref, mov, use_poses, cfg)
             parts.append(lv.points @ m.transform[:3, :3].T + m.transform[:3, 3])
@@ -126,6 +141,10 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     timings["merge"] = time.perf_counter() - t
 
     t = stage(3)
+    spacing = slice_spacing(merged) if kind == "cloud" else None
+    if spacing is not None:  # pre-cut slices (TreeViz layer_K.pcd): one layer per slice
+        ground_z = float(merged[:, 2].min()) - 0.5 * spacing - cfg.trunk_start_m
+        cfg = cfg.replace(trunk_layer_m=spacing, max_missed_layers=max(cfg.max_missed_layers, 1))
     seg = segment_tree(merged, ground_z, cfg, rng)
     inter["trunk_points"] = merged[seg.trunk_mask]
     timings["segment"] = time.perf_counter() - t
@@ -147,10 +166,12 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
         "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": kind,
         "units": units if kind == "cloud" else "m", "up": up if kind == "cloud" else "capture",
         "views": [{"name": v.name, "points_in": int(len(v.points)), "points_kept": int(len(lv.points)),
-                   "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z}
+                   "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z,
+                   "to_frame": lv.transform.tolist()}
                   for v, lv in zip(views, levelled)],
         "capture": {k: meta[k] for k in ("sensor", "noise", "fusion", "seed") if k in meta},
         "merge": merges, "config": cfg.as_dict(), "timings_s": timings,
+        "slice_spacing_m": spacing,
         "result": {"trunk_circles": len(trunk.circles), "branch_pieces": len(seg.branch_points),
                    "branches": len(branches), "merged_points": int(len(merged))},
     }

@@ -48,7 +48,7 @@ def trunk_seed(points: np.ndarray, ground_z: float, cfg: ReconConfig,
     best = uniq[int(np.argmax(score))]
     centre = (best + 0.5) * cell
     near = low[np.linalg.norm(low[:, :2] - centre, axis=1) < 0.15]
-    slab = near[near[:, 2] < z0 + 0.08]
+    slab = near[near[:, 2] < near[:, 2].min() + 0.08]
     circle = ransac_circle(slab[:, :2], rng, cfg.ransac_iterations * 2, cfg.circle_inlier_m * 1.5, (0.004, 0.15))
     if circle is None:
         return np.median(near[:, :2], axis=0), 0.03

@@ -1,0 +1,79 @@
+"""The simulated Kinect v2: capture layout, depth range, noise model, TSDF fusion."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from prunevis.errors import PrunevisError
+from prunevis.synth._kinect_noise import NOISE_LEVELS, apply_noise, axial_sigma_m
+from prunevis.synth.kinect import KinectIntrinsics, view_pose, write_capture
+from tests.conftest import simple_tree
+
+
+def test_capture_layout_depth_and_truth(tmp_path) -> None:
+    tree = simple_tree()
+    cap = write_capture(tree, tmp_path / "capture", ["front", "back"], seed=3)
+    meta = json.loads((cap / "capture.json").read_text())
+    assert meta["views"] == ["front", "back"] and np.array(meta["sensor_to_tree"]).shape == (4, 4)
+    for view in ("front", "back"):
+        intr = json.loads((cap / view / "intrinsics.json").read_text())
+        assert intr == {"width": 512, "height": 424, "fx": 365.5, "fy": 365.5, "cx": 256.0, "cy": 212.0}
+        depth = np.asarray(Image.open(cap / view / "depth.png"))
+        assert depth.dtype == np.uint16 and depth.shape == (424, 512)
+        valid = depth[depth > 0]
+        assert valid.min() >= 500 and valid.max() <= 4500
+        labels = np.asarray(Image.open(cap / view / "labels.png"))
+        assert (labels.sum(axis=2) > 0).mean() > 0.005  # the tree is in the picture
+    pose = np.array(json.loads((cap / "front" / "pose.json").read_text())["camera_to_world"])
+    assert np.allclose(pose, meta["sensor_to_tree"])
+    # the trunk's axis projects near the image centre column of the front view
+    base = np.append(tree.trunk.circles.centers[3], 1.0)
+    cam = np.linalg.inv(pose) @ base
+    assert abs(365.5 * cam[0] / cam[2] + 256 - 256) < 5
+    again = write_capture(tree, tmp_path / "again", ["front", "back"], seed=3)
+    assert (again / "front" / "depth.png").read_bytes() == (cap / "front" / "depth.png").read_bytes()
+
+
+def test_noise_grows_with_depth_and_levels() -> None:
+    assert axial_sigma_m(np.array([4.0]), np.zeros(1)) > 2 * axial_sigma_m(np.array([1.0]), np.zeros(1))
+    depth = np.full((200, 200), 1.5)
+    theta = np.zeros_like(depth)
+    spreads = []
+    for name in ("default", "hard", "harder"):
+        noisy = apply_noise(depth, theta, NOISE_LEVELS[name], np.random.default_rng(0))
+        spreads.append(np.std(noisy[noisy > 0] - 1.5))
+    assert spreads[0] < spreads[1] < spreads[2]
+    grazing = apply_noise(depth, np.full_like(depth, np.radians(85.0)), NOISE_LEVELS["default"],
+                          np.random.default_rng(0))
+    assert (grazing == 0).mean() > 0.5  # returns drop at grazing angles
+
+
+def test_flying_pixels_at_depth_edges() -> None:
+    depth = np.full((50, 50), 3.0)
+    depth[:, :25] = 1.0
+    out = apply_noise(depth, np.zeros_like(depth), NOISE_LEVELS["harder"], np.random.default_rng(0))
+    edge = out[:, 24]
+    assert np.mean((edge > 1.05) & (edge < 2.95)) > 0.5
+
+
+def test_fusion_writes_one_cloud_per_side(tmp_path) -> None:
+    from prunevis.recon.clouds import read_cloud
+
+    tree = simple_tree()
+    cap = write_capture(tree, tmp_path / "capture", ["front"], fusion=3, seed=1)
+    pts = read_cloud(cap / "front" / "cloud.ply")
+    pose = view_pose(tree, -90.0, KinectIntrinsics())
+    world = pts @ pose[:3, :3].T + pose[:3, 3]
+    near_trunk = np.hypot(world[:, 0], world[:, 1]) < 0.035
+    assert near_trunk.sum() > 500 and not (cap / "front" / "depth.png").exists()
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(PrunevisError, match="unknown view"):
+        write_capture(simple_tree(), "unused", ["top"])
+    with pytest.raises(PrunevisError, match="noise"):
+        write_capture(simple_tree(), "unused", ["front"], noise="loud")
