@@ -36,7 +36,8 @@ TARGETS = (
     ("angle_abs_err_deg_median", "median abs. angle err (deg)", 5.0, "max"),
     ("ltr_abs_rel_err_median", "median abs. LTR rel. err", 0.10, "max"),
 )
-EXTRA = (("precision", "precision"), ("ltr_within_10pct_fraction", "trees LTR within 10%"),
+EXTRA = (("trees_ok", "trees reconstructed"), ("trees_without_truth", "trees not generated"),
+         ("precision", "precision"), ("ltr_within_10pct_fraction", "trees LTR within 10%"),
          ("cut_agreement_ltr_mean", "cut agreement LTR"), ("cut_agreement_mld_mean", "cut agreement MLD"),
          ("trunk_abs_err_mm_median", "median abs. trunk err (mm)"))
 # (name, input, extra reconstruct arguments): the DATR cloud is in millimetres, camera frame (y down)
@@ -77,14 +78,24 @@ def one_tree(seed: int, level: str, fusion: int, work: Path) -> dict:
     if not ok:
         return {"seed": seed, "ok": False, "error": f"synth: {tail}", "seconds": t_synth}
     ok, tail, t_recon = prunevis("reconstruct", str(truth_dir), "--out", str(recon_dir))
-    if not ok:
-        return {"seed": seed, "ok": False, "error": f"reconstruct: {tail}", "seconds": t_synth + t_recon}
+    if not ok:  # every true branch of a tree that was not reconstructed is missed
+        return {"seed": seed, "ok": False, "error": f"reconstruct: {tail}", "seconds": t_synth + t_recon,
+                "missed_rows": missed_rows(load_tree(truth_dir))}
     try:
         result = evaluate(load_tree(recon_dir), load_tree(truth_dir))
     except PrunevisError as exc:
         return {"seed": seed, "ok": False, "error": f"evaluate: {exc}", "seconds": t_synth + t_recon}
     return {"seed": seed, "ok": True, "evaluation": result, "seconds": t_synth + t_recon,
             "recon_seconds": t_recon}
+
+
+def missed_rows(truth: object) -> list:
+    """BranchRows marking every true branch of ``truth`` (a Tree) as missed."""
+    from prunevis.evaluate.metrics import BranchRow
+    from prunevis.evaluate.truth import tree_side
+
+    return [BranchRow(f.id, None, f.diameter, angle_true=f.angle or math.nan,
+                      union_height_true=f.union_height or math.nan) for f in tree_side(truth).features]
 
 
 def _median_abs(values: list) -> float | None:
@@ -102,7 +113,7 @@ def aggregate(runs: list[dict]) -> dict:
     from prunevis.evaluate.metrics import row_stats
 
     done = [r for r in runs if r["ok"]]
-    rows = [row for r in done for row in r["evaluation"].rows]
+    rows = [row for r in runs for row in (r["evaluation"].rows if r["ok"] else r.get("missed_rows", []))]
     out = {"trees": len(runs), "trees_ok": len(done), **row_stats(rows)} if rows else {"trees": len(runs),
                                                                                       "trees_ok": len(done)}
     summaries = [r["evaluation"].summary for r in done]
@@ -115,12 +126,15 @@ def aggregate(runs: list[dict]) -> dict:
     out["trunk_abs_err_mm_median"] = _median_abs([s["trunk_diameter_err_mm"] for s in summaries])
     out["recon_seconds_median"] = _median_abs([r.get("recon_seconds") for r in done])
     out["failures"] = [f"seed {r['seed']}: {r['error']}" for r in runs if not r["ok"]]
+    out["trees_without_truth"] = sum(not r["ok"] and "missed_rows" not in r for r in runs)
     return out
 
 
 def _cell(value: float | None, key: str) -> str:
     if value is None:
         return "n/a"
+    if isinstance(value, int):
+        return str(value)
     return f"{value:.1%}" if key.endswith(("fraction", "recall_1cm", "precision")) else f"{value:.3f}"
 
 
@@ -182,12 +196,13 @@ def write_report(out: Path, levels: dict[str, dict], runs: dict[str, list[dict]]
 
     lines = ["# Accuracy benchmark", "",
              f"{args.trees} seeded synthetic trees (seeds {args.seed0}..{args.seed0 + args.trees - 1}), two Kinect "
-             f"views (front, back), {args.fusion} fused frames per view; figures pooled over the trees of a level, "
-             "branches of 1 cm or more where the figure says so. Anchor: Akbar, Elfiky and Kak (WACV 2016) "
-             "report 89.4% of primary-branch diameters within 5 mm on real trees.", ""]
+             f"views (front, back), {args.fusion} fused frames per view; figures pooled over the trees of a level "
+             "(a tree whose reconstruction failed counts all its branches as missed; one that could not be generated "
+             "is left out and counted), branches of 1 cm or more where the figure says so. Anchor: Akbar, Elfiky "
+             "and Kak (WACV 2016) report 89.4% of primary-branch diameters within 5 mm on real trees.", ""]
     lines += summary_table(levels)
     for level, level_runs in runs.items():
-        pooled = [row for r in level_runs if r["ok"] for row in r["evaluation"].rows]
+        pooled = [row for r in level_runs for row in (r["evaluation"].rows if r["ok"] else r.get("missed_rows", []))]
         lines += ["", f"## Noise level {level}", ""]
         if pooled:
             fake = Evaluation(tuple(pooled), {}, None, None)  # type: ignore[arg-type]
