@@ -1,0 +1,130 @@
+"""The route end to end: a synthetic binary image of known branches, a synthetic stereo pair, the real frame."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from prunevis.cli import main
+from prunevis.errors import PrunevisError
+from prunevis.model import read_tree_dir
+from prunevis.stereo.camera import Camera
+from prunevis.stereo.pipeline import process
+from prunevis.stereo.treebuild import build_tree
+from tests.conftest import real_path, simple_tree
+
+CAMERA = Camera(500.0, 500.0, 150.0, 100.0, 300, 200)
+Z = 2.0
+
+
+def _known_branches() -> tuple[np.ndarray, dict]:
+    """A 200 x 300 mask: a horizontal limb (radius 8.5 px) with a diagonal branch (3.5 px) and, apart,
+    a vertical shoot (4.5 px)."""
+    rows, cols = np.mgrid[0:200, 0:300].astype(float)
+    limb = (np.abs(rows - 100) <= 8) & (cols >= 20) & (cols <= 280)
+    d = np.array([-1.0, 1.0]) / np.sqrt(2)  # up and right from (100, 150)
+    along = (rows - 100) * d[0] + (cols - 150) * d[1]
+    across = np.abs((rows - 100) * d[1] - (cols - 150) * d[0])
+    branch = (across <= 3.0) & (along >= 0) & (along <= 110)
+    shoot = (np.abs(cols - 40) <= 4) & (rows >= 130) & (rows <= 190)
+    return limb | branch | shoot, {"limb": 8.5, "branch": 3.3, "shoot": 4.5}  # diagonal edge: ~3.3 px
+
+
+def test_known_branches_give_back_their_segments_and_radii() -> None:
+    mask, radius_px = _known_branches()
+    result = process(mask, np.full(mask.shape, Z), CAMERA)
+    assert result.junctions > 0 and len(result.pieces) == 4
+    found = {}
+    for p in result.pieces:
+        pix = p.piece.pixels
+        if (np.abs(pix[:, 1] - 40) <= 1).all():
+            name = "shoot"
+        elif (np.abs(pix[:, 0] - 100) <= 1).all():
+            name = "limb"
+        else:
+            name = "branch"
+        found.setdefault(name, []).append(p)
+        expected = radius_px[name] * (Z + 0.0) / CAMERA.focal
+        np.testing.assert_allclose(p.key_radii, expected, rtol=0.12)
+        assert len(p.key_index) == 2  # straight pieces: one segment each
+        assert p.deviation_px <= 1.5
+        # key points on the axis: depth = surface depth + radius, and back-projected
+        np.testing.assert_allclose(p.key_points[:, 2], Z + p.key_radii, atol=1e-9)
+    assert sorted((k, len(v)) for k, v in found.items()) == [("branch", 1), ("limb", 2), ("shoot", 1)]
+    shoot = found["shoot"][0].key_points
+    np.testing.assert_allclose(shoot[:, 0], (40 - 150) * shoot[:, 2] / 500.0, atol=1e-3)
+    assert abs(abs(shoot[0, 1] - shoot[1, 1]) - 60 * Z / 500) < 10 * Z / 500  # thinning eats about a radius
+    branch = found["branch"][0].key_points
+    direction = (branch[1] - branch[0]) / np.linalg.norm(branch[1] - branch[0])
+    assert abs(abs(direction[0]) - abs(direction[1])) < 0.05 and abs(direction[2]) < 0.05
+    report = result.report()
+    assert report["key_points"] == 8 and report["centre_line_px"] > 20 * report["key_points"]
+    assert report["max_deviation_px"] <= 1.5
+
+
+def test_tree_and_obstacles_from_known_branches(tmp_path) -> None:
+    mask, _ = _known_branches()
+    result = process(mask, np.full(mask.shape, Z), CAMERA)
+    tree, obstacles, mapping = build_tree(result, "known", 12)
+    assert len(mapping["trunk_pieces"]) == 2  # the limb's two halves are chained across the junction
+    assert len(tree.branches) == 1 and mapping["secondary_pieces"] != []
+    assert len(obstacles) == result.segments + len(tree.trunk.circles) - 1
+    # the branch starts at the limb: its first circle is the one nearest the trunk
+    first, last = tree.branches[0].circles.centers[[0, -1]]
+    assert first[2] < last[2]  # image up is +z
+    # every key point is inside (or on) its own module: clearance 0
+    dist, _ = obstacles.point_clearance(np.concatenate([obstacles.p0, obstacles.p1]))
+    assert (dist < 1e-9).all()
+
+
+def test_nothing_found_is_an_error() -> None:
+    with pytest.raises(PrunevisError, match="no branch pixels"):
+        process(np.zeros((50, 50), bool), np.ones((50, 50)), CAMERA)
+
+
+def test_synthetic_pair_runs_through_the_binocular_route(tmp_path) -> None:
+    from PIL import Image
+
+    from prunevis.synth.stereo_pair import write_stereo_pair
+
+    tree = simple_tree()
+    pair = write_stereo_pair(tree, tmp_path / "pair", seed=1, size=(320, 480))
+    calib = json.loads((pair / "calib.json").read_text())
+    assert calib["baseline_m"] == 0.12 and np.asarray(calib["camera_to_tree"]).shape == (4, 4)
+    left, right = (np.asarray(Image.open(pair / n)) for n in ("left.png", "right.png"))
+    assert left.shape == (480, 320, 3) and not np.array_equal(left, right)
+    out = tmp_path / "out"
+    code = main(["stereo", "--left", str(pair / "left.png"), "--right", str(pair / "right.png"),
+                 "--calib", str(pair / "calib.json"), "--out", str(out), "--sides", "8"])
+    assert code == 0
+    got = read_tree_dir(out)
+    report = json.loads((out / "stereo_report.json").read_text())
+    truth_mask = np.asarray(Image.open(pair / "truth" / "mask_left.png")) > 0
+    assert report["mask_px"] == pytest.approx(truth_mask.sum(), rel=0.15)
+    # the trunk: radius 3 cm at the base tapering to 1.5 cm; found within tolerance, in the tree's frame
+    t = got.trunk.circles
+    assert 0.01 < np.median(t.radii) < 0.035
+    assert np.abs(t.centers[:, :2]).max() < 0.06 and t.centers[:, 2].max() - t.centers[:, 2].min() > 0.8
+    assert (out / "obstacles" / "obstacles.json").is_file() and (out / "centre_line.png").is_file()
+
+
+def test_real_rgbd_frame_runs_through(tmp_path) -> None:
+    root = real_path("datr-apple")
+    out = tmp_path / "real"
+    code = main(["stereo", "--color", str(root / "frame_00001_color.png"), "--depth",
+                 str(root / "frame_00001_depth_mm.png"), "--intrinsics", str(root / "frame_00001_intrinsics.json"),
+                 "--out", str(out)])
+    assert code == 0
+    report = json.loads((out / "stereo_report.json").read_text())
+    assert report["key_points"] < report["centre_line_px"] / 5
+    assert report["max_deviation_px"] <= 1.5 + 1e-9
+    tree = read_tree_dir(out)
+    assert len(tree.branches) >= 1
+    assert 0.005 < float(np.median(tree.trunk.circles.radii)) < 0.06  # a young apple trunk
+
+
+def test_cli_refuses_mixed_inputs(tmp_path, capsys) -> None:
+    code = main(["stereo", "--left", "a.png", "--color", "b.png", "--out", str(tmp_path / "x")])
+    assert code == 2 and "either --left" in capsys.readouterr().err
