@@ -58,6 +58,13 @@ def _flush_deletes() -> None:
     gc.collect()
 
 
+def leaked_widgets(before: set[int]) -> list[object]:
+    """Top-level widgets not in ``before`` (ids) that are still shown or are ours, after pending deletes."""
+    _flush_deletes()
+    return [w for w in QApplication.topLevelWidgets() if id(w) not in before
+            and (w.isVisible() or type(w).__module__.startswith("prunevis"))]
+
+
 @pytest.fixture
 def make_window(qtbot, tmp_path: Path, dialogs: DialogRecorder) -> Iterator[Callable[..., object]]:  # noqa: ANN001
     """``make_window(settings_path=None)`` builds a shown MainWindow on ``tmp_path/settings.json``;
@@ -83,10 +90,7 @@ def make_window(qtbot, tmp_path: Path, dialogs: DialogRecorder) -> Iterator[Call
         window.close()
         window.deleteLater()
     windows.clear()
-    _flush_deletes()
-    leaked = [w for w in QApplication.topLevelWidgets() if id(w) not in before and w.isVisible()]
-    leaked += [w for w in QApplication.topLevelWidgets() if id(w) not in before and type(w).__module__.startswith(
-        "prunevis")]
+    leaked = leaked_widgets(before)
     assert not leaked, f"top-level widgets left behind: {[type(w).__name__ for w in leaked]}"
 
 
