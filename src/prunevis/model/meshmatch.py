@@ -304,14 +304,17 @@ def _errors(reg: Registration, index: _Parts, bases: np.ndarray,
 
 def fit_trunk(trunk: np.ndarray, centers: np.ndarray) -> Registration:
     """Place a trunk mesh (k, 3), any up axis, on trunk circle centres (n, 3) bottom to top: its long axis
-    onto the circles' principal axis and its foot onto the lowest circle."""
+    onto the circles' principal axis, the centre of its foot onto the lowest circle's centre and its
+    lowest point at that circle's height."""
     frame = to_z_up(up_axis(trunk))
     up = trunk @ frame.T
     mesh_axis = _line_direction(up)
     circle_axis = _line_direction(centers)
     tilt = rotation_between(mesh_axis, circle_axis)
     rot = tilt @ frame
-    foot = _foot(trunk @ rot.T)
+    placed = trunk @ rot.T
+    foot = _foot(placed)
+    foot[2] = placed[:, 2].min()  # the mesh's lowest point at the lowest circle's height
     return Registration(rot, centers[0] - foot)
 
 

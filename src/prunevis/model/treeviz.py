@@ -21,7 +21,6 @@ import numpy as np
 
 from ..errors import PrunevisWarning, TreeFormatError
 from .frustum import circles_to_mesh
-from .meshmatch import rotation_between
 from .tree import Branch, Cylinder, Photo, StackedCircles, Tree, Trunk
 from .treeviz_meshes import read_mesh_parts
 from .treeviz_place import GROUND_Z, place_meshes
@@ -88,35 +87,40 @@ def trunk_layers(index: np.ndarray, rows: np.ndarray, n: int, height: float, z0:
     return StackedCircles(np.column_stack([rows[:, 0], rows[:, 1], z]), rows[:, 2])
 
 
-def _cylinders(root: Path, ids: list[int], notes: _Notes) -> dict[int, Cylinder]:
+def _cylinders(root: Path, ids: list[int]) -> dict[int, Cylinder]:
+    """Cylinder/cylinderpara_N.txt of every branch N: base xyz, axis abc, radius, height (metres)."""
     folder = root / "Cylinder"
     files = numbered(folder, CYLINDER) if folder.is_dir() else {}
     out: dict[int, Cylinder] = {}
     for bid in ids:
         if bid not in files:
-            notes.warn(f"{folder / f'cylinderpara_{bid}.txt'}: missing; branch {bid} has no cylinder")
-            continue
+            raise TreeFormatError(folder / f"cylinderpara_{bid}.txt", f"missing: branch {bid} (BranchCircles/"
+                                  f"layers{bid}) needs its cylinder for its position and direction")
         v = read_cylinder(files[bid])
         out[bid] = Cylinder(v[0:3], v[3:6], float(v[6]), float(v[7]))
     return out
 
 
-def _branch_circles(folder: Path, bid: int, cylinder: Cylinder | None, notes: _Notes) -> StackedCircles:
-    """A branch's circles placed rigidly on its cylinder: first good circle at the base, local +z along
-    the axis (the files hold each branch in its own rotated frame); radii are kept exactly."""
+def _branch_circles(folder: Path, bid: int, cylinder: Cylinder, notes: _Notes) -> StackedCircles:
+    """A branch's circles laid on its cylinder, radii exact: the first good circle at the base, circle K
+    at (K - K_first) layer steps along the axis.
+
+    The files hold each branch in its own rotated frame (and hand-edited circles may sit elsewhere in
+    it), so only the layer step is taken from them: the median z step between consecutive layers, else
+    the cylinder height over the layer count.
+    """
     files = numbered(folder, PARALAYER)
     index, rows = _read_part_circles(files, 4, f"branch {bid}", notes, folder)
     if index[0] != min(files):
         notes.warn(f"{files[min(files)]}: branch {bid}'s first circle was dropped; its diameter comes from "
                    f"paralayer_{index[0]}.txt")
-    local = rows[:, [0, 1, 3]]
-    radii = rows[:, 2]
-    if cylinder is None:
-        return StackedCircles(local, radii)
-    offsets = local - local[0]
-    rot = rotation_between(np.array([0.0, 0.0, 1.0]), cylinder.axis)
-    centers = cylinder.base + offsets @ rot.T
-    return StackedCircles(centers, radii, np.tile(cylinder.axis, (len(radii), 1)))
+    steps = np.abs(np.diff(rows[:, 3]))[np.diff(index) == 1]
+    step = float(np.median(steps)) if len(steps) else 0.0
+    if not (0.0 < step < cylinder.height * 10):
+        step = cylinder.height / max(len(index) - 1, 1)
+    along = (index - index[0]) * step
+    centers = cylinder.base + along[:, None] * cylinder.axis
+    return StackedCircles(centers, rows[:, 2], np.tile(cylinder.axis, (len(index), 1)))
 
 
 def _photos(root: Path) -> tuple[Photo, ...]:
@@ -148,7 +152,7 @@ def read(path: Path) -> Tree:
     notes = _Notes()
     layers = _branch_ids(root)
     ids = list(layers)
-    cylinders = _cylinders(root, ids, notes)
+    cylinders = _cylinders(root, ids)
     index, rows, n_layers = _trunk_rows(root, notes)
     parts = read_mesh_parts(root)
     placed = place_meshes(parts, ids, cylinders, index, rows, n_layers, notes.warn)
@@ -161,7 +165,7 @@ def read(path: Path) -> Tree:
         bases = [c.base[2] for c in cylinders.values()]
         height = max(max(bases, default=0.0) - z0, MIN_TRUNK_HEIGHT_M)
     trunk_circles = trunk_layers(index, rows, n_layers, height, z0)
-    branch_circles = {bid: _branch_circles(layers[bid], bid, cylinders.get(bid), notes) for bid in ids}
+    branch_circles = {bid: _branch_circles(layers[bid], bid, cylinders[bid], notes) for bid in ids}
     meshes = dict(placed.branches)
     missing = [bid for bid in ids if bid not in meshes]
     if trunk_mesh is None or missing:
@@ -171,6 +175,6 @@ def read(path: Path) -> Tree:
             trunk_mesh = circles_to_mesh(trunk_circles, MESH_SIDES)
         for bid in missing:
             meshes[bid] = circles_to_mesh(branch_circles[bid], MESH_SIDES)
-    branches = tuple(Branch(bid, branch_circles[bid], cylinders.get(bid), meshes[bid]) for bid in ids)
+    branches = tuple(Branch(bid, branch_circles[bid], cylinders[bid], meshes[bid]) for bid in ids)
     return Tree(root.name, Trunk(trunk_circles, trunk_mesh), branches, ground_z=z0, source="treeviz",
                 photos=_photos(root), path=root, warnings=tuple(notes.messages))
