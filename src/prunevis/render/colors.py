@@ -7,6 +7,8 @@ import numpy as np
 CURRENT = (1.0, 0.62, 0.0)  # yellow-orange outline of the current branch
 SELECTED = (0.0, 0.62, 1.0)  # cyan-blue outline of the other selected branches
 HOVER = (1.0, 1.0, 1.0)  # white outline of the branch under the mouse
+REFERENCE = (1.0, 0.0, 0.85)  # magenta outline of a reference cut (training) that is not also selected
+REFERENCE_AGREED = (0.1, 0.9, 0.25)  # green outline of a reference cut that is also selected (the trainee's)
 RANK_THICKEST = (1.0, 0.0, 0.0)  # red: the thickest branch with "highlight diameter rank"
 RANK_THINNEST = (0.0, 0.85, 0.0)  # green: the thinnest
 
