@@ -9,8 +9,8 @@ assignment together:
    trunk circle (or the parts' feet on the cylinder bases when there is no trunk mesh);
 2. each seed is scored by the distance from every cylinder's base and top to its nearest part surface;
 3. the best seeds are refined by alternating a minimum-cost assignment (:func:`min_cost_assignment`)
-   with a least-squares rigid fit (Kabsch) of the cylinders' bases and tops onto their parts' nearest
-   points;
+   with a least-squares rigid fit (Kabsch) of the cylinders' bases and tops onto their parts' centre
+   lines (the centroid of the part's points around the nearest one);
 4. the result counts as matched when enough cylinders are inliers: base near its part's surface and axis
    near the part's local principal axis (``MATCH_BASE_M``, ``MATCH_ANGLE_DEG``, ``MATCH_FRACTION``).
 
@@ -37,6 +37,7 @@ MATCH_BASE_M = 0.04  # an inlier cylinder: its base within this of its part's su
 MATCH_ANGLE_DEG = 30.0  # and its axis within this of its part's local principal axis
 MATCH_FRACTION = 0.5  # a tree is matched when at least this share of its cylinders are inliers
 LOCAL_AXIS_RADIUS_M = 0.15
+INNER_RADIUS_M = 0.03  # a fitted point is the centroid of part points this close to the nearest one
 TRIM_START_M, TRIM_END_M = 0.15, 0.05  # refinement ignores pairs farther apart than this (shrinking)
 
 
@@ -239,8 +240,17 @@ def _refine(index: _Parts, bases: np.ndarray, tops: np.ndarray, rot: np.ndarray,
         if keep.sum() < 3:
             break
         pick = np.concatenate([rows[keep], rows[keep] + m])
-        rot, t = kabsch(near[pick, np.concatenate([cols[keep], cols[keep]])], targets[pick])
+        owners = np.concatenate([cols[keep], cols[keep]])
+        inner = np.array([_inner_point(index.points[j], near[q, j]) for q, j in zip(pick, owners)])
+        rot, t = kabsch(inner, targets[pick])
     return rot, t, rows, cols, total
+
+
+def _inner_point(points: np.ndarray, surface: np.ndarray) -> np.ndarray:
+    """(3,) the centroid of a part's points (n, 3) within ``INNER_RADIUS_M`` of a surface point: a point
+    near the part's centre line, where cylinder bases and tops belong."""
+    near = points[np.einsum("ij,ij->i", points - surface, points - surface) <= INNER_RADIUS_M**2]
+    return near.mean(axis=0) if len(near) else surface
 
 
 def local_axis(points: np.ndarray, at: np.ndarray, radius: float = LOCAL_AXIS_RADIUS_M) -> np.ndarray:
