@@ -36,16 +36,25 @@ def circumcircles(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarr
     return centers, radii
 
 
-def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations: int = 10) -> tuple[np.ndarray, float]:
-    """Geometric least-squares circle (Gauss-Newton) from a start. xy : (n, 2) metres."""
+def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations: int = 10,
+                  prior: tuple[np.ndarray, float, float] | None = None) -> tuple[np.ndarray, float]:
+    """Geometric least-squares circle (Gauss-Newton) from a start. xy : (n, 2) metres.
+
+    ``prior`` = (centre (2,), radius, weight): the fit is pulled towards that circle as if ``weight``
+    points said so (it steadies half rings of a few noisy points).
+    """
     c = np.asarray(center, dtype=np.float64).copy()
     r = float(radius)
     for _ in range(iterations):
         diff = xy - c
-        dist = np.linalg.norm(diff, axis=1)
-        dist = np.maximum(dist, 1e-12)
+        dist = np.maximum(np.linalg.norm(diff, axis=1), 1e-12)
         jac = np.column_stack([-diff / dist[:, None], -np.ones(len(xy))])
         res = dist - r
+        if prior is not None:
+            pc, pr, w = prior
+            sw = np.sqrt(w)
+            jac = np.vstack([jac, sw * np.eye(3)])
+            res = np.concatenate([res, sw * np.array([c[0] - pc[0], c[1] - pc[1], r - pr])])
         step, *_ = np.linalg.lstsq(jac, -res, rcond=None)
         c += step[:2]
         r += step[2]
@@ -55,10 +64,13 @@ def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations:
 
 
 def ransac_circle(xy: np.ndarray, rng: np.random.Generator, iterations: int = 200, inlier_m: float = 0.003,
-                  radius_range: tuple[float, float] = (0.001, 0.5)) -> Circle2D | None:
+                  radius_range: tuple[float, float] = (0.001, 0.5),
+                  prior: tuple[np.ndarray, float, float] | None = None) -> Circle2D | None:
     """Best circle through (n, 2) points: ``iterations`` random triples, scored by points within
-    ``inlier_m`` of the circle, refined on the inliers. None when fewer than 5 points or no triple
-    gives a radius inside ``radius_range`` (metres)."""
+    ``inlier_m`` of the circle, refined on the inliers. With a ``prior`` (centre, radius, weight) the
+    score loses ``weight`` x the squared relative distance from the prior and the refinement is
+    pulled towards it. None when fewer than 5 points or no triple gives a radius inside
+    ``radius_range`` (metres)."""
     n = len(xy)
     if n < 5:
         return None
@@ -69,12 +81,16 @@ def ransac_circle(xy: np.ndarray, rng: np.random.Generator, iterations: int = 20
         return None
     centers, radii = centers[ok], radii[ok]
     dist = np.linalg.norm(xy[None, :, :] - centers[:, None, :], axis=2)
-    counts = (np.abs(dist - radii[:, None]) < inlier_m).sum(axis=1)
-    best = int(np.argmax(counts))
+    score = (np.abs(dist - radii[:, None]) < inlier_m).sum(axis=1).astype(np.float64)
+    if prior is not None:
+        pc, pr, w = prior
+        score -= w * (((radii - pr) / pr) ** 2 + (np.linalg.norm(centers - pc, axis=1) / pr) ** 2)
+    best = int(np.argmax(score))
     inl = np.abs(dist[best] - radii[best]) < inlier_m
     if inl.sum() < 3:
         return None
-    c, r = refine_circle(xy[inl], centers[best], float(radii[best]))
+    c, r = refine_circle(xy[inl], centers[best], float(radii[best]), prior=None if prior is None else (
+        prior[0], prior[1], prior[2] * (inlier_m / prior[1]) ** 2))
     if not (radius_range[0] <= r <= radius_range[1]) or not np.isfinite(c).all():
         c, r = centers[best], float(radii[best])
     final = np.abs(np.linalg.norm(xy - c, axis=1) - r) < inlier_m
@@ -100,15 +116,26 @@ def running_median(values: np.ndarray, width: int) -> np.ndarray:
     return np.median(windows, axis=1)
 
 
+def _predict(centers: list[np.ndarray], z: float, span: int = 6) -> np.ndarray:
+    """(2,) centre expected at height ``z``: a straight line through the last ``span`` centres."""
+    last = np.asarray(centers[-span:])
+    if len(last) < 3:
+        return last[-1, :2]
+    zz = last[:, 2] - last[-1, 2]
+    coef = np.polyfit(zz, last[:, :2], 1)
+    return coef[0] * (z - last[-1, 2]) + coef[1]
+
+
 def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
                     z_start: float, start_center: np.ndarray, start_radius: float,
                     max_radius: float = 0.3) -> LayeredCircles:
     """Stack circles up +z through ``points`` (n, 3) from ``z_start`` in layers of ``layer_m``.
 
     The first window is centred on ``start_center`` (2,) with radius scaled from ``start_radius``; each
-    next window is predicted from the last two accepted circles (centre moving linearly, radius the
-    median of the last three). A circle whose radius jumps by more than ``cfg.radius_jump`` from that
-    median, or whose centre leaves the window, is rejected; ``cfg.max_missed_layers`` rejections in a
+    next window is predicted from the accepted circles below (centre on a line through the last six,
+    radius the median of the last three). A circle whose radius jumps by more than ``cfg.radius_jump``
+    from that median, or whose centre is more than ``cfg.centre_jump`` radii from the prediction, is
+    rejected; ``cfg.max_missed_layers`` rejections in a
     row, or running out of points, end the stack.
     """
     order = np.argsort(points[:, 2], kind="stable")
@@ -125,19 +152,15 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
         lo, hi = np.searchsorted(z, [z0, z0 + layer_m])
         z0 += layer_m
         slab = pts[lo:hi, :2]
-        if len(centers) >= 2:
-            pred = centers[-1][:2] + (centers[-1][:2] - centers[-2][:2])
-        elif centers:
-            pred = centers[-1][:2]
-        else:
-            pred = ref_c
+        pred = _predict(centers, z0 - 0.5 * layer_m) if centers else ref_c
         window_r = cfg.window_radius_factor * ref_r + cfg.window_margin_m
         win = slab[np.linalg.norm(slab - pred, axis=1) < window_r]
         lo_r = ref_r * (1 - cfg.radius_jump) if centers else 0.001
         hi_r = ref_r * (1 + cfg.radius_jump) if centers else max_radius
-        circle = ransac_circle(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (max(lo_r, 0.001), hi_r))
+        prior = (pred, ref_r, cfg.prior_weight) if centers and cfg.prior_weight > 0 else None
+        circle = ransac_circle(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (max(lo_r, 0.001), hi_r), prior)
         good = circle is not None and circle.inliers >= max(5, 0.3 * len(win))
-        if good and np.linalg.norm(circle.center - pred) > ref_r + cfg.window_margin_m:
+        if good and np.linalg.norm(circle.center - pred) > cfg.centre_jump * ref_r + 0.5 * cfg.window_margin_m:
             good = False
         if not good:
             missed += 1 if centers else 0  # nothing yet: keep climbing to the first good layer

@@ -20,7 +20,9 @@ class ReconConfig:
     to ``voxel_m``; points farther than ``outlier_std`` standard deviations from their
     ``outlier_neighbors`` nearest neighbours are flying pixels and dropped; the floor is the largest
     plane within ``floor_tilt_deg`` of horizontal, points within ``floor_distance_m`` of it (or below)
-    are removed; points farther than ``max_radius_m`` from the trunk axis are background.
+    are removed; so are up to four near-vertical planes (normal within ``wall_tilt_deg`` of horizontal)
+    holding at least ``wall_min_fraction`` of the points (walls, a backdrop); points farther than
+    ``max_radius_m`` from the trunk axis are background.
 
     Merge (recon/merge.py): ``merge_initial`` "auto" uses the views' poses when every view has one,
     else the skeleton features; "skeleton" always uses the features; "poses" requires poses. ICP on
@@ -33,7 +35,9 @@ class ReconConfig:
     inliers within ``circle_inlier_m``); the adaptive window keeps points within
     ``window_radius_factor`` x the neighbours' radius + ``window_margin_m`` of the predicted centre;
     a circle whose radius differs from the neighbours' median by more than ``radius_jump`` (fraction)
-    is rejected; ``max_missed_layers`` rejected layers in a row end the trunk.
+    is rejected, and so is one whose centre is more than ``centre_jump`` radii from where the circles
+    below predict it; ``max_missed_layers`` rejected layers in a row end the trunk. The predicted circle
+    counts as ``prior_weight`` points in the RANSAC score and the refinement (0: off).
 
     Segmentation (recon/segment.py): trunk points are within the trunk radius + ``trunk_clearance_m``
     of its axis; the rest is split into pieces connected within ``cluster_eps_m``; a piece with at
@@ -47,13 +51,15 @@ class ReconConfig:
     """
 
     min_depth_m: float = 0.5
-    max_depth_m: float = 2.6
+    max_depth_m: float = 4.5
     voxel_m: float = 0.003
     outlier_neighbors: int = 12
     outlier_std: float = 2.5
     floor_distance_m: float = 0.02
     floor_tilt_deg: float = 20.0
-    max_radius_m: float = 1.2
+    wall_tilt_deg: float = 20.0
+    wall_min_fraction: float = 0.1
+    max_radius_m: float = 2.0
     merge_initial: str = "auto"
     icp_distance_m: float = 0.05
     overlap_distance_m: float = 0.02
@@ -65,7 +71,9 @@ class ReconConfig:
     window_radius_factor: float = 1.4
     window_margin_m: float = 0.01
     radius_jump: float = 0.35
-    max_missed_layers: int = 4
+    centre_jump: float = 0.5
+    prior_weight: float = 3.0
+    max_missed_layers: int = 8
     trunk_clearance_m: float = 0.012
     cluster_eps_m: float = 0.012
     min_branch_points: int = 60

@@ -36,18 +36,69 @@ def clip_range(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
     return points[(z >= cfg.min_depth_m) & (z <= cfg.max_depth_m)]
 
 
-def thin_and_denoise(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
-    """Voxel-thin to ``voxel_m`` and drop statistical outliers (flying pixels). (n, 3) -> (m, 3)."""
+def thin(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """Voxel-thin (n, 3) points to one (the mean) per ``voxel_m`` cube (Open3D)."""
     import open3d as o3d
 
-    if len(points) == 0:
+    if len(points) == 0 or voxel_m <= 0:
         return points
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    if cfg.voxel_m > 0:
-        cloud = cloud.voxel_down_sample(cfg.voxel_m)
-    if len(cloud.points) > cfg.outlier_neighbors + 1:
-        cloud, _ = cloud.remove_statistical_outlier(cfg.outlier_neighbors, cfg.outlier_std)
+    return np.asarray(cloud.voxel_down_sample(voxel_m).points)
+
+
+def denoise(points: np.ndarray, cfg: ReconConfig, std: float | None = None) -> np.ndarray:
+    """Drop statistical outliers (flying pixels): points whose mean distance to their
+    ``outlier_neighbors`` nearest neighbours exceeds the mean by ``outlier_std`` deviations."""
+    import open3d as o3d
+
+    if len(points) <= cfg.outlier_neighbors + 1:
+        return points
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud, _ = cloud.remove_statistical_outlier(cfg.outlier_neighbors, std or cfg.outlier_std)
     return np.asarray(cloud.points)
+
+
+def thin_and_denoise(points: np.ndarray, cfg: ReconConfig, std: float | None = None) -> np.ndarray:
+    """``thin`` to ``voxel_m`` then ``denoise``. (n, 3) -> (m, 3)."""
+    return denoise(thin(points, cfg.voxel_m), cfg, std)
+
+
+def _occupancy(points: np.ndarray, normal: np.ndarray, cell: float = 0.05) -> float:
+    """Fraction of the 5 cm cells inside the 2-98 % extent of points (n, 3) projected on their plane
+    that hold a point: near 1 for a wall, small for branches that happen to lie in one plane."""
+    u = np.cross(normal, [0.0, 0.0, 1.0])
+    u = u / max(float(np.linalg.norm(u)), 1e-9)
+    v = np.cross(normal, u)
+    uv = np.column_stack([points @ u, points @ v])
+    lo, hi = np.percentile(uv, 2, axis=0), np.percentile(uv, 98, axis=0)
+    inside = uv[np.all((uv >= lo) & (uv <= hi), axis=1)]
+    shape = np.maximum(np.ceil((hi - lo) / cell).astype(int), 1)
+    cells = np.unique(np.minimum(((inside - lo) / cell).astype(int), shape - 1), axis=0)
+    return len(cells) / float(np.prod(shape))
+
+
+def remove_walls(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
+    """Drop large near-vertical planes (room walls, a backdrop): RANSAC planes with normal within
+    ``wall_tilt_deg`` of horizontal holding at least ``wall_min_fraction`` of the points and covering
+    their extent densely (``_occupancy`` >= 0.5), up to four."""
+    import open3d as o3d
+
+    o3d.utility.random.seed(cfg.seed)
+    rest = points
+    for _ in range(4):
+        if len(rest) < 200:
+            break
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(rest))
+        plane, inliers = cloud.segment_plane(cfg.floor_distance_m, 3, 200)
+        normal = np.asarray(plane[:3]) / np.linalg.norm(plane[:3])
+        if len(inliers) < cfg.wall_min_fraction * len(points) or abs(normal[2]) > np.sin(np.radians(cfg.wall_tilt_deg)):
+            break
+        if _occupancy(rest[np.asarray(inliers)], normal) < 0.5:
+            break  # a sparse plane of lines: the trunk and branches that happen to lie in one plane
+        keep = np.ones(len(rest), bool)
+        keep[np.asarray(inliers)] = False
+        rest = rest[keep]
+    return rest
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -100,6 +151,7 @@ def level_cloud(points: np.ndarray, pose: np.ndarray | None, up: np.ndarray, cfg
 
     With a pose the frame is the world frame (pose: camera-to-world). Without one the points are
     rotated by ``up`` (3, 3), then levelled on the floor plane when one is found (floor at z = 0).
+    Then walls are removed (``remove_walls``) and flying pixels (``denoise``).
     """
     transform = np.eye(4)
     if pose is not None:
@@ -110,7 +162,7 @@ def level_cloud(points: np.ndarray, pose: np.ndarray | None, up: np.ndarray, cfg
     floor = find_floor(pts, cfg)
     if floor is None:
         ground = float(np.percentile(pts[:, 2], 0.5)) if len(pts) else 0.0
-        return LevelledCloud(pts, ground, False, transform)
+        return LevelledCloud(denoise(remove_walls(pts, cfg), cfg), ground, False, transform)
     normal, d = floor
     if pose is None:
         level = np.eye(4)
@@ -125,4 +177,4 @@ def level_cloud(points: np.ndarray, pose: np.ndarray | None, up: np.ndarray, cfg
         ground = float(np.median(pts[np.abs(height) < cfg.floor_distance_m, 2])) if np.any(
             np.abs(height) < cfg.floor_distance_m) else float(-d / max(normal[2], 1e-9))
     keep = height > cfg.floor_distance_m
-    return LevelledCloud(pts[keep], ground, True, transform)
+    return LevelledCloud(denoise(remove_walls(pts[keep], cfg), cfg), ground, True, transform)

@@ -21,7 +21,7 @@ from .capture import find_capture, read_capture
 from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
 from .cylinders import model_branch
-from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin_and_denoise
+from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .merge import merge_views, skeleton
 from .segment import segment_tree
 
@@ -110,10 +110,15 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     levelled = []
     for v in views:
         pts = clip_range(v.points, cfg) if v.camera else v.points
-        pts = thin_and_denoise(pts, cfg)
-        if len(pts) < 50:
-            raise PrunevisError(f"view {v.name!r}: only {len(pts)} points left after removing the background")
-        lv = level_cloud(pts, v.pose, camera_up if v.camera else np.eye(3), cfg)
+        spacing = None if v.camera else slice_spacing(pts)
+        if spacing is not None:  # pre-cut slices (TreeViz layer_K.pcd): no floor, no walls
+            ground = float(pts[:, 2].min()) - 0.5 * spacing - cfg.trunk_start_m
+            lv = LevelledCloud(pts, ground, False, np.eye(4))
+        else:
+            lv = level_cloud(thin(pts, cfg.voxel_m), v.pose, camera_up if v.camera else np.eye(3), cfg)
+        if len(lv.points) < 50:
+            raise PrunevisError(f"view {v.name!r}: only {len(lv.points)} points left after removing the "
+                                "background, floor and walls")
         levelled.append(lv)
         inter[f"view_{v.name}"] = lv.points
     timings["clouds"] = time.perf_counter() - t
@@ -136,14 +141,12 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
             parts.append(lv.points @ m.transform[:3, :3].T + m.transform[:3, 3])
             merges.append({"view": v.name, "initial": m.initial, "residual_m": m.residual_m,
                            "overlap": m.overlap, "matched_nodes": m.matched, "transform": m.transform.tolist()})
-        merged = thin_and_denoise(np.concatenate(parts), cfg.replace(outlier_std=4.0))
+        merged = thin_and_denoise(np.concatenate(parts), cfg, std=4.0)
     inter["merged"] = merged
     timings["merge"] = time.perf_counter() - t
 
     t = stage(3)
-    spacing = slice_spacing(merged) if kind == "cloud" else None
-    if spacing is not None:  # pre-cut slices (TreeViz layer_K.pcd): one layer per slice
-        ground_z = float(merged[:, 2].min()) - 0.5 * spacing - cfg.trunk_start_m
+    if spacing is not None:  # one layer per slice
         cfg = cfg.replace(trunk_layer_m=spacing, max_missed_layers=max(cfg.max_missed_layers, 1))
     seg = segment_tree(merged, ground_z, cfg, rng)
     inter["trunk_points"] = merged[seg.trunk_mask]

@@ -1,0 +1,110 @@
+"""Two-view reconstruction benchmark: ``scripts/bench recon`` (``python benchmarks/bench_recon.py --fusion 8``
+for KinectFusion-style captures).
+
+Five seeded synthetic trees (``generate_tree(seed)``, seeds 1-5) are captured front and back by the
+simulated Kinect v2 (single frames, noise "default", unless --fusion N) and reconstructed with the
+default ReconConfig. Baseline (measured in the same run): ray casting one 512x424 view of the same
+tree with Open3D's RaycastingScene, the least a depth pipeline costs. Figures per tree: wall time of
+each stage (seconds and as a ratio to the baseline), peak resident memory per stage (MiB, the
+process's high-water mark reset at each stage on Linux), and the accuracy starting point: recall of
+the primary branches and the median absolute diameter error against the truth.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from prunevis.recon.compare import match_branches
+from prunevis.recon.config import ReconConfig
+from prunevis.recon.pipeline import STAGES, reconstruct
+from prunevis.synth.kinect import KinectIntrinsics, _Scene, view_pose, write_capture
+from prunevis.synth.tree import generate_tree
+
+SEEDS = (1, 2, 3, 4, 5)
+
+
+def _peak_mib() -> float:
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _reset_peak() -> None:
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+    except OSError:
+        pass  # not Linux: the figure is the process's peak so far
+
+
+def raycast_baseline(tree) -> float:
+    intr = KinectIntrinsics()
+    scene = _Scene(tree)
+    pose = view_pose(tree, -90.0, intr)
+    scene.cast(pose, intr)  # warm up
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        scene.cast(pose, intr)
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--fusion", type=int, default=0, help="frames fused per view (default: single frames)")
+    parser.add_argument("--noise", default="default")
+    args = parser.parse_args()
+    out = sys.stdout
+    out.write(f"captures: front+back, fusion {args.fusion or 'off (single frames)'}, noise {args.noise}\n")
+    out.write(f"{'seed':>4} {'branches':>8} {'raycast ms':>10} " + " ".join(f"{s:>9}" for s in STAGES)
+              + f" {'total s':>8} {'x base':>7} {'peak MiB':>8} {'recall':>6} {'med |dD| mm':>11}\n")
+    totals, recalls, errors = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in SEEDS:
+            tree = generate_tree(seed)
+            base = raycast_baseline(tree)
+            cap = write_capture(tree, Path(tmp) / f"cap{seed}", ["front", "back"], fusion=args.fusion,
+                                noise=args.noise, seed=seed)
+            peaks: dict[str, float] = {}
+            current = {"stage": ""}
+
+            def progress(i: int, n: int, stage: str, peaks=peaks, current=current) -> None:
+                if current["stage"]:
+                    peaks[current["stage"]] = _peak_mib()
+                current["stage"] = stage
+                _reset_peak()
+
+            t0 = time.perf_counter()
+            result = reconstruct(cap, ReconConfig(seed=seed), progress=progress)
+            total = time.perf_counter() - t0
+            peaks[current["stage"]] = _peak_mib()
+            timings = result.provenance["timings_s"]
+            match = match_branches(result.tree, tree)
+            totals.append(total)
+            recalls.append(match.recall)
+            errors.append(match.median_abs_diameter_error_m)
+            out.write(f"{seed:>4} {len(tree.branches):>8} {1000 * base:>10.1f} "
+                      + " ".join(f"{timings[s]:>9.2f}" for s in STAGES)
+                      + f" {total:>8.2f} {total / base:>7.0f} {max(peaks.values()):>8.0f} {match.recall:>6.2f}"
+                      f" {1000 * match.median_abs_diameter_error_m:>11.1f}\n")
+            out.write("     peak MiB per stage: " + ", ".join(f"{s} {peaks.get(s, float('nan')):.0f}"
+                                                            for s in STAGES) + "\n")
+    out.write(f"mean wall time per tree {np.mean(totals):.2f} s (target < 5 s on 2 cores); "
+              f"mean recall {np.mean(recalls):.2f}; median |diameter error| {1000 * np.nanmedian(errors):.1f} mm\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
