@@ -5,8 +5,9 @@ second circle centred on (0, D, 0). Row vectors of homogeneous points are transf
 Y = Rx(phi) . Ry(theta) . T(P') (eq. 5): a rotation about X with cos phi = (y'' - y') / D (eq. 3), a
 rotation about Y with cos theta = (z'' - z') / sqrt((x'' - x')^2 + (z'' - z')^2) and
 sin theta = (x'' - x') / sqrt(...) (eq. 4), and a translation to P'. Then P' ring = P1 . Y (eq. 6) and
-P'' ring = P2 . Y (eq. 7). ``paper_frustum_modules`` does this for all modules at once (one (m, 4, 4)
-stack of Y and one batched product); ``paper_module`` is the one-module form the paper describes.
+P'' ring = P2 . Y (eq. 7). ``paper_frustum_modules`` does this for all modules at once, from the rows
+of every module's Y (``paper_axes``); ``paper_module`` is the one-module form with its own 4x4 matrices,
+as the paper describes it (the per-module baseline of the Table 1 benchmark).
 """
 
 from __future__ import annotations
@@ -14,27 +15,36 @@ from __future__ import annotations
 import numpy as np
 
 
-def paper_transforms(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Y (m, 4, 4) of eq. 5 for modules from p0 (m, 3) to p1 (m, 3) metres, and their heights D (m,).
+def paper_axes(p0: np.ndarray, p1: np.ndarray, dtype: type = np.float64
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The three rotated axes of eq. 5 (rows 0, 1, 2 of Y), each (m, 3), and the heights D (m,) of eq. 1.
 
-    When the axis is vertical in the paper's sense (x'' = x' and z'' = z') theta is taken as 0.
+    Row 0 is where the base module's X axis goes, row 1 its Y axis (the module's axis, P' -> P''), row 2
+    its Z axis. When x'' = x' and z'' = z' theta is taken as 0. Computed in ``dtype``.
     """
     p0, p1 = np.asarray(p0, np.float64).reshape(-1, 3), np.asarray(p1, np.float64).reshape(-1, 3)
-    d = p1 - p0
-    height = np.linalg.norm(d, axis=1)
-    safe = np.maximum(height, 1e-300)
-    cphi = np.clip(np.where(height > 0, d[:, 1] / safe, 1.0), -1.0, 1.0)
+    d = (p1 - p0).astype(dtype, copy=False)
+    height = np.sqrt(np.einsum("ij,ij->i", d, d))
+    cphi = np.clip(d[:, 1] / np.where(height > 0, height, 1.0), -1.0, 1.0)
+    cphi[height == 0] = 1.0
     sphi = np.sqrt(1.0 - cphi * cphi)
     h = np.hypot(d[:, 0], d[:, 2])
-    ctheta = np.where(h > 0, d[:, 2] / np.maximum(h, 1e-300), 1.0)
-    stheta = np.where(h > 0, d[:, 0] / np.maximum(h, 1e-300), 0.0)
-    m = len(p0)
-    y = np.zeros((m, 4, 4))
-    # Rx(phi) . Ry(theta) for row vectors, multiplied out; the last row is the translation to P'
-    y[:, 0, 0], y[:, 0, 2] = ctheta, -stheta
-    y[:, 1, 0], y[:, 1, 1], y[:, 1, 2] = sphi * stheta, cphi, sphi * ctheta
-    y[:, 2, 0], y[:, 2, 1], y[:, 2, 2] = cphi * stheta, -sphi, cphi * ctheta
-    y[:, 3, :3], y[:, 3, 3] = p0, 1.0
+    flat = h > 0
+    hh = np.where(flat, h, 1.0)
+    ctheta, stheta = np.where(flat, d[:, 2] / hh, 1.0), np.where(flat, d[:, 0] / hh, 0.0)
+    zero = np.zeros_like(ctheta)
+    row0 = np.stack([ctheta, zero, -stheta], axis=1)
+    row1 = np.stack([sphi * stheta, cphi, sphi * ctheta], axis=1)
+    row2 = np.stack([cphi * stheta, -sphi, cphi * ctheta], axis=1)
+    return row0, row1, row2, height
+
+
+def paper_transforms(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Y (m, 4, 4) of eq. 5, Rx(phi) . Ry(theta) . T(P') for row vectors, and the heights D (m,)."""
+    row0, row1, row2, height = paper_axes(p0, p1)
+    y = np.zeros((len(height), 4, 4))
+    y[:, 0, :3], y[:, 1, :3], y[:, 2, :3] = row0, row1, row2
+    y[:, 3, :3], y[:, 3, 3] = np.asarray(p0, np.float64).reshape(-1, 3), 1.0
     return y, height
 
 
@@ -60,18 +70,38 @@ def module_faces(m: int, sides: int) -> np.ndarray:
     return (one[None] + (np.arange(m, dtype=np.int32) * 2 * sides)[:, None, None]).reshape(-1, 3)
 
 
-def paper_frustum_modules(p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray,
-                          sides: int = 12) -> tuple[np.ndarray, np.ndarray]:
-    """All modules at once by eqs. 1-7: vertices (m * 2 * sides, 3) metres and faces (m * 2 * sides, 3).
+def paper_frustum_modules(p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray, sides: int = 12,
+                          dtype: type = np.float64) -> tuple[np.ndarray, np.ndarray]:
+    """All modules at once by eqs. 1-7: vertices (m * 2 * sides, 3) of ``dtype``, metres, and int32 faces
+    (m * 2 * sides, 3), side walls winding outward.
 
-    p0, p1 : (m, 3) metres; r0, r1 : (m,) metres. Ring order as in ``frustum_modules``: ring j of
-    module i is vertices [(2 i + j) * sides, (2 i + j + 1) * sides). Faces wind outward.
+    p0, p1 : (m, 3) metres; r0, r1 : (m,) metres. A row (R cos a, y, R sin a, 1) of P1 or P2 times Y is
+    P' + R cos a * Y[0] + y * Y[1] + R sin a * Y[2], and y * Y[1] at y = D is P'' - P'; so eq. 6 (eq. 7)
+    for all modules is one matrix product of the (m, 9) terms [R' Y0, R' Y2, P'] ([R'' Y0, R'' Y2, P''])
+    with a fixed (9, 3 sides) matrix of cosines and sines. Ring order as in ``frustum_modules``: ring j of
+    module i is vertices [(2 i + j) * sides, (2 i + j + 1) * sides).
     """
-    y, height = paper_transforms(p0, p1)
-    r0, r1 = np.asarray(r0, np.float64).reshape(-1), np.asarray(r1, np.float64).reshape(-1)
-    rings = base_rings(r0, r1, height, sides).reshape(len(height), 2 * sides, 4)
-    verts = np.matmul(rings, y)[..., :3]
-    return verts.reshape(-1, 3), module_faces(len(height), sides)
+    row0, _, row2, height = paper_axes(p0, p1, dtype)
+    m = len(height)
+    ring = _ring_matrix(sides, dtype)
+    verts = np.empty((m, 2, 3 * sides), dtype)
+    terms = np.empty((m, 9), dtype)
+    for j, (p, r) in enumerate(((p0, r0), (p1, r1))):
+        r = np.asarray(r, dtype).reshape(-1, 1)
+        terms[:, 0:3], terms[:, 3:6], terms[:, 6:9] = r * row0, r * row2, np.asarray(p).reshape(-1, 3)
+        # one product per ring for all modules; einsum's own loop, not BLAS: OpenBLAS threads spin when
+        # the cores are shared, and nine-term rows gain nothing from them
+        np.einsum("mi,ij->mj", terms, ring, out=verts[:, j])
+    return verts.reshape(-1, 3), module_faces(m, sides)
+
+
+def _ring_matrix(sides: int, dtype: type) -> np.ndarray:
+    """(9, 3 * sides) matrix taking [R Y0, R Y2, P] to the ring's vertex coordinates (x, y, z per vertex)."""
+    angle = 2.0 * np.pi * np.arange(sides) / sides
+    mat = np.zeros((9, sides, 3))
+    for d in range(3):
+        mat[d, :, d], mat[3 + d, :, d], mat[6 + d, :, d] = np.cos(angle), np.sin(angle), 1.0
+    return mat.reshape(9, -1).astype(dtype)
 
 
 def paper_module(p0: np.ndarray, r0: float, p1: np.ndarray, r1: float, sides: int = 12) -> np.ndarray:
