@@ -107,3 +107,12 @@ def test_obstacle_files_round_trip_and_bad_files(tmp_path) -> None:
     bad.write_text("{not json")
     with pytest.raises(TreeFormatError, match=":1"):
         read_obstacles(bad)
+
+
+def test_kd_tree_point_query_equals_the_full_matrix() -> None:
+    model = _model(600, 8)
+    points = np.random.default_rng(9).uniform(-1.0, 1.0, (400, 3))
+    dist, nearest = model.point_clearance(points)
+    full = model.distance_matrix(points)
+    np.testing.assert_allclose(dist, full.min(axis=1), atol=1e-12)
+    np.testing.assert_allclose(full[np.arange(400), nearest], dist, atol=1e-12)

@@ -85,13 +85,38 @@ class ObstacleModel:
         return out
 
     def point_clearance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Clearance (k,) metres of points (k, 3) to the nearest module (0 inside) and that module (k,)."""
-        if len(self) == 0:
-            k = len(np.asarray(points).reshape(-1, 3))
+        """Clearance (k,) metres of points (k, 3) to the nearest module (0 inside) and that module (k,).
+
+        Exact; a KD-tree of module centres bounds the search: the 8 nearest centres give an upper bound
+        u, and only modules whose bounding sphere comes within u are measured.
+        """
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        k, m = len(points), len(self)
+        if m == 0:
             return np.full(k, np.inf), np.full(k, -1)
-        d = self.distance_matrix(points)
-        nearest = np.argmin(d, axis=1)
-        return d[np.arange(len(d)), nearest], nearest
+        if m <= 256 or k == 0:
+            d = self.distance_matrix(points)
+            nearest = np.argmin(d, axis=1)
+            return d[np.arange(k), nearest], nearest
+        from scipy.spatial import cKDTree
+
+        e, length = self._axes()
+        centre = 0.5 * (self.p0 + self.p1)
+        sphere = np.hypot(0.5 * length, np.maximum(self.r0, self.r1))
+        tree = cKDTree(centre)
+        _, near = tree.query(points, k=8)
+        upper = frustum_distance(points[:, None], self.p0[near], e[near], length[near], self.r0[near],
+                                 self.r1[near]).min(axis=1)
+        lists = tree.query_ball_point(points, upper + sphere.max())
+        counts = np.fromiter((len(x) for x in lists), np.int64, k)
+        pi = np.repeat(np.arange(k), counts)
+        mi = np.fromiter((j for x in lists for j in x), np.int64, int(counts.sum()))
+        d = frustum_distance(points[pi], self.p0[mi], e[mi], length[mi], self.r0[mi], self.r1[mi])
+        order = np.lexsort((d, pi))
+        first = order[np.r_[True, pi[order][1:] != pi[order][:-1]]]
+        dist, nearest = np.full(k, np.inf), np.full(k, -1)
+        dist[pi[first]], nearest[pi[first]] = d[first], mi[first]
+        return dist, nearest
 
     def segment_clearance(self, a: np.ndarray, b: np.ndarray, iterations: int = 60
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
