@@ -7,7 +7,7 @@ import pytest
 
 from prunevis.errors import PrunevisError
 from prunevis.recon.config import ReconConfig
-from prunevis.recon.merge import Skeleton, _yaw, merge_views, overlap_fraction
+from prunevis.recon.merge import Skeleton, _yaw, merge_views, trunk_overlap
 
 
 def _skeleton(rng: np.random.Generator) -> Skeleton:
@@ -56,7 +56,12 @@ def test_views_that_do_not_overlap_fail_clearly() -> None:
         merge_views(ref, far, use_poses=True, cfg=ReconConfig())
 
 
-def test_overlap_fraction() -> None:
-    a = np.zeros((1, 3))
-    b = np.array([[0.0, 0.0, 0.01], [0.0, 0.0, 0.5]])
-    assert overlap_fraction(a, b, 0.02) == 0.5
+def test_trunk_overlap_counts_the_shared_height_span() -> None:
+    z = np.arange(0.0, 1.0, 0.02)[:, None]
+    ref = np.hstack([np.zeros_like(z), np.zeros_like(z), z])
+    mov = ref[10:] + [0.005, 0.0, 0.0]
+    assert trunk_overlap(ref, mov, 0.02) == 1.0
+    half = mov.copy()
+    half[::2, 0] += 0.05
+    assert trunk_overlap(ref, half, 0.02) == 0.5
+    assert trunk_overlap(ref, ref + [0.0, 0.0, 0.95], 0.02) == 0.0  # spans share less than 10 cm

@@ -27,8 +27,9 @@ class ReconConfig:
     Merge (recon/merge.py): ``merge_initial`` "auto" uses the views' poses when every view has one,
     else the skeleton features; "skeleton" always uses the features; "poses" requires poses. ICP on
     the skeletons (trunk centres and branch axes) with correspondences up to ``icp_distance_m``.
-    The views overlap when at least ``overlap_min_fraction`` of the second view's skeleton points
-    lie within ``overlap_distance_m`` of the first's after alignment; otherwise the run fails.
+    The views overlap when, after alignment, at least ``overlap_min_fraction`` of the second view's
+    trunk centres (in the height span both trunks cover, at least 10 cm) lie within
+    ``overlap_distance_m`` of the first view's trunk axis; otherwise the run fails.
 
     Trunk (recon/circles.py): layers of ``trunk_layer_m`` parallel to the ground from
     ``trunk_start_m`` above it; one RANSAC circle per layer (``ransac_iterations`` hypotheses,

@@ -1,13 +1,14 @@
 """Front/back merge: skeleton features for an initial transform, ICP on what both views see.
 
-Each levelled view gets a skeleton: trunk circle centres (unbiased even from one side, since a circle
-fitted to half a ring still finds its centre) and, per primary branch, its union point, growing
-direction, length and axis samples (centroids of 1 cm slices). The geometric attributes of a branch
-node (height of the union = distance to the root along the trunk, angle with the trunk, length) give
+Each levelled view gets a skeleton: trunk circle centres in layers twice as thick as the model's
+(unbiased even from one side, since a circle fitted to half a ring still finds its centre) and, per
+primary branch, its union point, growing direction, length and axis samples (centroids of 1 cm
+slices, moved back by the half-cylinder offset). The geometric attributes of a branch node (height
+of the union = distance to the root along the trunk, angle with the trunk, length) give
 correspondences between views for every candidate turn about the trunk; the best-scoring turn and
 its matched nodes give the initial transform. A trimmed point-to-point ICP then refines it on the
-skeleton points only, since front and back see opposite halves of every surface.
-Both views are levelled on their floors first, so the transform is a turn about +z and a shift.
+skeleton points only, since front and back see opposite halves of every surface. Both views are
+levelled on their floors first, so the transform is a turn about +z and a shift.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def skeleton(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.rand
              camera: np.ndarray | None = None) -> Skeleton:
     """The skeleton of one levelled view (points (n, 3), metres, +z up); ``camera`` (3,) is the
     viewpoint in the same frame (branch axes are corrected for seeing only their near half)."""
-    seg = segment_tree(points, ground_z, cfg, rng)
+    seg = segment_tree(points, ground_z, cfg.replace(trunk_layer_m=2 * cfg.trunk_layer_m), rng)
     nodes, dirs, lengths, samples = [], [], [], [seg.trunk.centers]
     for pts, attach in zip(seg.branch_points, seg.attach):
         centred = pts - pts.mean(axis=0)
@@ -180,14 +181,16 @@ def refine(ref: np.ndarray, mov: np.ndarray, init: np.ndarray, cfg: ReconConfig)
     return transform, rms
 
 
-def overlap_fraction(ref: np.ndarray, mov: np.ndarray, distance: float) -> float:
-    """Fraction of points mov (m, 3) within ``distance`` metres of some point of ref (r, 3)."""
-    from scipy.spatial import cKDTree
-
-    if len(mov) == 0 or len(ref) == 0:
+def trunk_overlap(ref: np.ndarray, mov: np.ndarray, distance: float) -> float:
+    """Fraction of the moving trunk centres (m, 3), in the height span both trunks cover, within
+    ``distance`` metres of the reference trunk axis (its centres (r, 3) joined by straight pieces);
+    0 when the spans share less than 10 cm."""
+    lo, hi = max(ref[0, 2], mov[0, 2]), min(ref[-1, 2], mov[-1, 2])
+    if hi - lo < 0.1:
         return 0.0
-    d, _ = cKDTree(ref).query(mov, distance_upper_bound=distance)
-    return float(np.mean(np.isfinite(d)))
+    common = mov[(mov[:, 2] >= lo) & (mov[:, 2] <= hi)]
+    axis = np.column_stack([np.interp(common[:, 2], ref[:, 2], ref[:, k]) for k in range(2)])
+    return float(np.mean(np.linalg.norm(common[:, :2] - axis, axis=1) <= distance))
 
 
 def merge_views(ref: Skeleton, mov: Skeleton, use_poses: bool, cfg: ReconConfig) -> MergeResult:
@@ -197,11 +200,10 @@ def merge_views(ref: Skeleton, mov: Skeleton, use_poses: bool, cfg: ReconConfig)
     else:
         init, matched = initial_transform(ref, mov)
     transform, residual = refine(ref.samples, mov.samples, init, cfg)
-    moved = mov.samples @ transform[:3, :3].T + transform[:3, 3]
-    overlap = overlap_fraction(ref.samples, moved, cfg.overlap_distance_m)
+    overlap = trunk_overlap(ref.trunk, mov.trunk @ transform[:3, :3].T + transform[:3, 3], cfg.overlap_distance_m)
     if overlap < cfg.overlap_min_fraction:
         raise PrunevisError(
-            f"the views do not overlap: after alignment only {100 * overlap:.0f}% of the second view's skeleton "
-            f"points lie within {100 * cfg.overlap_distance_m:.1f} cm of the first's (need "
+            f"the views do not overlap: after alignment only {100 * overlap:.0f}% of the second view's trunk "
+            f"centres lie within {100 * cfg.overlap_distance_m:.1f} cm of the first view's trunk axis (need "
             f"{100 * cfg.overlap_min_fraction:.0f}%)")
     return MergeResult(transform, residual, overlap, matched, "poses" if use_poses else "skeleton")

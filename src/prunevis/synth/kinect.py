@@ -1,10 +1,11 @@
 """A Kinect v2 in software: ray-cast depth views of a tree whose truth is known, written as a capture.
 
 The scene is the tree's part meshes (metres, +z up), a floor at ``tree.ground_z`` and the walls of a
-5.8 m square room. Each view is a camera on a circle round the trunk, looking at the tree's middle,
-far enough for the whole tree to fit the 60 deg vertical field of view (1.2-3.5 m). Depth is the
-z distance in the camera frame (OpenCV convention: x right, y down, z forward), written as uint16 mm.
-The capture directory is described in docs/capture-format.md.
+square room centred on the trunk (5.8 m wide, or wider so the cameras stand 1 m inside it). Each
+view is a camera on a circle round the trunk, looking at the tree's middle, far enough for the whole
+tree to fit the 60 deg vertical field of view (1.2-3.5 m). Depth is the z distance in the camera
+frame (OpenCV convention: x right, y down, z forward), written as uint16 mm. The capture directory
+is described in docs/capture-format.md.
 """
 
 from __future__ import annotations
@@ -83,17 +84,22 @@ def tree_meshes(tree: Tree, sides: int = 16) -> list[Mesh]:
     return parts
 
 
-def view_pose(tree: Tree, azimuth_deg: float, intr: KinectIntrinsics, offset_deg: float = 0.0) -> np.ndarray:
-    """Camera-to-world pose for a view at ``azimuth_deg`` (+ ``offset_deg`` along a sweep)."""
+def _framing(tree: Tree, intr: KinectIntrinsics) -> tuple[np.ndarray, float]:
+    """The point the cameras look at (3,) and their distance from it (m): the whole tree fits the
+    vertical field of view, 1.2-3.5 m away."""
     pts = np.concatenate([m.vertices for m in tree_meshes(tree, 6)])
-    top_z = float(pts[:, 2].max())
     base = tree.trunk.circles.centers[0]
-    half_h = 0.5 * (top_z - tree.ground_z)
+    half_h = 0.5 * (float(pts[:, 2].max()) - tree.ground_z)
     half_fov = np.arctan2(intr.cy, intr.fy)
     radius = float(np.max(np.linalg.norm(pts[:, :2] - base[:2], axis=1)))
     distance = float(np.clip(1.1 * half_h / np.tan(half_fov) + 0.3 * radius, 1.2, 3.5))
+    return np.array([base[0], base[1], tree.ground_z + half_h]), distance
+
+
+def view_pose(tree: Tree, azimuth_deg: float, intr: KinectIntrinsics, offset_deg: float = 0.0) -> np.ndarray:
+    """Camera-to-world pose for a view at ``azimuth_deg`` (+ ``offset_deg`` along a sweep)."""
+    target, distance = _framing(tree, intr)
     az = np.radians(azimuth_deg + offset_deg)
-    target = np.array([base[0], base[1], tree.ground_z + half_h])
     eye = target + distance * np.array([np.cos(az), np.sin(az), 0.0])
     return look_at(eye, target)
 
@@ -110,15 +116,16 @@ class _Scene:
             self._add(mesh.vertices, mesh.faces)
         self.part_ids += [b.id for b in tree.branches]
         self.n_parts = len(self.part_ids) - 1
-        h, g = ROOM_HALF_M, tree.ground_z
-        floor = np.array([[-h, -h, g], [h, -h, g], [h, h, g], [-h, h, g]])
+        target, distance = _framing(tree, KinectIntrinsics())
+        h, g = max(ROOM_HALF_M, distance + 1.0), tree.ground_z
+        floor = np.array([[-h, -h, g], [h, -h, g], [h, h, g], [-h, h, g]]) + [target[0], target[1], 0.0]
         self._add(floor, np.array([[0, 1, 2], [0, 2, 3]]))
         for k in range(4):
             a = np.radians(90.0 * k)
             c, s = np.cos(a), np.sin(a)
             corners = np.array([[h, -h, g], [h, h, g], [h, h, g + 3.0], [h, -h, g + 3.0]])
             rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
-            self._add(corners @ rot.T, np.array([[0, 1, 2], [0, 2, 3]]))
+            self._add(corners @ rot.T + [target[0], target[1], 0.0], np.array([[0, 1, 2], [0, 2, 3]]))
 
     def _add(self, vertices: np.ndarray, faces: np.ndarray) -> None:
         import open3d as o3d
