@@ -1,5 +1,5 @@
 #version 330 core
-// Depth of the tree seen from the light (shadow map); hidden parts cast no shadow.
+// Depth only: the shadow map seen from the light; hidden parts cast no shadow.
 layout(location = 0) in vec3 a_position;
 layout(location = 4) in int a_part;
 uniform mat4 u_light_view_proj;

@@ -26,14 +26,18 @@ vec3 bark_uv() {
 }
 
 vec3 bark_triplanar(vec3 n) {
-    vec3 w = pow(abs(n), vec3(4.0));
+    vec3 a = n * n;
+    a *= a;
+    vec3 w = a / (a.x + a.y + a.z);   // |n|^4 weights ...
+    w = max(w - 0.15, 0.0);           // ... sharpened, so most pixels sample one plane and seams blend two
     w /= (w.x + w.y + w.z);
     vec3 p = v_world * u_triplanar_scale;
     // furrows run along the texture's t: map t to world z on the side planes
-    vec3 cx = texture(u_bark, p.yz).rgb;
-    vec3 cy = texture(u_bark, p.xz).rgb;
-    vec3 cz = texture(u_bark, p.xy).rgb;
-    return cx * w.x + cy * w.y + cz * w.z;
+    vec3 color = vec3(0.0);
+    if (w.x > 0.0) color += w.x * texture(u_bark, p.yz).rgb;
+    if (w.y > 0.0) color += w.y * texture(u_bark, p.xz).rgb;
+    if (w.z > 0.0) color += w.z * texture(u_bark, p.xy).rgb;
+    return color;
 }
 
 void main() {

@@ -221,18 +221,15 @@ class TreeRenderer:
         view_proj = proj @ view
         eye = camera.eye()
         light = self.light_direction
-        if background:
-            rot = view.copy()
-            rot[:3, 3] = 0.0
-            GL.glDisable(GL.GL_DEPTH_TEST)
-            GL.glDepthMask(GL.GL_FALSE)
-            prog = self._program("background").use()
-            prog.set("u_inv_view_rot_proj", np.linalg.inv(proj @ rot))
-            GL.glBindVertexArray(self._empty_vao)
-            GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
-            GL.glDepthMask(GL.GL_TRUE)
         GL.glEnable(GL.GL_DEPTH_TEST)
-        GL.glDepthFunc(GL.GL_LESS)
+        GL.glDepthFunc(GL.GL_LEQUAL)
+        if self._mesh is not None:  # nearest first, so the ground and the sky skip what the tree hides
+            prog = self._program("tree").use()
+            for name, value in (("u_view_proj", view_proj), ("u_light_dir", light), ("u_light_color", np.ones(3)),
+                                ("u_eye", eye), ("u_ambient", self.ambient),
+                                ("u_triplanar_scale", self.triplanar_scale), ("u_tint", np.ones(4))):
+                prog.set(name, value)
+            self._mesh.draw()
         center, half = self._ground()
         prog = self._program("ground").use()
         for name, value in (("u_view_proj", view_proj), ("u_center", center), ("u_half", half),
@@ -245,24 +242,24 @@ class TreeRenderer:
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._shadow.depth if self._shadow else 0)
         GL.glBindVertexArray(self._empty_vao)
         GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
-        if self._mesh is None:
+        if not background:
             return
-        prog = self._program("tree").use()
-        for name, value in (("u_view_proj", view_proj), ("u_light_dir", light), ("u_light_color", np.ones(3)),
-                            ("u_eye", eye), ("u_ambient", self.ambient), ("u_triplanar_scale", self.triplanar_scale),
-                            ("u_tint", np.ones(4))):
-            prog.set(name, value)
-        self._mesh.draw()
-        if self._overlay is not None and background:
+        rot = view.copy()
+        rot[:3, 3] = 0.0
+        GL.glDepthMask(GL.GL_FALSE)
+        prog = self._program("background").use()
+        prog.set("u_inv_view_rot_proj", np.linalg.inv(proj @ rot))
+        GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+        if self._overlay is not None:
             GL.glEnable(GL.GL_BLEND)
             GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
-            GL.glDepthMask(GL.GL_FALSE)
             GL.glColorMaski(1, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE)
+            prog = self._program("tree").use()
             prog.set("u_tint", np.array([0.7, 1.3, 0.7, 0.35]))
             self._overlay.draw()
             GL.glColorMaski(1, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
-            GL.glDepthMask(GL.GL_TRUE)
             GL.glDisable(GL.GL_BLEND)
+        GL.glDepthMask(GL.GL_TRUE)
 
     def _outline_rect(self, view_proj: np.ndarray, width: int, height: int) -> tuple[float, float, float, float]:
         """GL pixel rectangle holding every visible outlined part (the edge search runs only there)."""
@@ -276,12 +273,27 @@ class TreeRenderer:
         return screen_rect(g.part_lo[wanted], g.part_hi[wanted], view_proj, width, height)
 
     def _draw_composite(self, framebuffer: int, width: int, height: int, view_proj: np.ndarray) -> None:
+        """Scene to ``framebuffer``: a blit where it can take one (not multisampled), then the contour
+        pass only inside the outlined parts' screen box; else one full-screen copy-and-contour pass."""
         assert self._scene is not None
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, framebuffer)
+        blit = int(GL.glGetIntegerv(GL.GL_SAMPLE_BUFFERS)) == 0
+        rect = self._outline_rect(view_proj, width, height)
+        if blit:
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self._scene.fbo)
+            GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, framebuffer)
+            x0, y0 = max(int(rect[0]), 0), max(int(rect[1]), 0)
+            x1, y1 = min(int(math.ceil(rect[2])) + 1, width), min(int(math.ceil(rect[3])) + 1, height)
+            if x1 <= x0 or y1 <= y0:
+                return
+            GL.glEnable(GL.GL_SCISSOR_TEST)
+            GL.glScissor(x0, y0, x1 - x0, y1 - y0)
         GL.glViewport(0, 0, width, height)
         GL.glDisable(GL.GL_DEPTH_TEST)
         prog = self._program("composite").use()
-        prog.set("u_rect", np.array(self._outline_rect(view_proj, width, height)))
+        prog.set("u_rect", np.array(rect))
+        prog.set("u_copy", int(not blit))
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_COLOR)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.color)
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_IDS)
@@ -290,6 +302,7 @@ class TreeRenderer:
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._mesh.parts if self._mesh is not None else 0)
         GL.glBindVertexArray(self._empty_vao)
         GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+        GL.glDisable(GL.GL_SCISSOR_TEST)
         GL.glEnable(GL.GL_DEPTH_TEST)
 
     # -- public ---------------------------------------------------------------------------------
