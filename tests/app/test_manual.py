@@ -200,6 +200,15 @@ def test_synthetic_tree_click_hover_and_table(qtbot, make_window, tmp_path, seed
     qtbot.mouseClick(table.viewport(), Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ControlModifier, rect.center())
     assert session.selected == (other, bid) and session.current == bid
     assert window.view.state.selected == (other, bid) and window.view.state.current == bid
+    # a cut branch's row cannot be selected: the selection stays on branches that are left
+    session.cut_branches([other])
+    assert session.selected == (bid,)
+    rect = table.visualRect(table.model().index(table.row_of(other), 0))
+    qtbot.mouseClick(table.viewport(), Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ControlModifier, rect.center())
+    assert session.selected == (bid,)
+    assert table.model().index(table.row_of(other), 5).data() == "yes"
+    assert {table.proxy.mapToSource(i).row() for i in table.selectionModel().selectedRows()} == {
+        table.source.ids.index(bid)}
 
 
 def test_show_ids_labels_the_drawn_branches(qtbot, make_window, tree4) -> None:  # noqa: ANN001

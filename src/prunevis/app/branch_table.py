@@ -139,7 +139,7 @@ class BranchTable(QTableView):
         if self._applying or session is None:
             return
         rows = sorted({self.proxy.mapToSource(i).row() for i in self.selectionModel().selectedRows()})
-        ids = [self.source.ids[r] for r in rows]
+        ids = [self.source.ids[r] for r in rows if self.source.ids[r] not in session.cut]  # cut: not selectable
         current = self.selectionModel().currentIndex()
         if current.isValid():
             cid = self.source.ids[self.proxy.mapToSource(current).row()]
@@ -148,3 +148,5 @@ class BranchTable(QTableView):
                 ids.append(cid)
         if tuple(ids) != tuple(session.selected):
             session.set_selection(ids)
+        if len(ids) != len(rows):
+            self._on_changed("selection")  # show the rows of cut branches unselected again

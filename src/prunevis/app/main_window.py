@@ -133,8 +133,7 @@ class MainWindow(QMainWindow):
     def open_tree(self, path: Path | str) -> bool:
         """Start loading ``path`` in the background; ``treeLoaded`` or ``loadFailed`` follows."""
         started = self.loader.start(Path(path))
-        if started:
-            self.statusBar().showMessage(f"Loading {path} ...")
+        self.statusBar().showMessage(f"Loading {path} ..." if started else "Still loading the previous tree")
         return started
 
     def _on_loaded(self, tree: Any, path: Path, renderer: Any) -> None:

@@ -132,7 +132,7 @@ def choose_export(window: MainWindow) -> None:
 
 
 def choose_plan(window: MainWindow) -> None:
-    path, _ = QFileDialog.getOpenFileName(window, "Open pruning plan", "", "Pruning plan (*.json *.csv)")
+    path, _ = QFileDialog.getOpenFileName(window, "Open pruning plan", "", "Pruning plan (*.json)")
     if path:
         window.open_plan(Path(path))
 
