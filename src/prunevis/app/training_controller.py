@@ -1,0 +1,225 @@
+"""Training mode in the window: plays an exercise tree by tree on its own session, checks, records.
+
+The controller owns a third session bridge ("training"). While training runs it is the window's active
+bridge, so clicks on the view, the cut shortcuts and buttons act on the trainee's session; the manual and
+automatic tabs are hidden so the rules' choices stay out of sight. "Check my pruning" scores the cuts
+(``prunevis.pruning.training``), writes the record, and swaps in a CheckedSession whose view state shows
+the tree whole with the trainee's cuts outlined cyan-blue, the reference's magenta, the shared ones green.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from PySide6.QtCore import QObject, Signal
+
+from ..errors import PrunevisError
+from ..render.state import ViewState
+from .session_bridge import SessionBridge
+
+
+class TrainingBridge(SessionBridge):
+    """The training session's bridge; ``view_state`` is what the window draws while it is active."""
+
+    def view_state(self, hover: int | None = None, **switches: Any) -> ViewState:
+        session = self.session
+        result = getattr(session, "result", None)
+        if result is None:  # still pruning: like the manual mode
+            return ViewState(selected=tuple(session.selected), current=session.current, hover=hover,
+                             cut=frozenset(session.cut), **switches)
+        switches["highlight_rank"] = False  # rank colours would read as review colours
+        switches["analyze"] = False
+        return ViewState(selected=tuple(result.trainee), current=None, hover=hover, cut=frozenset(),
+                         reference=frozenset(result.reference), **switches)
+
+
+class TrainingController(QObject):
+    """Runs one exercise for one trainee. ``progressChanged(index, total)``; ``checked(result)`` after each
+    check; ``finished(records)`` at the end (or ``stopped``); ``failed(message)`` when a tree cannot be
+    played (the trainee may skip it)."""
+
+    progressChanged = Signal(int, int)
+    treeReady = Signal(object)
+    checked = Signal(object)
+    failed = Signal(str)
+    finished = Signal(list)
+    stopped = Signal()
+
+    def __init__(self, window: Any) -> None:
+        super().__init__(window)
+        self.window = window
+        self.bridge = TrainingBridge("training", window)
+        self.bridge.changed.connect(self._on_changed)
+        self.exercise: Any = None
+        self.trainee = ""
+        self.records_dir: Path | None = None
+        self.index = -1
+        self.reference: Any = None
+        self.result: Any = None
+        self.log: Any = None
+        self.session: Any = None
+        self.records: list[dict] = []
+        self.record_paths: list[Path] = []
+        self.results: list[Any] = []
+        self._waiting: Path | None = None
+        self._table: Any = None
+        self._saved_modes: tuple[bool, bool] = (True, True)
+        window.treeLoaded.connect(self._on_tree_loaded)
+        window.loadFailed.connect(self._on_load_failed)
+
+    # ---- state -----------------------------------------------------------------------------------
+    @property
+    def active(self) -> bool:
+        return self.exercise is not None
+
+    @property
+    def total(self) -> int:
+        return 0 if self.exercise is None else len(self.exercise)
+
+    @property
+    def item(self) -> Any:
+        return None if self.exercise is None or not 0 <= self.index < self.total else self.exercise.items[self.index]
+
+    @property
+    def is_checked(self) -> bool:
+        return self.result is not None
+
+    def _on_changed(self, kind: str) -> None:
+        if self.window.active is self.bridge:
+            self.window._update_view()
+            self.window._update_actions()
+
+    # ---- start and stop --------------------------------------------------------------------------
+    def start(self, exercise: Any, trainee: str, records_dir: Path | None) -> None:
+        """Play ``exercise`` (a pruning.training_exercise.Exercise) for ``trainee``; records go to
+        ``records_dir`` (None: kept in memory only)."""
+        if not trainee.strip():
+            raise PrunevisError("training needs the trainee's name")
+        if self.active:
+            self.stop()
+        self.exercise, self.trainee = exercise, trainee.strip()
+        self.records_dir = None if records_dir is None else Path(records_dir)
+        self.records, self.record_paths, self.results = [], [], []
+        self._enter()
+        self.load(0)
+
+    def _enter(self) -> None:
+        w = self.window
+        if self._table is None:
+            from .branch_table import BranchTable
+
+            self._table = BranchTable(self.bridge, w)
+            w.tables.addWidget(self._table)
+        w.tables.setCurrentWidget(self._table)
+        w.tabs.hide()
+        self._saved_modes = (w.actions["manual_mode"].isEnabled(), w.actions["auto_mode"].isEnabled())
+        w.actions["manual_mode"].setEnabled(False)
+        w.actions["auto_mode"].setEnabled(False)
+        w.active = self.bridge
+        w._update_view()
+        w._update_actions()
+
+    def stop(self) -> None:
+        """Leave training: back to the manual or automatic tab as it was."""
+        if not self.active:
+            return
+        self._detach_log()
+        self.exercise, self.index, self._waiting = None, -1, None
+        self.reference = self.result = self.session = None
+        self.bridge.set_session(None)
+        w = self.window
+        w.tabs.show()
+        w.actions["manual_mode"].setEnabled(self._saved_modes[0])
+        w.actions["auto_mode"].setEnabled(self._saved_modes[1])
+        w.active = w.manual if w.tabs.currentIndex() == 0 else w.auto
+        w.tables.setCurrentIndex(w.tabs.currentIndex())
+        w._update_view()
+        w._update_actions()
+        self.stopped.emit()
+
+    def _detach_log(self) -> None:
+        if self.log is not None:
+            self.log.detach()
+            self.log = None
+
+    # ---- trees -----------------------------------------------------------------------------------
+    def load(self, index: int) -> None:
+        """Open tree ``index`` of the exercise (in the background)."""
+        self._detach_log()
+        self.index = index
+        self.reference = self.result = self.session = None
+        self.bridge.set_session(None)
+        self.progressChanged.emit(index, self.total)
+        item = self.item
+        self._waiting = Path(item.tree)
+        if not self.window.open_tree(item.tree):
+            self._waiting = None
+            self.failed.emit("another tree is still loading; try again")
+
+    def _on_tree_loaded(self, tree: Any) -> None:
+        if self._waiting is None or not self.active:
+            return
+        self._waiting = None
+        from ..pruning.session import PruningSession
+        from ..pruning.training import reference_cuts
+        from ..pruning.training_records import CutLog
+
+        settings = self.window.settings
+        session = PruningSession(tree, settings=settings)
+        try:
+            self.reference = reference_cuts(tree, self.item.reference, settings, session.measures)
+        except PrunevisError as exc:
+            self.failed.emit(f"{self.item.tree}: {exc}")
+            return
+        session.set_settings(settings.with_target(self.reference.target))
+        self.session = session
+        self.log = CutLog(session)
+        self.bridge.set_session(session)
+        self.treeReady.emit(tree)
+
+    def _on_load_failed(self, message: str) -> None:
+        if self._waiting is not None and self.active:
+            self._waiting = None
+            self.failed.emit(message)
+
+    # ---- check, next -----------------------------------------------------------------------------
+    def check(self) -> Any:
+        """Score the cuts, write the record, show the review; returns the TrainingScore (None when not ready)."""
+        if self.session is None or self.result is not None:
+            return self.result
+        from ..pruning.training import score_cuts
+        from ..pruning.training_records import make_record, write_record
+        from ..pruning.training_review import CheckedSession
+
+        result = score_cuts(self.session.measures, self.log.order, self.reference, self.session.settings)
+        exercise = {"title": self.exercise.title, "index": self.index + 1, "total": self.total,
+                    "path": None if self.exercise.path is None else str(self.exercise.path)}
+        record = make_record(self.trainee, self.session.tree, self.reference, result, self.log, exercise=exercise)
+        self._detach_log()
+        if self.records_dir is not None:
+            try:
+                self.record_paths.append(write_record(record, self.records_dir))
+            except PrunevisError as exc:
+                self.failed.emit(f"the record was not saved: {exc}")
+        self.records.append(record)
+        self.results.append(result)
+        self.result = result
+        self.bridge.set_session(CheckedSession(self.session, result))
+        self.checked.emit(result)
+        return result
+
+    @property
+    def has_next(self) -> bool:
+        return self.active and self.index + 1 < self.total
+
+    def next_tree(self) -> None:
+        """The next tree of the exercise; after the last one ``finished(records)`` and training stops."""
+        if not self.active:
+            return
+        if self.has_next:
+            self.load(self.index + 1)
+            return
+        records = list(self.records)
+        self.stop()
+        self.finished.emit(records)
