@@ -89,9 +89,9 @@ def paper_frustum_modules(p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np
     for j, (p, r) in enumerate(((p0, r0), (p1, r1))):
         r = np.asarray(r, dtype).reshape(-1, 1)
         terms[:, 0:3], terms[:, 3:6], terms[:, 6:9] = r * row0, r * row2, np.asarray(p).reshape(-1, 3)
-        # one product per ring for all modules; einsum's own loop, not BLAS: OpenBLAS threads spin when
-        # the cores are shared, and nine-term rows gain nothing from them
-        np.einsum("mi,ij->mj", terms, ring, out=verts[:, j])
+        # one batched product per ring for all modules: (m, 1, 9) @ (9, 3 sides); numpy's own small-matrix
+        # loop, where a single (m, 9) @ (9, 3 sides) BLAS call spins threads on shared cores
+        np.matmul(terms[:, None, :], ring, out=verts[:, j, None, :])
     return verts.reshape(-1, 3), module_faces(m, sides)
 
 
