@@ -26,11 +26,12 @@ import numpy as np
 
 from .tree import Mesh
 
-YAW_STEP_DEG = 10.0
-Z_SHIFTS_M = (-0.1, 0.0, 0.1, 0.2)
+YAW_STEP_DEG = 15.0
+Z_SHIFTS_M = (-0.05, 0.1)
 REFINE_SEEDS = 4
 REFINE_ITERATIONS = 10
-MAX_PART_POINTS = 1500  # vertices per part kept for nearest-point queries
+CONVERGED = 1e-4  # refinement stops when R and t move less than this (unitless / metres)
+MAX_PART_POINTS = 800  # vertices per part kept for nearest-point queries
 COARSE_PART_POINTS = 200  # and for scoring the seeds
 FAR_M = 0.5  # distances are clipped here so one lost part cannot dominate a score
 MATCH_BASE_M = 0.04  # an inlier cylinder: its base within this of its part's surface
@@ -108,17 +109,21 @@ class _Parts:
 
     def __init__(self, parts: list[np.ndarray], max_points: int) -> None:
         self.points = [p[:: max(1, -(-len(p) // max_points))] for p in parts]
-        self.norms = [np.einsum("ij,ij->i", p, p) for p in self.points]
 
     def nearest(self, queries: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distances (k, parts) from each query (k, 3) to each part, and the nearest points (k, parts, 3)."""
+        """Distances (k, parts) from each query (k, 3) to each part, and the nearest points (k, parts, 3).
+
+        Squared distances are summed per coordinate: a BLAS matrix product is several times slower
+        here for such thin matrices (thread start-up) than these three passes."""
         dist = np.empty((len(queries), len(self.points)))
         near = np.empty((len(queries), len(self.points), 3))
-        qq = np.einsum("ij,ij->i", queries, queries)
-        for j, (pts, pp) in enumerate(zip(self.points, self.norms)):
-            d2 = qq[:, None] + pp[None, :] - 2.0 * (queries @ pts.T)
+        rows = np.arange(len(queries))
+        for j, pts in enumerate(self.points):
+            d2 = (queries[:, None, 0] - pts[None, :, 0]) ** 2
+            d2 += (queries[:, None, 1] - pts[None, :, 1]) ** 2
+            d2 += (queries[:, None, 2] - pts[None, :, 2]) ** 2
             k = np.argmin(d2, axis=1)
-            dist[:, j] = np.sqrt(np.maximum(d2[np.arange(len(queries)), k], 0.0))
+            dist[:, j] = np.sqrt(d2[rows, k])
             near[:, j] = pts[k]
         return dist, near
 
@@ -242,7 +247,11 @@ def _refine(index: _Parts, bases: np.ndarray, tops: np.ndarray, rot: np.ndarray,
         pick = np.concatenate([rows[keep], rows[keep] + m])
         owners = np.concatenate([cols[keep], cols[keep]])
         inner = np.array([_inner_point(index.points[j], near[q, j]) for q, j in zip(pick, owners)])
-        rot, t = kabsch(inner, targets[pick])
+        rot_new, t_new = kabsch(inner, targets[pick])
+        moved = float(np.abs(rot_new - rot).max() + np.abs(t_new - t).max())
+        rot, t = rot_new, t_new
+        if moved < CONVERGED:
+            break
     return rot, t, rows, cols, total
 
 
@@ -258,7 +267,13 @@ def local_axis(points: np.ndarray, at: np.ndarray, radius: float = LOCAL_AXIS_RA
     near = points[np.linalg.norm(points - at, axis=1) <= radius]
     if len(near) < 6:
         near = points
-    return np.linalg.svd(near - near.mean(axis=0), full_matrices=False)[2][0]
+    return principal_direction(near)
+
+
+def principal_direction(points: np.ndarray) -> np.ndarray:
+    """(3,) unit direction of largest spread of points (n, 3): top eigenvector of their 3x3 scatter."""
+    centred = points - points.mean(axis=0)
+    return np.linalg.eigh(np.einsum("ni,nj->ij", centred, centred))[1][:, -1]
 
 
 def register_parts(parts: list[np.ndarray], trunk: np.ndarray | None, bases: np.ndarray, axes: np.ndarray,
@@ -304,9 +319,11 @@ def _errors(reg: Registration, index: _Parts, bases: np.ndarray,
     base_err, angle_err = [], []
     for i, b in zip(keys, local_bases):
         j = reg.assignment[i]
-        dist, near = index.nearest(b[None])
-        d = float(dist[0, j])
-        direction = reg.rotation @ local_axis(index.points[j], near[0, j])
+        pts = index.points[j]
+        d2 = np.einsum("ij,ij->i", pts - b, pts - b)
+        k = int(np.argmin(d2))
+        d = float(np.sqrt(d2[k]))
+        direction = reg.rotation @ local_axis(pts, pts[k])
         base_err.append(d)
         angle_err.append(np.degrees(np.arccos(min(1.0, abs(float(direction @ axes[i]))))))
     return np.array(base_err), np.array(angle_err)
@@ -330,5 +347,5 @@ def fit_trunk(trunk: np.ndarray, centers: np.ndarray) -> Registration:
 
 def _line_direction(points: np.ndarray) -> np.ndarray:
     """(3,) unit principal direction of points (n, 3), pointing up (+z)."""
-    d = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)[2][0]
+    d = principal_direction(points)
     return d if d[2] >= 0 else -d
