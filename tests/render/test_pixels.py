@@ -162,3 +162,19 @@ def test_overlay_is_drawn_without_taking_picks(gl_context, renderer, tree):
     image = draw(gl_context, renderer, camera, ViewState(overlay=ghost))
     assert np.abs(image.astype(int) - plain.astype(int)).max() > 30
     assert set(np.unique(renderer.branch_id_image()).tolist()) <= {-2, -1, 0, 1, 2, 3}
+
+
+def test_pick_with_another_camera_or_cut_than_the_last_frame(gl_context, renderer, tree):
+    w, h = gl_context.width, gl_context.height
+    cam_a, cam_b = default_camera(tree, -60.0, 20.0), default_camera(tree, 30.0, 20.0)
+    renderer.set_tree(tree)
+    draw(gl_context, renderer, cam_b)
+    ids_b = renderer.branch_id_image()
+    draw(gl_context, renderer, cam_a)  # the ID buffer now shows camera A
+    ys, xs = np.nonzero(ids_b >= 0)
+    for k in np.random.default_rng(2).choice(len(xs), 15, replace=False):
+        assert renderer.pick(xs[k], ys[k], w, h, cam_b) == ids_b[ys[k], xs[k]]
+    draw(gl_context, renderer, cam_b)
+    y, x = np.argwhere(ids_b == 2)[0]
+    assert renderer.pick(x, y, w, h, cam_b) == 2
+    assert renderer.pick(x, y, w, h, cam_b, ViewState(cut=frozenset([2]))) != 2

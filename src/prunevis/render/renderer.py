@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+from dataclasses import replace
 
 import numpy as np
 from OpenGL import GL
@@ -118,6 +119,7 @@ class TreeRenderer:
         self._scene: SceneTarget | None = None
         self._shadow: ShadowTarget | None = None
         self._shadow_key: bytes | None = None  # the shadow map depends on geometry, visibility and light only
+        self._ids_key: bytes | None = None  # what the part-ID buffer holds (see _frame_key)
 
     # -- data -----------------------------------------------------------------------------------
     def set_tree(self, tree: Tree | None) -> None:
@@ -321,13 +323,21 @@ class TreeRenderer:
         self._draw_scene(camera, width / height, state, light_vp)
         view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
         self._draw_composite(framebuffer, width, height, view_proj)
+        self._ids_key = self._frame_key(width, height, camera)
         GL.glBindVertexArray(0)
+
+    def _frame_key(self, width: int, height: int, camera: OrbitCamera) -> bytes:
+        """What the part-ID buffer depends on: size, camera matrices, visibility, the uploaded mesh."""
+        table = self._mesh.table[0] if self._mesh is not None else np.zeros(0)
+        view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
+        return np.array([width, height, id(self._mesh)], np.int64).tobytes() + view_proj.tobytes() + table.tobytes()
 
     def pick(self, x: float, y: float, width: int, height: int, camera: OrbitCamera,
              state: ViewState | None = None) -> int | None:
         """Branch id drawn at pixel (x, y) (origin top-left), None for trunk, ground or sky.
 
-        Draws ground and tree into the part-ID buffer with a one-pixel scissor, then reads that pixel.
+        Reads one pixel of the part-ID buffer: the last frame's when it was drawn with this camera, size
+        and visibility (hover between redraws), else after drawing ground and tree with a one-pixel scissor.
         """
         state = state or ViewState()
         width, height = max(int(width), 1), max(int(height), 1)
@@ -337,13 +347,14 @@ class TreeRenderer:
         previous = int(GL.glGetIntegerv(GL.GL_FRAMEBUFFER_BINDING))
         self._prepare(width, height, state)
         assert self._scene is not None
-        self._scene.bind()
-        GL.glEnable(GL.GL_SCISSOR_TEST)
-        GL.glScissor(px, py, 1, 1)
-        self._scene.clear()
-        self._draw_scene(camera, width / height, ViewState(**{**state.__dict__, "shadow": False}),
-                         np.eye(4), background=False)
-        GL.glDisable(GL.GL_SCISSOR_TEST)
+        if self._frame_key(width, height, camera) != self._ids_key:  # the last frame's IDs are stale
+            self._scene.bind()
+            GL.glEnable(GL.GL_SCISSOR_TEST)
+            GL.glScissor(px, py, 1, 1)
+            self._scene.clear()
+            self._draw_scene(camera, width / height, replace(state, shadow=False), np.eye(4), background=False)
+            GL.glDisable(GL.GL_SCISSOR_TEST)
+            self._ids_key = None
         part = self._scene.read_id(px, py) - 1
         GL.glBindVertexArray(0)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, previous)
@@ -379,7 +390,7 @@ class TreeRenderer:
             if target is not None:
                 target.release()
         self._scene = self._shadow = None
-        self._shadow_key = None
+        self._shadow_key = self._ids_key = None
         if self._empty_vao:
             GL.glDeleteVertexArrays(1, [self._empty_vao])
             GL.glDeleteTextures(2, [self._bark, self._sky])
