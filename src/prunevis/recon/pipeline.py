@@ -154,8 +154,9 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
 
     t = stage(4)
     branches = []
+    branch_cfg = cfg.replace(branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
     for pts, attach in zip(seg.branch_points, seg.attach):
-        b = model_branch(len(branches), pts, attach, cfg, rng)
+        b = model_branch(len(branches), pts, attach, branch_cfg, rng)
         if b is not None:
             inter[f"branch_{b.id}"] = pts
             branches.append(b)

@@ -20,12 +20,14 @@ from .config import ReconConfig
 @dataclass(frozen=True, eq=False)
 class Segmentation:
     """trunk : the trunk's circles; branch_points : one (k, 3) array per primary branch, ordered by the
-    height of its union with the trunk; attach : (b, 3) metres, the branch point nearest the trunk."""
+    height of its union with the trunk; attach : (b, 3) metres, the branch point nearest the trunk;
+    spacing : the median neighbour distance of the non-trunk points (m)."""
 
     trunk: LayeredCircles
     trunk_mask: np.ndarray
     branch_points: list[np.ndarray]
     attach: np.ndarray
+    spacing: float = 0.0  # median neighbour distance of the non-trunk points, metres
 
 
 def trunk_seed(points: np.ndarray, ground_z: float, cfg: ReconConfig,
@@ -94,6 +96,47 @@ def connected_pieces(points: np.ndarray, eps: float) -> np.ndarray:
     return labels
 
 
+def point_spacing(points: np.ndarray) -> float:
+    """Median distance (m) from a point to its nearest neighbour (0 for fewer than 10 points)."""
+    from scipy.spatial import cKDTree
+
+    if len(points) < 10:
+        return 0.0
+    d, _ = cKDTree(points).query(points, k=2)
+    return float(np.median(d[:, 1]))
+
+
+def split_at_unions(points: np.ndarray, dist: np.ndarray, eps: float,
+                    cfg: ReconConfig) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Split a piece (k, 3) that meets the trunk in more than one place (two branches whose tips or
+    shoots touch): the points within ``attach_distance_m`` of the trunk surface (``dist`` (k,)) form
+    unions; each point goes to the union nearest along the piece (shortest path over links shorter
+    than ``eps``). Returns (points, dist) per part; the piece itself when it has one union."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+    from scipy.spatial import cKDTree
+
+    near = np.flatnonzero(dist <= cfg.attach_distance_m)
+    if len(near) < 2:
+        return [(points, dist)]
+    union_labels = connected_pieces(points[near], eps)
+    groups = [near[union_labels == u] for u in np.unique(union_labels)]
+    groups = [g for g in groups if len(g) >= 5]
+    if len(groups) < 2:
+        return [(points, dist)]
+    pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
+    weights = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1) + 1e-9
+    n = len(points)
+    graph = coo_matrix((weights, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
+    sources = np.concatenate(groups)
+    owner = np.repeat(np.arange(len(groups)), [len(g) for g in groups])
+    _, _, nearest = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True)
+    lookup = np.full(n, -1)
+    lookup[sources] = owner
+    part = np.where(nearest >= 0, lookup[np.maximum(nearest, 0)], -1)
+    return [(points[part == g], dist[part == g]) for g in range(len(groups)) if np.any(part == g)]
+
+
 def segment_tree(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.random.Generator,
                  trunk: LayeredCircles | None = None) -> Segmentation:
     """Trunk circles, trunk mask (n,) and primary-branch point sets of a levelled cloud (n, 3)."""
@@ -107,7 +150,9 @@ def segment_tree(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.
     trunk_mask = (dist < cfg.trunk_clearance_m) & in_trunk_span
     rest_idx = np.nonzero(~trunk_mask & (horizontal < cfg.max_radius_m))[0]
     rest = points[rest_idx]
-    labels = connected_pieces(rest, cfg.cluster_eps_m)
+    spacing = point_spacing(rest)
+    eps = max(cfg.cluster_eps_m, cfg.cluster_spacing_factor * spacing)
+    labels = connected_pieces(rest, eps)
     pieces: list[tuple[float, np.ndarray, np.ndarray]] = []
     if len(rest):
         order = np.argsort(labels, kind="stable")
@@ -115,12 +160,10 @@ def segment_tree(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.
         for group in np.split(order, bounds):
             if len(group) < cfg.min_branch_points:
                 continue
-            d = dist[rest_idx[group]]
-            k = int(np.argmin(d))
-            if d[k] > cfg.attach_distance_m:
-                continue
-            pts = rest[group]
-            pieces.append((float(pts[k, 2]), pts, pts[k]))
+            for pts, d in split_at_unions(rest[group], dist[rest_idx[group]], eps, cfg):
+                k = int(np.argmin(d))
+                if len(pts) >= cfg.min_branch_points and d[k] <= cfg.attach_distance_m:
+                    pieces.append((float(pts[k, 2]), pts, pts[k]))
     pieces.sort(key=lambda p: p[0])
     attach = np.array([p[2] for p in pieces]).reshape(-1, 3)
-    return Segmentation(trunk, trunk_mask, [p[1] for p in pieces], attach)
+    return Segmentation(trunk, trunk_mask, [p[1] for p in pieces], attach, spacing)
