@@ -38,3 +38,44 @@ def test_tree1_loads_with_photos(tree1):
     assert all(b.mesh is not None and len(b.mesh.faces) for b in tree.branches)
     assert tree.trunk.mesh is not None and len(tree.trunk.mesh.faces)
     assert any("no mesh for the trunk" in w for w in tree.warnings)
+
+
+def _one_frame(tree) -> None:
+    """Circles, cylinders and meshes share one z-up frame: every cylinder base lies near the trunk's
+    centre line, every branch's first circle sits on its cylinder base, meshes overlap the circle model."""
+    trunk = tree.trunk.circles.centers
+    off_trunk = []
+    for b in tree.branches:
+        np.testing.assert_allclose(b.circles.centers[0], b.cylinder.base)
+        nearest = trunk[np.argmin(np.abs(trunk[:, 2] - b.cylinder.base[2]))]
+        off_trunk.append(np.linalg.norm((b.cylinder.base - nearest)[:2]))
+        assert tree.ground_z - 0.05 < b.cylinder.base[2] < trunk[-1, 2] + 0.3
+    assert np.median(off_trunk) < 0.06 and max(off_trunk) < 0.6  # cylinder 9 starts 0.5 m out
+    lo, hi = trunk.min(axis=0) - 1.0, trunk.max(axis=0) + 1.0
+    for mesh in [tree.trunk.mesh] + [b.mesh for b in tree.branches]:
+        assert ((mesh.vertices > lo) & (mesh.vertices < hi)).all()
+        assert mesh.normals is not None and np.isfinite(mesh.normals).all()
+
+
+def test_tree4_trunk_layers_follow_the_trunk_mesh(tree4):
+    with pytest.warns(PrunevisWarning):
+        tree = read(tree4)
+    z = tree.trunk.circles.centers[:, 2]
+    mesh_z = tree.trunk.mesh.vertices[:, 2]
+    height = mesh_z.max() - mesh_z.min()
+    assert 1.3 < height < 1.5
+    np.testing.assert_allclose(z, tree.ground_z + np.arange(39) * height / 39)  # 40 layers, the last dropped
+    assert tree.ground_z == pytest.approx(mesh_z.min())
+    _one_frame(tree)
+
+
+def test_tree1_trunk_layers_follow_the_cylinder_bases(tree1):
+    with pytest.warns(PrunevisWarning):
+        tree = read(tree1)
+    highest = max(b.cylinder.base[2] for b in tree.branches)
+    np.testing.assert_allclose(tree.trunk.circles.centers[:, 2], np.arange(39) * highest / 39)
+    assert tree.ground_z == 0.0
+    _one_frame(tree)
+    steps = np.diff([p.azimuth_deg for p in tree.photos])
+    assert (steps > 0).all() and np.allclose(steps / 1.25, np.round(steps / 1.25))
+    assert np.isclose(steps.max(), 32 * 1.25)  # new008 -> new040
