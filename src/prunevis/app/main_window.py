@@ -24,6 +24,7 @@ from .manual_panel import ManualPanel
 from .menus import build_actions, build_menus, report_error
 from .photo_pane import PhotoPane
 from .session_bridge import SessionBridge
+from .training_panel import install_training
 
 MAX_RECENT = 8
 
@@ -89,6 +90,7 @@ class MainWindow(QMainWindow):
         main.setSizes([1000, 400])
         self.setCentralWidget(main)
         build_menus(self)
+        self.training = install_training(self)  # Training menu and dock (app/training_*.py)
 
         self.view.clicked.connect(self._on_view_clicked)
         self.view.hovered.connect(self._on_hover)
@@ -223,6 +225,8 @@ class MainWindow(QMainWindow):
         switches = {name: self.actions[name].isChecked() for name in ("analyze", "highlight_rank", "show_ids")}
         if session is None:
             return ViewState(**switches)
+        if hasattr(self.active, "view_state"):  # the training bridge draws its own review
+            return self.active.view_state(hover=self.hover_id, **switches)
         return ViewState(selected=tuple(session.selected), current=session.current, hover=self.hover_id,
                          cut=frozenset(session.cut), **switches)
 
