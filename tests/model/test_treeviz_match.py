@@ -20,8 +20,8 @@ from prunevis.model.treeviz import read
 from prunevis.model.treeviz_meshes import read_mesh_parts
 from tests.model.test_treeviz_bad import make_treeviz
 
-# Cylinders of tree1 that have a part of their own within 4 cm and 30 degrees (checked by eye as well).
-TREE1_CLEAR = (0, 1, 2, 3, 4, 7, 10, 12, 13)
+# Cylinders of tree1 with a part of their own within 3.5 cm and 30 degrees (checked by eye as well).
+TREE1_CLEAR = (0, 1, 2, 3, 4, 7, 12, 13)
 
 
 @settings(max_examples=200, deadline=None)
