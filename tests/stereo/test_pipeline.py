@@ -20,16 +20,16 @@ Z = 2.0
 
 
 def _known_branches() -> tuple[np.ndarray, dict]:
-    """A 200 x 300 mask: a horizontal limb (radius 8.5 px) with a diagonal branch (3.5 px) and, apart,
-    a vertical shoot (4.5 px)."""
+    """A 200 x 300 mask: an upright trunk (radius 8.5 px) with a diagonal branch (3.3 px along its slanted
+    edge) and, apart, a vertical shoot (4.5 px)."""
     rows, cols = np.mgrid[0:200, 0:300].astype(float)
-    limb = (np.abs(rows - 100) <= 8) & (cols >= 20) & (cols <= 280)
-    d = np.array([-1.0, 1.0]) / np.sqrt(2)  # up and right from (100, 150)
-    along = (rows - 100) * d[0] + (cols - 150) * d[1]
-    across = np.abs((rows - 100) * d[1] - (cols - 150) * d[0])
+    trunk = (np.abs(cols - 100) <= 8) & (rows >= 15) & (rows <= 192)
+    d = np.array([-1.0, 1.0]) / np.sqrt(2)  # up and right from (120, 100)
+    along = (rows - 120) * d[0] + (cols - 100) * d[1]
+    across = np.abs((rows - 120) * d[1] - (cols - 100) * d[0])
     branch = (across <= 3.0) & (along >= 0) & (along <= 110)
-    shoot = (np.abs(cols - 40) <= 4) & (rows >= 130) & (rows <= 190)
-    return limb | branch | shoot, {"limb": 8.5, "branch": 3.3, "shoot": 4.5}  # diagonal edge: ~3.3 px
+    shoot = (np.abs(cols - 250) <= 4) & (rows >= 100) & (rows <= 160)
+    return trunk | branch | shoot, {"trunk": 8.5, "branch": 3.3, "shoot": 4.5}
 
 
 def test_known_branches_give_back_their_segments_and_radii() -> None:
@@ -39,10 +39,10 @@ def test_known_branches_give_back_their_segments_and_radii() -> None:
     found = {}
     for p in result.pieces:
         pix = p.piece.pixels
-        if (np.abs(pix[:, 1] - 40) <= 1).all():
+        if (np.abs(pix[:, 1] - 250) <= 1).all():
             name = "shoot"
-        elif (np.abs(pix[:, 0] - 100) <= 1).all():
-            name = "limb"
+        elif (np.abs(pix[:, 1] - 100) <= 1).all():
+            name = "trunk"
         else:
             name = "branch"
         found.setdefault(name, []).append(p)
@@ -52,9 +52,9 @@ def test_known_branches_give_back_their_segments_and_radii() -> None:
         assert p.deviation_px <= 1.5
         # key points on the axis: depth = surface depth + radius, and back-projected
         np.testing.assert_allclose(p.key_points[:, 2], Z + p.key_radii, atol=1e-9)
-    assert sorted((k, len(v)) for k, v in found.items()) == [("branch", 1), ("limb", 2), ("shoot", 1)]
+    assert sorted((k, len(v)) for k, v in found.items()) == [("branch", 1), ("shoot", 1), ("trunk", 2)]
     shoot = found["shoot"][0].key_points
-    np.testing.assert_allclose(shoot[:, 0], (40 - 150) * shoot[:, 2] / 500.0, atol=1e-3)
+    np.testing.assert_allclose(shoot[:, 0], (250 - 150) * shoot[:, 2] / 500.0, atol=1e-3)
     assert abs(abs(shoot[0, 1] - shoot[1, 1]) - 60 * Z / 500) < 10 * Z / 500  # thinning eats about a radius
     branch = found["branch"][0].key_points
     direction = (branch[1] - branch[0]) / np.linalg.norm(branch[1] - branch[0])
@@ -68,9 +68,17 @@ def test_tree_and_obstacles_from_known_branches(tmp_path) -> None:
     mask, _ = _known_branches()
     result = process(mask, np.full(mask.shape, Z), CAMERA)
     tree, obstacles, mapping = build_tree(result, "known", 12)
-    assert len(mapping["trunk_pieces"]) == 2  # the limb's two halves are chained across the junction
-    assert len(tree.branches) == 1 and mapping["secondary_pieces"] != []
-    assert len(obstacles) == result.segments + len(tree.trunk.circles) - 1
+    assert len(mapping["trunk_pieces"]) == 2  # the trunk path runs through the junction: both halves on it
+    assert len(tree.branches) == 1 and len(mapping["secondary_pieces"]) == 1
+    # the trunk path: bottom to top, straight through the junction, radius 8.5 px
+    t = tree.trunk.circles
+    assert 2 <= len(t) <= 5 and (np.diff(t.centers[:, 2]) > 0).all()
+    assert t.centers[-1, 2] - t.centers[0, 2] == pytest.approx(170 * Z / 500, abs=12 * Z / 500)
+    # on the column; the skeleton kinks by a few pixels towards the branch at the junction
+    np.testing.assert_allclose(t.centers[:, 0], (100 - 150) * (Z + t.radii) / 500, atol=4 * Z / 500)
+    np.testing.assert_allclose(t.radii, 8.5 * Z / 500, rtol=0.12)
+    trunk_segments = sum(len(result.pieces[i].key_index) - 1 for i in mapping["trunk_pieces"])
+    assert len(obstacles) == result.segments - trunk_segments + len(t) - 1
     # the branch starts at the limb: its first circle is the one nearest the trunk
     first, last = tree.branches[0].circles.centers[[0, -1]]
     assert first[2] < last[2]  # image up is +z

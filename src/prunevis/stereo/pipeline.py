@@ -19,7 +19,7 @@ from .camera import Camera, check_size, read_camera, read_color, read_depth_mm
 from .depth import drop_background_depth, fill_depth, sgbm_depth
 from .fitting import FittedPiece, fit_piece
 from .segment import BarkColour, segment_branches
-from .skeleton import centre_line, free_ends, order_pieces, remove_junctions, remove_short_shoots
+from .skeleton import centre_line, free_ends, order_pieces, remove_junctions, remove_short_shoots, trunk_path
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,8 @@ class StereoOptions:
 @dataclass(frozen=True, eq=False)
 class StereoResult:
     """What the route found in one image. mask, skeleton : (h, w) bool; depth : (h, w) metres (filled
-    inside the mask); pieces : the fitted pieces; seconds : wall time per step."""
+    inside the mask); pieces : the fitted pieces; seconds : wall time per step; trunk : the fitted trunk
+    path through the whole skeleton (``skeleton.trunk_path``), junctions included."""
 
     camera: Camera
     mask: np.ndarray
@@ -52,6 +53,7 @@ class StereoResult:
     junctions: int
     short_shoots: int
     seconds: dict[str, float]
+    trunk: FittedPiece | None = None
 
     @property
     def centre_line_px(self) -> int:
@@ -106,8 +108,11 @@ def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stereo
     t = time.perf_counter()
     fitted = [fit_piece(p, depth, filled, camera, options.tolerance_px, options.smooth_px, (bool(f[0]), bool(f[1])))
               for p, f in zip(pieces, free)]
+    path = trunk_path(skeleton, edt)
+    trunk = None if path is None else fit_piece(path, depth, filled, camera, options.tolerance_px,
+                                                 2 * options.smooth_px + 1, (True, True))
     seconds["fitting"] = time.perf_counter() - t
-    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds)
+    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds, trunk)
 
 
 def run_rgbd(color: Path, depth: Path, intrinsics: Path, options: StereoOptions = StereoOptions()) -> StereoResult:

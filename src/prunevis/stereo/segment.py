@@ -31,10 +31,12 @@ def bark_mask(rgb: np.ndarray, colour: BarkColour = BarkColour()) -> np.ndarray:
     return cv2.inRange(hsv, lo, hi) > 0
 
 
-def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40) -> np.ndarray:
+def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40, max_slit_px: float = 2.0
+               ) -> np.ndarray:
     """(h, w) bool: ``mask`` after a 3x3 closing, without components under ``min_area_px`` (8-connected),
-    and with its holes filled where they are defects: under ``max_hole_px``, or narrower than the branch
-    around them (equivalent radius below the largest distance-to-edge of the mask bordering the hole)."""
+    and with its holes filled where they are defects: under ``max_hole_px`` pixels, or slits and specks no
+    wider than 2 ``max_slit_px`` (the largest disc inside the hole). Each would otherwise put a loop in the
+    centre line and a cluster of junctions on the trunk; real gaps between branches are wider."""
     from scipy import ndimage
 
     eight = np.ones((3, 3), bool)
@@ -48,10 +50,9 @@ def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40) -
     holes, m = ndimage.label(~mask)
     if m:
         area = np.bincount(holes.ravel(), minlength=m + 1)
-        edt = ndimage.distance_transform_edt(mask)
-        ring = ndimage.grey_dilation(holes, size=(5, 5))
-        around = np.asarray(ndimage.maximum(edt, labels=ring, index=np.arange(m + 1)), float)
-        small = (area < max_hole_px) | (np.sqrt(area / np.pi) < around)
+        inscribed = np.asarray(ndimage.maximum(ndimage.distance_transform_edt(~mask), labels=holes,
+                                               index=np.arange(m + 1)), float)
+        small = (area < max_hole_px) | (inscribed <= max_slit_px)
         small[0] = False
         border = np.unique(np.concatenate([holes[0], holes[-1], holes[:, 0], holes[:, -1]]))
         small[border] = False

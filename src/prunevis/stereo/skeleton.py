@@ -73,21 +73,13 @@ class Piece:
         return float(np.median(self.radius_px))
 
 
-def order_pieces(skeleton: np.ndarray, edt: np.ndarray) -> list[Piece]:
-    """Split ``skeleton`` (h, w) bool into its 8-connected pieces, each ordered along its longest path.
-
-    All pieces at once: one graph of the skeleton pixels, two multi-source Dijkstra runs (farthest pixel
-    from any seed, then farthest from that end) find both ends of every piece. Pixels off the longest
-    path (spurs of a pixel or two left by junction removal) are dropped.
-    """
-    from scipy import ndimage
+def skeleton_graph(skeleton: np.ndarray) -> tuple[np.ndarray, np.ndarray, object]:
+    """Pixel rows (n,), cols (n,) of ``skeleton`` and its 8-neighbour graph (n x n CSR, step lengths 1 or
+    sqrt 2)."""
     from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
 
     rows, cols = np.nonzero(skeleton)
     n = len(rows)
-    if n == 0:
-        return []
     index = np.full(skeleton.shape, -1, np.int64)
     index[rows, cols] = np.arange(n)
     padded = np.pad(index, 1, constant_values=-1)
@@ -100,7 +92,53 @@ def order_pieces(skeleton: np.ndarray, edt: np.ndarray) -> list[Piece]:
         wgt.append(np.full(int(ok.sum()), np.hypot(dr, dc)))
     s, d, w = np.concatenate(src), np.concatenate(dst), np.concatenate(wgt)
     graph = coo_matrix((np.concatenate([w, w]), (np.concatenate([s, d]), np.concatenate([d, s]))), shape=(n, n))
-    graph = graph.tocsr()
+    return rows, cols, graph.tocsr()
+
+
+def trunk_path(skeleton: np.ndarray, edt: np.ndarray) -> Piece | None:
+    """The trunk's centre line through the whole thinned skeleton (junctions included), bottom to top.
+
+    From the lowest skeleton pixel (largest row: the camera is upright) to the highest one connected to it,
+    along the path of least sum of step / r^2: thick limbs are cheap, so the path keeps to the trunk and
+    leader where branches cross in front of it and break it into short pieces. None without a skeleton.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols, graph = skeleton_graph(skeleton)
+    if len(rows) < 2:
+        return None
+    radius = np.maximum(edt[rows, cols] - 0.5, 0.5)
+    coo = graph.tocoo()
+    cost = coo.data * 0.5 * (1.0 / radius[coo.row] ** 2 + 1.0 / radius[coo.col] ** 2)
+    weighted = type(graph)((cost, (coo.row, coo.col)), shape=graph.shape)
+    start = int(np.argmax(rows))
+    dist, pred = dijkstra(weighted, directed=False, indices=start, return_predecessors=True)
+    reach = np.flatnonzero(np.isfinite(dist))
+    end = int(reach[np.argmin(rows[reach])])
+    path = [end]
+    while pred[path[-1]] >= 0:
+        path.append(int(pred[path[-1]]))
+    idx = np.array(path[::-1])
+    if len(idx) < 2:
+        return None
+    steps = np.hypot(np.diff(rows[idx]), np.diff(cols[idx]))
+    return Piece(np.column_stack([rows[idx], cols[idx]]), radius[idx], float(steps.sum()))
+
+
+def order_pieces(skeleton: np.ndarray, edt: np.ndarray) -> list[Piece]:
+    """Split ``skeleton`` (h, w) bool into its 8-connected pieces, each ordered along its longest path.
+
+    All pieces at once: one graph of the skeleton pixels, two multi-source Dijkstra runs (farthest pixel
+    from any seed, then farthest from that end) find both ends of every piece. Pixels off the longest
+    path (spurs of a pixel or two left by junction removal) are dropped.
+    """
+    from scipy import ndimage
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols, graph = skeleton_graph(skeleton)
+    n = len(rows)
+    if n == 0:
+        return []
     labels, count = ndimage.label(skeleton, structure=EIGHT)
     node_label = labels[rows, cols]
     _, seeds = np.unique(node_label, return_index=True)

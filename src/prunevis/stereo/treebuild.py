@@ -1,14 +1,16 @@
 """From fitted pieces to a tree directory and an obstacle model.
 
 Mapping (the pieces are disconnected once junctions are removed):
-- all pieces go to the obstacle model, one frustum module per fitted segment;
-- the trunk is the chain grown from the most voluminous piece (sum of pi r^2 L) through pieces that
-  continue it upward and downward (end gap under 6 radii + 2 cm, chord within 40 degrees of the trunk's
-  end direction and starting ahead of it, radius at least 40 % of the end it continues; the thickest,
-  nearest such piece wins), ordered bottom to top; the gaps it bridges become modules too;
+- the trunk is the trunk path of the whole skeleton (``skeleton.trunk_path``: from the lowest centre-line
+  pixel to the highest along the thickest route, junctions included), fitted like a piece; pieces lying
+  along it are the trunk's. Without a path (no skeleton), the trunk is the chain grown from the most
+  voluminous piece through pieces that continue it (gap under 6 end radii + 2 cm, chord within 40
+  degrees of the trunk's end direction and starting ahead of it, radius at least 40 % of the end);
 - every other piece with an end touching the trunk (within 2 trunk radii + 1 cm of its axis) is a primary
   branch, first circle at that end, ids 1, 2, ... by union height; pieces touching nothing (secondary
-  shoots and pieces cut off at junctions) stay in the obstacle model only.
+  shoots and pieces cut off at junctions) stay in the obstacle model only;
+- the obstacle model holds one frustum module per fitted segment of the trunk (piece -1) and of every
+  piece not on the trunk.
 """
 
 from __future__ import annotations
@@ -35,14 +37,41 @@ class Chain:
     piece: int
 
 
-def _chains(result: StereoResult) -> tuple[list[Chain], np.ndarray]:
+def _to_tree(result: StereoResult, points: np.ndarray) -> np.ndarray:
     cam = result.camera
     t = CAMERA_TO_ZUP if cam.camera_to_tree is None else np.asarray(cam.camera_to_tree)
-    chains = []
-    for i, p in enumerate(result.pieces):
-        pts = p.key_points @ t[:3, :3].T + t[:3, 3]
-        chains.append(Chain(pts, p.key_radii, i))
-    return chains, t
+    return points @ t[:3, :3].T + t[:3, 3]
+
+
+def _chains(result: StereoResult) -> list[Chain]:
+    return [Chain(_to_tree(result, p.key_points), p.key_radii, i) for i, p in enumerate(result.pieces)]
+
+
+def _on_trunk(result: StereoResult) -> np.ndarray:
+    """(n,) bool: pieces lying along the trunk path (at least half their pixels within 2 px of it)."""
+    from scipy import ndimage
+
+    if result.trunk is None or not result.pieces:
+        return np.zeros(len(result.pieces), bool)
+    near = np.zeros(result.mask.shape, bool)
+    near[result.trunk.piece.pixels[:, 0], result.trunk.piece.pixels[:, 1]] = True
+    near = ndimage.binary_dilation(near, iterations=2)
+    return np.array([near[p.piece.pixels[:, 0], p.piece.pixels[:, 1]].mean() >= 0.5 for p in result.pieces])
+
+
+def _trunk(result: StereoResult, chains: list[Chain]) -> tuple[Chain, dict[int, Chain]]:
+    """The trunk chain (bottom to top) and the pieces left over, by index."""
+    if result.trunk is not None and len(result.trunk.key_index) >= 2:
+        trunk = Chain(_to_tree(result, result.trunk.key_points), result.trunk.key_radii, -1)
+        if trunk.points[-1, 2] < trunk.points[0, 2]:
+            trunk = _flip(trunk)
+        on = _on_trunk(result)
+        return trunk, {i: c for i, c in enumerate(chains) if not on[i]}
+    seed = max(range(len(chains)), key=lambda i: _volume(chains[i]))
+    trunk = chains[seed] if chains[seed].points[-1, 2] >= chains[seed].points[0, 2] else _flip(chains[seed])
+    pool = {i: c for i, c in enumerate(chains) if i != seed}
+    trunk = _extend(_extend(trunk, pool, True), pool, False)
+    return trunk, pool
 
 
 def _volume(c: Chain) -> float:
@@ -93,13 +122,10 @@ def _mesh(points: np.ndarray, radii: np.ndarray, sides: int) -> Mesh:
 def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, ObstacleModel, dict]:
     """The tree (trunk + primary branches, metres, +z up), the obstacle model of every piece (same frame)
     and the mapping {"trunk_pieces", "branch_pieces", "secondary_pieces"} (piece indices)."""
-    chains, _ = _chains(result)
-    if not chains:
+    chains = _chains(result)
+    if not chains and result.trunk is None:
         raise PrunevisError("no branch piece survived short-shoot removal; nothing to model")
-    seed = max(range(len(chains)), key=lambda i: _volume(chains[i]))
-    trunk = chains[seed] if chains[seed].points[-1, 2] >= chains[seed].points[0, 2] else _flip(chains[seed])
-    pool = {i: c for i, c in enumerate(chains) if i != seed}
-    trunk = _extend(_extend(trunk, pool, True), pool, False)
+    trunk, pool = _trunk(result, chains)
     trunk_ids = sorted(set(range(len(chains))) - set(pool))
     tp, tr = trunk.points, trunk.radii
     branches, branch_ids, secondary = [], [], []
@@ -123,11 +149,12 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
         tree_branches.append(Branch(new_id, StackedCircles(b.points, b.radii), cyl, _mesh(b.points, b.radii, sides)))
     tree = Tree(name, Trunk(StackedCircles(tp, tr), _mesh(tp, tr, sides)), tuple(tree_branches),
                 ground_z=float(tp[:, 2].min() - tr[0]), source="prunevis stereo (citrus route)")
-    p0 = [c.points[:-1] for c in chains] + [tp[:-1]]
-    p1 = [c.points[1:] for c in chains] + [tp[1:]]
-    r0 = [c.radii[:-1] for c in chains] + [tr[:-1]]
-    r1 = [c.radii[1:] for c in chains] + [tr[1:]]
-    piece = [np.full(len(c.points) - 1, c.piece) for c in chains] + [np.full(len(tp) - 1, -1)]
+    kept = [chains[i] for i in sorted(pool)]
+    p0 = [c.points[:-1] for c in kept] + [tp[:-1]]
+    p1 = [c.points[1:] for c in kept] + [tp[1:]]
+    r0 = [c.radii[:-1] for c in kept] + [tr[:-1]]
+    r1 = [c.radii[1:] for c in kept] + [tr[1:]]
+    piece = [np.full(len(c.points) - 1, c.piece) for c in kept] + [np.full(len(tp) - 1, -1)]
     obstacles = ObstacleModel(np.concatenate(p0), np.concatenate(r0), np.concatenate(p1), np.concatenate(r1),
                               np.concatenate(piece), "tree")
     mapping = {"trunk_pieces": trunk_ids, "branch_pieces": [branch_ids[k] for k in order],
