@@ -36,25 +36,75 @@ def name_number(name: str) -> int | None:
     return int(m.group(1)) if m else None
 
 
-def read_ply(path: Path) -> Mesh:
-    """One PLY part (ASCII or binary) with trimesh; unused vertices are dropped, normals computed."""
-    import trimesh
+def _ascii_triangles(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
+    """Vertices (n, 3) and faces (m, 3) of the common ASCII PLY (a vertex element of scalar properties
+    including x, y, z, then a face element of one list property, all triangles), parsed at once with
+    numpy; None for anything else (trimesh then reads it)."""
+    head, sep, body = data.partition(b"end_header")
+    if not sep or not head.startswith(b"ply") or b"format ascii" not in head:
+        return None
+    elements: list[tuple[str, int, list[list[str]]]] = []
+    for line in head.decode("ascii", "replace").splitlines()[1:]:
+        words = line.split()
+        if words[:1] == ["element"] and len(words) == 3 and words[2].isdigit():
+            elements.append((words[1], int(words[2]), []))
+        elif words[:1] == ["property"] and elements:
+            elements[-1][2].append(words[1:])
+    if [e[0] for e in elements] != ["vertex", "face"] or len(elements[1][2]) != 1 or elements[1][2][0][0] != "list":
+        return None
+    (_, n_vertices, vprops), (_, n_faces, _) = elements
+    names = [p[-1] for p in vprops]
+    if any(p[0] == "list" for p in vprops) or not {"x", "y", "z"} <= set(names):
+        return None
+    try:
+        numbers = np.array(body.split(), dtype=np.float64)
+    except ValueError:
+        return None
+    width = len(names)
+    if numbers.size != n_vertices * width + n_faces * 4:
+        return None
+    vertices = numbers[: n_vertices * width].reshape(-1, width)[:, [names.index(c) for c in "xyz"]]
+    faces = numbers[n_vertices * width:].reshape(-1, 4)
+    if not (faces[:, 0] == 3).all() or (faces[:, 1:] % 1 != 0).any():
+        return None
+    faces = faces[:, 1:].astype(np.int64)
+    if faces.size and (faces.min() < 0 or faces.max() >= n_vertices):
+        return None
+    return vertices, faces
 
+
+def read_ply(path: Path) -> Mesh:
+    """One PLY part (ASCII or binary); unused vertices are dropped, normals computed.
+
+    The common ASCII triangle layout is parsed with numpy; anything else goes through trimesh."""
     size = path.stat().st_size
     if size > MAX_PLY_BYTES:
         raise TreeFormatError(path, f"mesh is {size / 1e6:.0f} MB, larger than the {MAX_PLY_BYTES / 1e6:.0f} MB limit")
+    fast = _ascii_triangles(path.read_bytes())
+    if fast is not None:
+        vertices, faces = fast
+    else:
+        vertices, faces = _trimesh_ply(path)
+    if len(faces) == 0:
+        raise TreeFormatError(path, "mesh part has no faces")
+    if not np.isfinite(vertices).all():
+        raise TreeFormatError(path, "mesh has non-finite vertex coordinates")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise TreeFormatError(path, f"face index out of range (0..{len(vertices) - 1})")
+    used, local = np.unique(faces, return_inverse=True)
+    return Mesh(vertices[used], local.reshape(-1, 3)).with_normals()
+
+
+def _trimesh_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    import trimesh
+
     try:
         loaded = trimesh.load(path, file_type="ply", process=False)
     except Exception as exc:  # trimesh raises many kinds on junk
         raise TreeFormatError(path, f"not a readable PLY mesh ({type(exc).__name__}: {str(exc)[:80]})") from None
     vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
     faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
-    if len(faces) == 0:
-        raise TreeFormatError(path, "mesh part has no faces")
-    if not np.isfinite(vertices).all():
-        raise TreeFormatError(path, "mesh has non-finite vertex coordinates")
-    used, local = np.unique(faces, return_inverse=True)
-    return Mesh(vertices[used], local.reshape(-1, 3)).with_normals()
+    return vertices, faces
 
 
 def read_mesh_parts(root: Path) -> MeshParts | None:
