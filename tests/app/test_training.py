@@ -230,3 +230,32 @@ def test_train_on_the_open_tree_and_stop(qtbot, make_window, dialogs, tmp_path) 
     assert not training.active and window.actions["manual_mode"].isEnabled()
     assert window.active is window.manual and window.tables.currentIndex() == 0
     assert not (tmp_path / "rec").exists()  # nothing checked, nothing recorded
+
+
+def test_a_tree_that_cannot_be_played_is_skipped_and_opening_another_stops(qtbot, make_window, tmp_path) -> None:  # noqa: ANN001
+    from prunevis.model import write_tree_dir
+    from prunevis.pruning.plan import make_plan, write_plan
+    from prunevis.pruning.training import ReferenceSpec
+    from prunevis.pruning.training_exercise import Exercise, ExerciseItem
+    from prunevis.synth.tree import generate_tree
+
+    a = write_tree_dir(generate_tree(7, n_branches=8, name="a"), tmp_path / "a")
+    other = write_plan(make_plan(generate_tree(3, n_branches=8), [0]), tmp_path / "other.json")
+    exercise = Exercise("Mixed", (ExerciseItem(a, ReferenceSpec("plan", plan_path=str(other))),
+                                  ExerciseItem(a, ReferenceSpec("ltr", 1.0))))
+    window = make_window()
+    training, panel = window.training, window.training.panel
+    with qtbot.waitSignal(training.failed, timeout=LOAD_TIMEOUT_MS) as failed:
+        training.start(exercise, "Cleo", tmp_path / "rec")
+    window.activateWindow()
+    assert "does not fit this tree" in failed.args[0] and "does not fit" in panel.explanation.toPlainText()
+    assert training.session is None and not panel.check_button.isEnabled() and panel.next_button.isEnabled()
+    with qtbot.waitSignal(training.treeReady, timeout=LOAD_TIMEOUT_MS):
+        qtbot.mouseClick(panel.next_button, Qt.MouseButton.LeftButton)
+    window.activateWindow()
+    assert training.index == 1 and panel.check_button.isEnabled()
+    with qtbot.waitSignal(window.treeLoaded, timeout=LOAD_TIMEOUT_MS):
+        window.open_tree(a)  # File > Open during training
+    window.activateWindow()
+    assert not training.active and window.active is window.manual and window.tabs.isVisible()
+    assert window.statusBar().currentMessage() == "Training stopped: a was opened"

@@ -158,7 +158,11 @@ class TrainingController(QObject):
             self.failed.emit("another tree is still loading; try again")
 
     def _on_tree_loaded(self, tree: Any) -> None:
-        if self._waiting is None or not self.active:
+        if not self.active:
+            return
+        if self._waiting is None:  # the trainee opened another tree: that ends the exercise
+            self.stop()
+            self.window.statusBar().showMessage(f"Training stopped: {tree.name} was opened")
             return
         self._waiting = None
         from ..pruning.session import PruningSession
