@@ -36,7 +36,7 @@ def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: st
     surface points in the camera frame of the central (nominal) view, metres."""
     import open3d as o3d
 
-    from .kinect import render_depth, view_pose
+    from .kinect import _framing, render_depth, view_pose
 
     nominal = view_pose(tree, azimuth_deg, intr)
     o3c = o3d.core
@@ -45,7 +45,7 @@ def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: st
         voxel_size=VOXEL_M, block_resolution=8, block_count=60000, device=o3c.Device("CPU:0"))
     intrinsic = o3c.Tensor(intr.matrix, o3c.float64)
     offsets = np.linspace(-SWEEP_DEG / 2, SWEEP_DEG / 2, frames) if frames > 1 else np.zeros(1)
-    target = nominal[:3, 3] + nominal[:3, 2] * 1.0
+    target, _ = _framing(tree, intr)
     trunc_mult = TRUNC_M / VOXEL_M
     for k, off in enumerate(offsets):
         pose = view_pose(tree, azimuth_deg, intr, float(off))
