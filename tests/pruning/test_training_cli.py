@@ -85,3 +85,18 @@ def test_make_and_show_exercise(capsys, tmp_path):
     assert lines[1].startswith("  1. a (5 branches): LTR algorithm at target 1.10, 2 cut(s), LTR after 0.70")
     assert lines[2].startswith("  2. b (3 branches)")
     assert main(["training", "make-exercise", str(tmp_path / "ex2"), str(tmp_path / "nope")]) == 2
+
+
+def test_score_on_a_real_treeviz_tree_agrees_with_prune(capsys, tree4):
+    assert main(["prune", str(tree4), "--json", "-"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    rule_cuts = [c["branch"] for c in plan["cuts"]]
+    assert rule_cuts, "tree4 needs pruning at the default target"
+    assert main(["training", "score", str(tree4), "--cuts", ",".join(map(str, rule_cuts)), "--json", "-"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["reference"]["cuts"] == rule_cuts and doc["score"] == 100 and doc["band"] == "Well Pruned"
+    assert doc["ltr_after"] == pytest.approx(plan["ltr_after"], abs=1e-6)
+    half = rule_cuts[: max(1, len(rule_cuts) // 2)]
+    assert main(["training", "score", str(tree4), "--cuts", ",".join(map(str, half)), "--json", "-"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["missed"] and 0 < doc["score"] < 100

@@ -185,3 +185,25 @@ def test_bad_exercises(tmp_path, doc, message):
     (tmp_path / "exercise.json").write_text(json.dumps(doc))
     with pytest.raises(PrunevisError, match=rf"exercise\.json.*{message}"):
         read_exercise(tmp_path)
+
+
+def test_checked_session_reads_like_the_session_and_changes_nothing():
+    from prunevis.pruning.training_review import CheckedSession
+
+    record, log, session, _ = played(steps=((4,), (0,)))
+    session.set_selection([1])
+    ref = reference_cuts(session.tree, ReferenceSpec("ltr"), measures=session.measures)
+    checked = CheckedSession(session, score_cuts(session.measures, log.order, ref))
+    seen = []
+    checked.events.connect(seen.append)
+    assert checked.cut == {0, 4} and checked.selected == () and checked.current is None
+    assert checked.ltr() == pytest.approx(session.ltr()) and checked.band() == session.band()
+    assert not checked.can_undo and not checked.can_redo and checked.result.score == 91
+    checked.select(1)
+    checked.toggle(2)
+    checked.set_selection([2, 3])
+    assert checked.cut_selected() == frozenset() and checked.cut_branches([1]) == frozenset()
+    assert checked.undo() == frozenset() and checked.redo() == frozenset()
+    checked.reset()
+    assert checked.cut == {0, 4} and checked.selected == () and seen == []
+    assert session.cut == {0, 4} and session.selected == (1,)  # the scored session is untouched too
