@@ -49,6 +49,18 @@ def test_turntable_frames_and_gif(gl_context, tree_dir, tmp_path):
     assert Image.open(gif).n_frames == 2
 
 
+def test_mp4_turntable_or_a_clear_error(gl_context, tree_dir, tmp_path, capsys):
+    import importlib.util
+
+    out = tmp_path / "turn.mp4"
+    code = main(["render", str(tree_dir), "--out", str(out), "--turntable", "2", "--size", "80x48"])
+    if importlib.util.find_spec("imageio_ffmpeg") is None:
+        assert code == 2 and "imageio-ffmpeg" in capsys.readouterr().err
+        assert not out.exists() and not list(tmp_path.glob(".prunevis-tmp-*"))
+    else:
+        assert code == 0 and out.stat().st_size > 0
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--size", "12by4"], "--size"),
     (["--select", "0,42"], "no branch 42"),

@@ -27,7 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cut", default="", metavar="IDS", help="comma-separated branch ids to hide as cut")
     parser.add_argument("--analyze", action="store_true", help="draw only the selected branches")
     parser.add_argument("--no-shadow", action="store_true", help="no shadow on the ground")
-    parser.add_argument("--turntable", type=int, default=0, metavar="N", help="N frames round the tree")
+    parser.add_argument("--turntable", type=int, default=0, metavar="N",
+                        help="N frames all round the tree, starting at --azimuth")
     parser.add_argument("--fps", type=float, default=12.0, help="frames per second of a turntable GIF/MP4")
     parser.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto",
                         help="headless OpenGL: Mesa EGL surfaceless, OSMesa, or the first that works (default)")
@@ -81,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
     if args.turntable:
         from ..render.turntable import write_turntable
 
-        paths = write_turntable(tree, out, args.turntable, size, state, args.elevation, args.fps, args.backend)
+        paths = write_turntable(tree, out, args.turntable, size, state, args.elevation, args.fps, args.backend,
+                                args.azimuth)
         print(f"{out}: {args.turntable} frames ({len(paths)} file{'s' if len(paths) != 1 else ''})")
         return 0
     from ..model.atomic import write_bytes_atomic

@@ -231,13 +231,12 @@ def render_image(tree: Tree, camera: OrbitCamera | None = None, state: ViewState
                  size: tuple[int, int] = (1280, 800), backend: str = "auto") -> np.ndarray:
     """Render ``tree`` off-screen: (h, w, 3) uint8 RGB. The camera defaults to one fitted to the tree."""
     with HeadlessContext(size, backend) as ctx:
-        from .camera import OrbitCamera, tree_bounds
+        from .camera import default_camera
         from .renderer import TreeRenderer
         from .state import ViewState
 
         if camera is None:
-            camera = OrbitCamera()
-            camera.fit(*tree_bounds(tree))
+            camera = default_camera(tree)
         renderer = TreeRenderer()
         try:
             renderer.set_tree(tree)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import io
 import os
 import tempfile
@@ -27,13 +28,14 @@ def encode_png(image: np.ndarray) -> bytes:
 
 
 def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400), state: ViewState | None = None,
-                     elevation_deg: float | None = None, backend: str = "auto"):
-    """Yield ``frames`` (h, w, 3) uint8 images, the camera turning 360/frames degrees each, from -90 deg."""
+                     elevation_deg: float | None = None, backend: str = "auto", azimuth_deg: float | None = None):
+    """Yield ``frames`` (h, w, 3) uint8 images, the camera turning 360/frames degrees counter-clockwise
+    each, starting at ``azimuth_deg`` (default -90: seen from -y)."""
     from .renderer import TreeRenderer
 
     if frames < 1:
         raise PrunevisError("a turntable needs at least one frame")
-    camera = default_camera(tree, -90.0, elevation_deg)
+    camera = default_camera(tree, -90.0 if azimuth_deg is None else azimuth_deg, elevation_deg)
     with HeadlessContext(size, backend) as ctx:
         renderer = TreeRenderer()
         try:
@@ -47,12 +49,13 @@ def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400)
 
 
 def write_turntable(tree: Tree, out: Path, frames: int, size: tuple[int, int], state: ViewState | None = None,
-                    elevation_deg: float | None = None, fps: float = 12.0, backend: str = "auto") -> list[Path]:
+                    elevation_deg: float | None = None, fps: float = 12.0, backend: str = "auto",
+                    azimuth_deg: float | None = None) -> list[Path]:
     """Write a turntable: ``out`` ending in .gif/.mp4 is one animation, anything else a folder of
     frame_0000.png ... Returns the paths written. Each file appears complete or not at all."""
     out = Path(out)
     suffix = out.suffix.lower()
-    images = turntable_frames(tree, frames, size, state, elevation_deg, backend)
+    images = turntable_frames(tree, frames, size, state, elevation_deg, backend, azimuth_deg)
     if suffix in (".gif", ".mp4"):
         return [_write_animation(out, images, fps)]
     if out.exists() and not out.is_dir():
@@ -71,17 +74,18 @@ def _write_animation(out: Path, images, fps: float) -> Path:
 
     if fps <= 0:
         raise PrunevisError("--fps must be positive")
+    mp4 = out.suffix.lower() == ".mp4"
+    if mp4 and importlib.util.find_spec("imageio_ffmpeg") is None:
+        raise PrunevisError(f"{out}: writing MP4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); "
+                            "a .gif or a folder of PNGs works without it")
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".prunevis-tmp-", suffix=out.suffix, dir=out.parent)
     os.close(fd)
     try:
-        if out.suffix.lower() == ".gif":
-            writer = imageio.get_writer(tmp, mode="I", duration=1000.0 / fps, loop=0)
+        if mp4:
+            writer = imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264", macro_block_size=8)
         else:
-            try:
-                writer = imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=8)
-            except (ImportError, ValueError, RuntimeError) as exc:
-                raise PrunevisError(f"{out}: MP4 needs the imageio-ffmpeg package ({exc})") from None
+            writer = imageio.get_writer(tmp, format="GIF", mode="I", duration=1000.0 / fps, loop=0)
         with writer:
             for image in images:
                 writer.append_data(image)
