@@ -6,9 +6,11 @@ Mapping (the pieces are disconnected once junctions are removed):
   along it are the trunk's. Without a path (no skeleton), the trunk is the chain grown from the most
   voluminous piece through pieces that continue it (gap under 6 end radii + 2 cm, chord within 40
   degrees of the trunk's end direction and starting ahead of it, radius at least 40 % of the end);
-- every other piece with an end touching the trunk (within 2 trunk radii + 1 cm of its axis) is a primary
-  branch, first circle at that end, ids 1, 2, ... by union height; pieces touching nothing (secondary
-  shoots and pieces cut off at junctions) stay in the obstacle model only;
+- every other piece with an end touching the trunk (within 2 trunk radii + 1 cm of its axis) starts a
+  primary branch, first circle at that end; the branch is grown through junctions along its thickest
+  aligned continuation (the trunk rule, thickest branches first); a branch shorter than 4 first radii is a
+  stub of a junction and is dropped. Ids 1, 2, ... by union height. Pieces in no branch (secondary shoots,
+  pieces cut off at junctions) stay in the obstacle model only;
 - the obstacle model holds one frustum module per fitted segment of the trunk (piece -1) and of every
   piece not on the trunk.
 """
@@ -27,6 +29,7 @@ from .modules import paper_frustum_modules
 from .obstacle import ObstacleModel
 from .pipeline import StereoResult
 
+MIN_BRANCH_LENGTH_TO_RADIUS = 4.0
 COS_40, COS_50 = float(np.cos(np.radians(40.0))), float(np.cos(np.radians(50.0)))
 
 
@@ -77,6 +80,10 @@ def _trunk(result: StereoResult, chains: list[Chain]) -> tuple[Chain, dict[int, 
 def _volume(c: Chain) -> float:
     seg = np.linalg.norm(np.diff(c.points, axis=0), axis=1)
     return float(np.sum(np.pi * (0.5 * (c.radii[1:] + c.radii[:-1])) ** 2 * seg))
+
+
+def _length(c: Chain) -> float:
+    return float(np.linalg.norm(np.diff(c.points, axis=0), axis=1).sum())
 
 
 def _flip(c: Chain) -> Chain:
@@ -139,7 +146,19 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
             continue
         c = c if slack[0] <= slack[1] else _flip(c)
         branches.append(c)
-        branch_ids.append(key)
+        branch_ids.append([key])
+    # grow each primary branch through the junctions along its thickest aligned continuation
+    rest = {k: pool[k] for k in secondary}
+    for k in np.argsort([-float(b.radii[0]) for b in branches], kind="stable"):
+        before = set(rest)
+        branches[k] = _extend(branches[k], rest, True)
+        branch_ids[k] += sorted(before - set(rest))
+    stubs = [k for k, b in enumerate(branches) if _length(b) < MIN_BRANCH_LENGTH_TO_RADIUS * float(b.radii[0])]
+    for k in stubs:
+        rest.update({key: pool[key] for key in branch_ids[k]})
+    branches = [b for k, b in enumerate(branches) if k not in stubs]
+    branch_ids = [ids for k, ids in enumerate(branch_ids) if k not in stubs]
+    secondary = sorted(rest)
     order = np.argsort([b.points[0, 2] for b in branches], kind="stable")
     tree_branches = []
     for new_id, k in enumerate(order, start=1):
@@ -157,6 +176,6 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     piece = [np.full(len(c.points) - 1, c.piece) for c in kept] + [np.full(len(tp) - 1, -1)]
     obstacles = ObstacleModel(np.concatenate(p0), np.concatenate(r0), np.concatenate(p1), np.concatenate(r1),
                               np.concatenate(piece), "tree")
-    mapping = {"trunk_pieces": trunk_ids, "branch_pieces": [branch_ids[k] for k in order],
+    mapping = {"trunk_pieces": trunk_ids, "branch_pieces": [i for k in order for i in branch_ids[k]],
                "secondary_pieces": secondary}
     return tree, obstacles, mapping
