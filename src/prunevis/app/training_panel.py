@@ -18,6 +18,7 @@ from PySide6.QtWidgets import (
     QMessageBox,
     QProgressBar,
     QPushButton,
+    QScrollArea,
     QTextBrowser,
     QVBoxLayout,
     QWidget,
@@ -75,12 +76,13 @@ class TrainingPanel(QWidget):
         self.score_label = QLabel("-", result)
         self.score_label.setObjectName("trainingScore")
         self.score_label.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.score_label.setWordWrap(True)
         big = self.score_label.font()
-        big.setPointSizeF(big.pointSizeF() * 1.6)
+        big.setPointSizeF(big.pointSizeF() * 1.4)
         big.setBold(True)
         self.score_label.setFont(big)
         self.explanation = QTextBrowser(result)
-        self.explanation.setMinimumHeight(150)
+        self.explanation.setMinimumHeight(140)
         rl.addWidget(self.score_label)
         rl.addWidget(self.explanation)
         for rgb, text in LEGEND:
@@ -164,7 +166,11 @@ def install_training(window: Any) -> TrainingController:
     panel = TrainingPanel(controller, window.actions, window)
     dock = QDockWidget("Training", window)
     dock.setObjectName("trainingDock")
-    dock.setWidget(panel)
+    scroll = QScrollArea(dock)  # the panel keeps its size on short screens and scrolls
+    scroll.setWidgetResizable(True)
+    scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+    scroll.setWidget(panel)
+    dock.setWidget(scroll)
     dock.setFeatures(QDockWidget.DockWidgetFeature.NoDockWidgetFeatures)
     window.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
     dock.hide()
