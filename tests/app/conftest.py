@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shiboken6
 
 pytest.importorskip("PySide6")
 pytest.importorskip("pytestqt")
@@ -58,10 +59,16 @@ def _flush_deletes() -> None:
     gc.collect()
 
 
+def widget_keys() -> set[int]:
+    """The C++ addresses of the current top-level widgets (Python wrappers come and go; these do not)."""
+    return {shiboken6.getCppPointer(w)[0] for w in QApplication.topLevelWidgets()}
+
+
 def leaked_widgets(before: set[int]) -> list[object]:
-    """Top-level widgets not in ``before`` (ids) that are still shown or are ours, after pending deletes."""
+    """Top-level widgets not in ``before`` (``widget_keys()``) that are still shown or are ours, after
+    pending deletes."""
     _flush_deletes()
-    return [w for w in QApplication.topLevelWidgets() if id(w) not in before
+    return [w for w in QApplication.topLevelWidgets() if shiboken6.getCppPointer(w)[0] not in before
             and (w.isVisible() or type(w).__module__.startswith("prunevis"))]
 
 
@@ -71,7 +78,7 @@ def make_window(qtbot, tmp_path: Path, dialogs: DialogRecorder) -> Iterator[Call
     at the end every window is closed and deleted, and any new top-level widget left fails the test."""
     from prunevis.app.main_window import MainWindow
 
-    before = {id(w) for w in QApplication.topLevelWidgets()}
+    before = widget_keys()
     windows: list[MainWindow] = []
 
     def make(settings_path: Path | None = None) -> MainWindow:

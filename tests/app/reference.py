@@ -11,6 +11,8 @@ import numpy as np
 from prunevis.render.geometry import build_geometry
 
 EMPTY = -2  # nothing there; -1 is the trunk
+AMBIGUOUS = -3  # two parts' surfaces at the same depth: the GPU's draw order decides, so do not click there
+TIE_M = 0.005  # surfaces of different parts closer than this along the ray count as a tie
 
 
 class ReferencePicker:
@@ -32,6 +34,11 @@ class ReferencePicker:
         self.tri = screen[tri[front]]  # (t, 3, 3): x, y, ndc z per corner
         self.owner = owner[front]
         self.by_part = {int(b): self.tri[self.owner == b] for b in np.unique(self.owner)}
+        self.near, self.far = camera.near_far()
+
+    def _eye_distance(self, ndc_z: np.ndarray) -> np.ndarray:
+        n, f = self.near, self.far
+        return 2 * f * n / (f + n - ndc_z * (f - n))
 
     def part_at(self, points: np.ndarray) -> np.ndarray:
         out = np.full(len(points), EMPTY, dtype=np.int64)
@@ -49,6 +56,9 @@ class ReferencePicker:
                 best = int(np.argmin(z))
                 if np.isfinite(z[best]):
                     out[k] = self.owner[best]
+                    others = np.isfinite(z) & (self.owner != self.owner[best])
+                    if others.any() and self._eye_distance(z[others].min()) - self._eye_distance(z[best]) < TIE_M:
+                        out[k] = AMBIGUOUS
         return out
 
     def clear_point(self, branch_id: int, margin_px: int = 3, tries: int = 80) -> tuple[int, int] | None:

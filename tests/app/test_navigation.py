@@ -98,9 +98,9 @@ def test_run_window_opens_the_path_given(qtbot, tmp_path, tree4, dialogs) -> Non
 
 def test_leak_check_catches_a_stray_window(qtbot) -> None:  # noqa: ANN001
     """The fixture's own check: a visible top-level left behind is reported, a closed one is not."""
-    from .conftest import leaked_widgets
+    from .conftest import leaked_widgets, widget_keys
 
-    before = {id(w) for w in QApplication.topLevelWidgets()}
+    before = widget_keys()
     stray = QDialog()
     stray.show()
     assert leaked_widgets(before) == [stray]
