@@ -120,10 +120,14 @@ class TreeRenderer:
         self._shadow: ShadowTarget | None = None
         self._shadow_key: bytes | None = None  # the shadow map depends on geometry, visibility and light only
         self._ids_key: bytes | None = None  # what the part-ID buffer holds (see _frame_key)
+        self._uploads = 0  # counts mesh uploads, so a key never matches another tree's frame
 
     # -- data -----------------------------------------------------------------------------------
     def set_tree(self, tree: Tree | None) -> None:
-        """Show ``tree`` (None: nothing); the upload happens at the next draw."""
+        """Show ``tree`` (None: nothing); builds the vertex arrays now (no GL: any thread), uploads at the
+        next draw. Setting the tree already shown does nothing."""
+        if tree is self._tree and (tree is None or self._geometry is not None):
+            return
         self._tree = tree
         self._geometry = build_geometry(tree, self.sides) if tree is not None else None
         self._diameters = np.array([0.0] + [b.diameter for b in tree.branches]) if tree is not None else np.zeros(0)
@@ -165,7 +169,8 @@ class TreeRenderer:
             if self._mesh is not None:
                 self._mesh.release()
             self._mesh = _GpuMesh(self._geometry) if self._geometry is not None else None
-            self._shadow_key = None
+            self._uploads += 1
+            self._shadow_key = self._ids_key = None
             self._dirty = False
         if state.overlay is not self._overlay_tree:
             if self._overlay is not None:
@@ -330,7 +335,7 @@ class TreeRenderer:
         """What the part-ID buffer depends on: size, camera matrices, visibility, the uploaded mesh."""
         table = self._mesh.table[0] if self._mesh is not None else np.zeros(0)
         view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
-        return np.array([width, height, id(self._mesh)], np.int64).tobytes() + view_proj.tobytes() + table.tobytes()
+        return np.array([width, height, self._uploads], np.int64).tobytes() + view_proj.tobytes() + table.tobytes()
 
     def pick(self, x: float, y: float, width: int, height: int, camera: OrbitCamera,
              state: ViewState | None = None) -> int | None:
