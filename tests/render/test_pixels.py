@@ -178,3 +178,18 @@ def test_pick_with_another_camera_or_cut_than_the_last_frame(gl_context, rendere
     y, x = np.argwhere(ids_b == 2)[0]
     assert renderer.pick(x, y, w, h, cam_b) == 2
     assert renderer.pick(x, y, w, h, cam_b, ViewState(cut=frozenset([2]))) != 2
+
+
+def test_pick_after_set_tree_before_any_draw_sees_the_new_tree(gl_context, renderer, tree):
+    w, h = gl_context.width, gl_context.height
+    camera = default_camera(tree, -60.0, 20.0)
+    other = simple_tree(n_branches=3, trunk_radius=0.05)
+    renderer.set_tree(other)
+    draw(gl_context, renderer, camera)
+    ids_other = renderer.branch_id_image()
+    renderer.set_tree(tree)
+    draw(gl_context, renderer, camera)
+    renderer.set_tree(other)  # no draw in between, as when the window loads a tree and the mouse moves
+    ys, xs = np.nonzero(ids_other >= 0)
+    for k in np.random.default_rng(3).choice(len(xs), 10, replace=False):
+        assert renderer.pick(xs[k], ys[k], w, h, camera) == ids_other[ys[k], xs[k]]
