@@ -38,7 +38,9 @@ class ReconConfig:
     a circle whose radius differs from the neighbours' median by more than ``radius_jump`` (fraction)
     is rejected, and so is one whose centre is more than ``centre_jump`` radii from where the circles
     below predict it; ``max_missed_layers`` rejected layers in a row end the trunk. The predicted circle
-    counts as ``prior_weight`` points in the RANSAC score and the refinement (0: off).
+    counts as ``prior_weight`` points in the RANSAC score and the refinement (0: off). When the
+    points' robust spread about the fitted trunk surface times ``noise_inlier_factor`` exceeds the
+    inlier distances, the trunk is refitted and the branches fitted with that wider inlier distance.
 
     Segmentation (recon/segment.py): trunk points are within the trunk radius + ``trunk_clearance_m``
     of its axis; the rest is split into pieces connected within ``cluster_eps_m`` (or
@@ -76,6 +78,7 @@ class ReconConfig:
     radius_jump: float = 0.35
     centre_jump: float = 0.5
     prior_weight: float = 3.0
+    noise_inlier_factor: float = 1.5
     max_missed_layers: int = 8
     trunk_clearance_m: float = 0.012
     cluster_eps_m: float = 0.012

@@ -23,7 +23,7 @@ from .config import ReconConfig
 from .cylinders import model_branch
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .merge import merge_views, skeleton
-from .segment import segment_tree
+from .segment import noise_scaled, segment_tree
 
 STAGES = ("load", "clouds", "merge", "segment", "branches")
 Progress = Callable[[int, int, str], None]
@@ -154,7 +154,8 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
 
     t = stage(4)
     branches = []
-    branch_cfg = cfg.replace(branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
+    branch_cfg = noise_scaled(cfg, cfg.noise_inlier_factor * seg.noise).replace(
+        branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
     for pts, attach in zip(seg.branch_points, seg.attach):
         b = model_branch(len(branches), pts, attach, branch_cfg, rng)
         if b is not None:
@@ -175,7 +176,7 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
                   for v, lv in zip(views, levelled)],
         "capture": {k: meta[k] for k in ("sensor", "noise", "fusion", "seed") if k in meta},
         "merge": merges, "config": cfg.as_dict(), "timings_s": timings,
-        "slice_spacing_m": spacing,
+        "slice_spacing_m": spacing, "surface_noise_m": seg.noise, "point_spacing_m": seg.spacing,
         "result": {"trunk_circles": len(trunk.circles), "branch_pieces": len(seg.branch_points),
                    "branches": len(branches), "merged_points": int(len(merged))},
     }

@@ -28,6 +28,7 @@ class Segmentation:
     branch_points: list[np.ndarray]
     attach: np.ndarray
     spacing: float = 0.0  # median neighbour distance of the non-trunk points, metres
+    noise: float = 0.0  # robust spread of the points about the trunk surface, metres
 
 
 def trunk_seed(points: np.ndarray, ground_z: float, cfg: ReconConfig,
@@ -63,7 +64,30 @@ def fit_trunk(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.ran
     trunk = layered_circles(points, cfg, rng, cfg.trunk_layer_m, ground_z + cfg.trunk_start_m, centre, radius)
     if len(trunk.radii) < 2:
         raise PrunevisError("no trunk: fewer than two trunk layers gave a circle (is +z up? try --up)")
+    inlier = cfg.noise_inlier_factor * surface_noise(points, trunk)
+    if inlier > 1.2 * cfg.circle_inlier_m:  # noisier than the defaults assume: refit with wider inliers
+        wider = layered_circles(points, noise_scaled(cfg, inlier), rng, cfg.trunk_layer_m,
+                                ground_z + cfg.trunk_start_m, centre, radius)
+        if len(wider.radii) >= 2:
+            trunk = wider
     return trunk
+
+
+def surface_noise(points: np.ndarray, trunk: LayeredCircles) -> float:
+    """Robust standard deviation (m) of the points within 2 cm of the trunk surface about it
+    (1.4826 x the median absolute deviation of their distances)."""
+    d = trunk_distance(points, trunk)
+    span = (points[:, 2] >= trunk.centers[0, 2]) & (points[:, 2] <= trunk.centers[-1, 2])
+    near = d[span & (np.abs(d) < 0.02)]
+    if len(near) < 20:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(near - np.median(near))))
+
+
+def noise_scaled(cfg: ReconConfig, inlier: float) -> ReconConfig:
+    """``cfg`` with circle and cylinder inlier distances of at least ``inlier`` metres."""
+    return cfg.replace(circle_inlier_m=max(cfg.circle_inlier_m, inlier),
+                       cylinder_inlier_m=max(cfg.cylinder_inlier_m, inlier))
 
 
 def trunk_distance(points: np.ndarray, trunk: LayeredCircles) -> np.ndarray:
@@ -142,6 +166,7 @@ def segment_tree(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.
     """Trunk circles, trunk mask (n,) and primary-branch point sets of a levelled cloud (n, 3)."""
     if trunk is None:
         trunk = fit_trunk(points, ground_z, cfg, rng)
+    noise = surface_noise(points, trunk)
     dist = trunk_distance(points, trunk)
     axis_xy = np.interp(points[:, 2], trunk.centers[:, 2], trunk.centers[:, 0]), np.interp(
         points[:, 2], trunk.centers[:, 2], trunk.centers[:, 1])
@@ -166,4 +191,4 @@ def segment_tree(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.
                     pieces.append((float(pts[k, 2]), pts, pts[k]))
     pieces.sort(key=lambda p: p[0])
     attach = np.array([p[2] for p in pieces]).reshape(-1, 3)
-    return Segmentation(trunk, trunk_mask, [p[1] for p in pieces], attach, spacing)
+    return Segmentation(trunk, trunk_mask, [p[1] for p in pieces], attach, spacing, noise)
