@@ -65,6 +65,7 @@ def test_mp4_turntable_or_a_clear_error(gl_context, tree_dir, tmp_path, capsys):
     (["--size", "12by4"], "--size"),
     (["--select", "0,42"], "no branch 42"),
     (["--cut", "x"], "--cut"),
+    (["--turntable", "3"], "turntable"),
 ])
 def test_bad_options_are_one_line_errors(gl_context, tree_dir, tmp_path, capsys, argv, message):
     assert main(["render", str(tree_dir), "--out", str(tmp_path / "x.png"), *argv]) == 2

@@ -67,6 +67,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not args.turntable and out.suffix.lower() != ".png":
         raise PrunevisError(f"--out {out}: a single picture is written as .png")
+    if args.turntable and out.suffix.lower() in (".png", ".jpg", ".jpeg"):
+        raise PrunevisError(f"--out {out}: a turntable goes to a folder, a .gif or an .mp4")
     # PyOpenGL fixes its platform at import: choose it before anything imports OpenGL
     from ..render.headless import prepare_platform
 
