@@ -92,3 +92,14 @@ def test_backend_in_a_fresh_process_draws_the_same_picture(gl_context, tree_dir,
     assert main(["render", str(tree_dir), "--out", str(here), "--size", "160x100"]) == 0
     mean, fraction = image_difference(np.asarray(Image.open(out)), np.asarray(Image.open(here)))
     assert mean < 1.0 and fraction < 0.01
+
+
+def test_auto_falls_back_to_osmesa_when_egl_does_not_initialise(gl_context):
+    code = ("import prunevis.render.headless as h\n"
+            "h._egl_works = lambda: False\n"
+            "print(h.prepare_platform('auto'))\n"
+            "import os, sys; assert 'OpenGL' not in sys.modules; print(os.environ['PYOPENGL_PLATFORM'])\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["osmesa", "osmesa"]
