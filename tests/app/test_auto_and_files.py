@@ -15,7 +15,7 @@ from .conftest import open_and_wait
 from .test_manual import click_check
 
 
-def test_automatic_ltr_target_selects_what_the_engine_selects(qtbot, make_window, tree4) -> None:  # noqa: ANN001
+def test_automatic_ltr_target_selects_what_the_engine_selects(qtbot, make_window, tree4, tmp_path) -> None:  # noqa: ANN001
     from prunevis.pruning.algorithms import ltr_algorithm
 
     window = make_window()
@@ -58,6 +58,13 @@ def test_automatic_ltr_target_selects_what_the_engine_selects(qtbot, make_window
     assert list(session.selected) == select_by_criteria(session.measures, crit)
     assert set(session.selected) <= set(expected)
 
+    from prunevis.pruning.plan import read_plan
+
+    assert window.export_plan(tmp_path / "auto-plan.json")  # nothing cut: the selection is the plan
+    plan = read_plan(tmp_path / "auto-plan.json")
+    assert plan.branch_ids == list(session.selected) and plan.rule["kind"] == "criteria"
+    assert plan.rule["ltr"]["target"] == 1.25 and plan.rule["combine"] == "and"
+
 
 def _accept_dialog_later(qtbot, edit) -> None:  # noqa: ANN001
     """Edit the modal dialog once it is up, then press its OK button."""
@@ -81,6 +88,7 @@ def test_severity_ranges_and_mld_persist_across_restart(qtbot, make_window, tmp_
     assert json.loads(settings.read_text())["target_ltr"] == 1.5
     session = window.manual.session
     assert session.settings.target_ltr == 1.5
+    assert window.auto_panel.target.value() == 1.5, "the automatic target follows the settings"
     texts = [t.text() for _, t in window.manual_panel.severity.band_labels]
     assert texts == ["Severely Pruned: LTR < 0.90", "Well Pruned: 0.90 <= LTR <= 1.40", "Not Pruned Enough: LTR > 1.40"]
     assert session.band().name in window.manual_panel.severity.ltr_label.text()

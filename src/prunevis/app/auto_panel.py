@@ -143,6 +143,8 @@ class AutoPanel(QWidget):
             self.diameter.set_span(*_span(diam_cm, 0.1))
             self.angle.set_span(*_span(np.asarray(angle_deg), 1.0))
             self.ratio.set_span(*_span(ratio, 0.01))
+        if kind == "settings":  # Edit > Severity ranges changed the target: follow it
+            self.target.setValue(float(session.settings.target_ltr))
         n = len(session.selected)
         self.selected_label.setText(f"{n} branch{'es' if n != 1 else ''} selected, {len(session.cut)} cut")
 
