@@ -17,7 +17,7 @@ class BarkColour:
     """Bark colour rule, OpenCV HSV units: hue 0..180 (half degrees), saturation and value 0..255."""
 
     hue: tuple[int, int] = (4, 32)
-    saturation: tuple[int, int] = (45, 230)
+    saturation: tuple[int, int] = (45, 200)
     value: tuple[int, int] = (25, 215)
 
 

@@ -4,7 +4,8 @@ Rendering is by ray casting with Open3D's RaycastingScene (CPU, no GL context ne
 meshes are hit by one ray per pixel for each camera; bark is shaded (Lambert + ambient) with a procedural
 texture fixed to the bark surface in 3D, so both views see the same texture. The distracting background
 is a textured backdrop of foliage and sky colours 3.5 m behind the tree and a grass ground, hit by the
-same rays (so it has its own, smaller disparity). A Bumblebee2-like pair: 12 cm baseline.
+same rays (so it has its own, smaller disparity). Leaves and citrus fruit are optional. A Bumblebee2-like
+pair: 12 cm baseline.
 
     out_dir/left.png, right.png     RGB, 8 bit
     out_dir/calib.json              fx fy cx cy width height baseline_m camera_to_tree max_disparity_px
@@ -28,6 +29,10 @@ from ..model.frustum import circles_to_mesh
 BASELINE_M = 0.12
 BACKDROP_BEHIND_M = 3.5
 BARK_RGB = np.array([0.45, 0.31, 0.20])
+LEAF_RGB = np.array([0.22, 0.50, 0.14])
+FRUIT_RGB = np.array([0.98, 0.55, 0.08])  # citrus orange: a hue close to bark's, much brighter and purer
+FRUIT_RADIUS_M = 0.035
+LEAF_SIZE_M = (0.06, 0.025)
 LIGHT = np.array([0.45, -0.6, 0.66])
 
 
@@ -77,9 +82,46 @@ def _bark_pattern(p: np.ndarray) -> np.ndarray:
     return 0.8 + 0.16 * s + 0.1 * g
 
 
+def _foliage(tree: Tree, rng: np.random.Generator, leaves: bool, fruit: bool
+             ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """Leaf and fruit meshes (vertices, faces) hung on the branches, vectorized (one mesh each)."""
+    import open3d as o3d
+
+    centres = np.concatenate([b.circles.centers for b in tree.branches]) if tree.branches else np.zeros((0, 3))
+    radii = np.concatenate([b.circles.radii for b in tree.branches]) if tree.branches else np.zeros(0)
+    empty = (np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+    out = []
+    for wanted, count, make in ((leaves, 10, "leaf"), (fruit, 2, "fruit")):
+        n = count * len(tree.branches) if wanted and len(centres) else 0
+        if n == 0:
+            out.append(empty)
+            continue
+        pick = rng.integers(0, len(centres), n)
+        side = rng.normal(size=(n, 3))
+        side /= np.linalg.norm(side, axis=1, keepdims=True)
+        if make == "fruit":
+            sphere = o3d.geometry.TriangleMesh.create_sphere(radius=FRUIT_RADIUS_M, resolution=8)
+            tv, tf = np.asarray(sphere.vertices), np.asarray(sphere.triangles)
+            at = centres[pick] + side * (radii[pick] + FRUIT_RADIUS_M + 0.005)[:, None]
+            verts = (at[:, None, :] + tv[None]).reshape(-1, 3)
+        else:  # a diamond leaf: 4 vertices, 2 triangles, random orientation
+            length, width = LEAF_SIZE_M
+            other = np.cross(side, rng.normal(size=(n, 3)))
+            other /= np.linalg.norm(other, axis=1, keepdims=True)
+            base = centres[pick] + side * radii[pick][:, None]
+            verts = np.stack([base, base + side * length / 2 + other * width / 2, base + side * length,
+                              base + side * length / 2 - other * width / 2], 1).reshape(-1, 3)
+            tv, tf = np.zeros((4, 3)), np.array([[0, 1, 2], [0, 2, 3]])
+        faces = (tf[None] + (np.arange(n) * len(tv))[:, None, None]).reshape(-1, 3)
+        out.append((verts, faces))
+    return out[0], out[1]
+
+
 def _render(scene: object, tree: Tree, calib: dict, c2t: np.ndarray, offset_x: float, texture: np.ndarray | None,
-            rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """RGB (h, w, 3) uint8, depth along the optical axis (h, w) metres and tree mask (h, w) of one camera."""
+            rng: np.random.Generator, n_tree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """RGB (h, w, 3) uint8, depth along the optical axis (h, w) metres and tree mask (h, w) of one camera.
+
+    Geometries 0 .. n_tree - 1 are the tree's parts, n_tree the leaves, n_tree + 1 the fruit."""
     import open3d as o3d
 
     w, h = calib["width"], calib["height"]
@@ -92,10 +134,17 @@ def _render(scene: object, tree: Tree, calib: dict, c2t: np.ndarray, offset_x: f
     hit = scene.cast_rays(o3d.core.Tensor(rays))  # type: ignore[attr-defined]
     t_hit = hit["t_hit"].numpy().astype(np.float64)  # in units of |dir|; dir has z_cam = 1 -> depth
     normals = hit["primitive_normals"].numpy().astype(np.float64)
-    on_tree = np.isfinite(t_hit)
+    gid = hit["geometry_ids"].numpy().astype(np.int64)
+    solid = np.isfinite(t_hit)
+    on_tree = solid & (gid < n_tree)
     sky = np.array([0.80, 0.86, 0.93])
     colour = np.tile(sky, (len(dirs), 1))
-    depth = np.where(on_tree, t_hit, np.inf)
+    depth = np.where(solid, t_hit, np.inf)
+    nrm_all = normals * np.where(np.sum(normals * dirs, 1) > 0, -1.0, 1.0)[:, None]
+    lam_all = np.clip(nrm_all @ (LIGHT / np.linalg.norm(LIGHT)), 0.0, 1.0)
+    for kind, rgb in ((n_tree, LEAF_RGB), (n_tree + 1, FRUIT_RGB)):
+        sel = solid & (gid == kind)
+        colour[sel] = rgb * (0.5 + 0.55 * lam_all[sel])[:, None]
     if texture is not None:
         # backdrop plane (depth = d_back) and grass ground (z = ground_z)
         d_back = BACKDROP_BEHIND_M + float(np.max(np.concatenate([b.circles.centers for b in tree.branches]
@@ -103,8 +152,8 @@ def _render(scene: object, tree: Tree, calib: dict, c2t: np.ndarray, offset_x: f
         with np.errstate(divide="ignore", invalid="ignore"):
             t_ground = (tree.ground_z - origin[2]) / dirs[:, 2]
         t_ground = np.where(t_ground > 0, t_ground, np.inf)
-        ground = ~on_tree & (t_ground < d_back)
-        back = ~on_tree & ~ground
+        ground = ~solid & (t_ground < d_back)
+        back = ~solid & ~ground
         bp = origin + dirs[back] * d_back
         n = texture.shape[0]
         u = np.mod((bp[:, 0] + 5.0) / 10.0 * n, n).astype(int)
@@ -116,20 +165,19 @@ def _render(scene: object, tree: Tree, calib: dict, c2t: np.ndarray, offset_x: f
         colour[ground] = np.array([0.30, 0.45, 0.18]) * grass[:, None]
         depth[ground] = t_ground[ground]
     p = origin + dirs[on_tree] * t_hit[on_tree, None]
-    nrm = normals[on_tree]
-    nrm *= np.where(np.sum(nrm * dirs[on_tree], 1) > 0, -1.0, 1.0)[:, None]
-    lam = np.clip(nrm @ (LIGHT / np.linalg.norm(LIGHT)), 0.0, 1.0)
-    colour[on_tree] = BARK_RGB * (0.45 + 0.6 * lam)[:, None] * _bark_pattern(p)[:, None]
+    colour[on_tree] = BARK_RGB * (0.45 + 0.6 * lam_all[on_tree])[:, None] * _bark_pattern(p)[:, None]
     img = np.clip(colour.reshape(h, w, 3) * 255.0 + rng.normal(0, 2.0, (h, w, 3)), 0, 255).astype(np.uint8)
     return img, depth.reshape(h, w), on_tree.reshape(h, w)
 
 
 def write_stereo_pair(tree: Tree, out_dir: Path, seed: int = 0, background: bool = True,
-                      size: tuple[int, int] = (768, 1024), distance_m: float = 2.5) -> Path:
+                      size: tuple[int, int] = (768, 1024), distance_m: float = 2.5, leaves: bool = False,
+                      fruit: bool = False) -> Path:
     """Render a rectified left/right pair of ``tree`` into ``out_dir`` (layout in the module docstring).
 
-    size : (width, height) pixels; distance_m : from the camera to the tree's front. Returns ``out_dir``.
-    The same tree, seed and options give the same files.
+    size : (width, height) pixels; distance_m : from the camera to the tree's front; leaves, fruit: hang
+    green leaves (10 per branch) and orange fruit (2 per branch, 7 cm) on the branches; they occlude the
+    tree and are not part of its mask or truth. Returns ``out_dir``. The same arguments give the same files.
     """
     import open3d as o3d
 
@@ -141,9 +189,13 @@ def write_stereo_pair(tree: Tree, out_dir: Path, seed: int = 0, background: bool
     for mesh in parts:
         scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
                             o3d.core.Tensor(mesh.faces.astype(np.uint32)))
+    for verts, faces in _foliage(tree, rng, leaves, fruit):  # always two geometries: ids stay fixed
+        verts = verts if len(verts) else np.zeros((3, 3))
+        faces = faces if len(faces) else np.array([[0, 1, 2]])  # degenerate: never hit
+        scene.add_triangles(o3d.core.Tensor(verts.astype(np.float32)), o3d.core.Tensor(faces.astype(np.uint32)))
     texture = _texture(rng) if background else None
-    left, depth, mask = _render(scene, tree, calib, c2t, 0.0, texture, rng)
-    right, _, _ = _render(scene, tree, calib, c2t, BASELINE_M, texture, rng)
+    left, depth, mask = _render(scene, tree, calib, c2t, 0.0, texture, rng, len(parts))
+    right, _, _ = _render(scene, tree, calib, c2t, BASELINE_M, texture, rng, len(parts))
     out_dir = Path(out_dir)
     with atomic_directory(out_dir) as tmp:
         (tmp / "left.png").write_bytes(_png(left))
