@@ -107,3 +107,32 @@ def test_leak_check_catches_a_stray_window(qtbot) -> None:  # noqa: ANN001
     stray.close()
     stray.deleteLater()
     assert leaked_widgets(before) == []
+
+
+def test_slow_load_shows_progress_and_keeps_the_window_responsive(qtbot, make_window, monkeypatch,
+                                                                 tree4) -> None:  # noqa: ANN001
+    import time
+
+    from PySide6.QtWidgets import QProgressDialog
+
+    import prunevis.model
+
+    real_load = prunevis.model.load_tree
+
+    def slow_load(path):  # noqa: ANN001, ANN202
+        time.sleep(1.5)  # a large mesh
+        return real_load(path)
+
+    monkeypatch.setattr(prunevis.model, "load_tree", slow_load)
+    window = make_window()
+    ticks: list[bool] = []
+    timer = QTimer(window)
+    timer.timeout.connect(lambda: ticks.append(any(d.isVisible() for d in window.findChildren(QProgressDialog))))
+    timer.start(50)
+    with qtbot.waitSignal(window.treeLoaded, timeout=30_000):
+        window.open_tree(tree4)
+        assert not window.open_tree(tree4), "one load at a time"
+    timer.stop()
+    assert len(ticks) >= 15, "the event loop stalled while loading"
+    assert any(ticks), "no progress dialog during a long load"
+    assert not any(d.isVisible() for d in window.findChildren(QProgressDialog))
