@@ -62,18 +62,25 @@ def frame_times(ctx, renderer, tree, states, frames=FRAMES):
 
 
 def pick_latency(ctx, renderer, tree, state, n=40):
+    """(median s reading the last frame's ID pixel, median s with a one-pixel render: camera moved)."""
     camera = default_camera(tree)
     renderer.set_tree(tree)
     renderer.draw(ctx.width, ctx.height, camera, state, ctx.fbo)
     ids = renderer.branch_id_image()
     ys, xs = np.nonzero(ids >= 0)
     rng = np.random.default_rng(1)
-    times = []
+    cached, rendered = [], []
     for k in rng.choice(len(xs), min(n, len(xs)), replace=False):
         t0 = time.perf_counter()
         renderer.pick(xs[k], ys[k], ctx.width, ctx.height, camera, state)
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+        cached.append(time.perf_counter() - t0)
+    moved = default_camera(tree)
+    for k in rng.choice(len(xs), min(n, len(xs)), replace=False):
+        moved.orbit(0.01, 0.0)  # a new camera every pick: the ID buffer is stale
+        t0 = time.perf_counter()
+        renderer.pick(xs[k], ys[k], ctx.width, ctx.height, moved, state)
+        rendered.append(time.perf_counter() - t0)
+    return float(np.median(cached)), float(np.median(rendered))
 
 
 def cli_wall(tree_dir: Path, cache: Path) -> float:
@@ -120,8 +127,9 @@ def main() -> int:
                 f"  = {wall1 / wall0:.2f}x baseline, {1 / wall1 / 30:.2f}x the 30 fps target")
             say(f"  all passes, shadow redrawn every frame: {wall2 * 1e3:6.1f} ms/frame ({1 / wall2:5.1f} fps), "
                 f"CPU {cpu2 * 1e3:.1f} ms  = {wall2 / wall0:.2f}x baseline")
-            pick = pick_latency(ctx, renderer, tree, full[0])
-            say(f"  pick: {pick * 1e3:.2f} ms median = {pick / 0.010:.2f}x the 10 ms target")
+            cached, rendered = pick_latency(ctx, renderer, tree, full[0])
+            say(f"  pick, last frame's ID pixel: {cached * 1e3:.2f} ms = {cached / 0.010:.2f}x the 10 ms target; "
+                f"after a camera move (one-pixel render): {rendered * 1e3:.2f} ms = {rendered / 0.010:.2f}x")
         renderer.release()
     if REAL.exists():
         with tempfile.TemporaryDirectory() as cache:
