@@ -44,14 +44,15 @@ class ReconConfig:
 
     Segmentation (recon/segment.py): trunk points are within the trunk radius + ``trunk_clearance_m``
     of its axis; the rest is split into pieces connected within ``cluster_eps_m`` (or
-    ``cluster_spacing_factor`` x the median neighbour spacing when that is larger); a piece with at
+    ``cluster_spacing_factor`` x the point spacing when that is larger; the point spacing is the
+    30th percentile of nearest-neighbour distances); a piece with at
     least ``min_branch_points`` points that comes within ``attach_distance_m`` of the trunk surface is
     a primary branch.
 
     Branches (recon/cylinders.py): a RANSAC cylinder (``cylinder_iterations`` hypotheses, inliers
     within ``cylinder_inlier_m``) on the first ``cylinder_length_m`` of the branch gives its growing
-    direction; layers of ``branch_layer_m`` along it (or ``branch_spacing_factor`` x the median
-    neighbour spacing when that is larger); radii are smoothed with a running median of
+    direction; layers of ``branch_layer_m`` along it (or ``branch_spacing_factor`` x the point
+    spacing when that is larger); radii are smoothed with a running median of
     ``radius_median`` circles.
     """
 
@@ -82,14 +83,14 @@ class ReconConfig:
     max_missed_layers: int = 8
     trunk_clearance_m: float = 0.012
     cluster_eps_m: float = 0.012
-    cluster_spacing_factor: float = 3.0
+    cluster_spacing_factor: float = 3.5
     min_branch_points: int = 60
     attach_distance_m: float = 0.04
     cylinder_iterations: int = 300
     cylinder_inlier_m: float = 0.003
     cylinder_length_m: float = 0.15
     branch_layer_m: float = 0.01
-    branch_spacing_factor: float = 2.0
+    branch_spacing_factor: float = 2.5
     radius_median: int = 5
     seed: int = 0
 

@@ -21,13 +21,14 @@ from .config import ReconConfig
 class Segmentation:
     """trunk : the trunk's circles; branch_points : one (k, 3) array per primary branch, ordered by the
     height of its union with the trunk; attach : (b, 3) metres, the branch point nearest the trunk;
-    spacing : the median neighbour distance of the non-trunk points (m)."""
+    spacing : the sampling distance of the non-trunk points (m, ``point_spacing``);
+    noise : the points' robust spread about the trunk surface (m)."""
 
     trunk: LayeredCircles
     trunk_mask: np.ndarray
     branch_points: list[np.ndarray]
     attach: np.ndarray
-    spacing: float = 0.0  # median neighbour distance of the non-trunk points, metres
+    spacing: float = 0.0  # sampling distance of the non-trunk points, metres
     noise: float = 0.0  # robust spread of the points about the trunk surface, metres
 
 
@@ -121,13 +122,14 @@ def connected_pieces(points: np.ndarray, eps: float) -> np.ndarray:
 
 
 def point_spacing(points: np.ndarray) -> float:
-    """Median distance (m) from a point to its nearest neighbour (0 for fewer than 10 points)."""
+    """The sampling distance (m): the 30th percentile of the distances from each point to its nearest
+    neighbour (a low percentile, so isolated flying pixels do not count; 0 for fewer than 10 points)."""
     from scipy.spatial import cKDTree
 
     if len(points) < 10:
         return 0.0
     d, _ = cKDTree(points).query(points, k=2)
-    return float(np.median(d[:, 1]))
+    return float(np.percentile(d[:, 1], 30))
 
 
 def split_at_unions(points: np.ndarray, dist: np.ndarray, eps: float,
