@@ -103,3 +103,21 @@ def test_auto_falls_back_to_osmesa_when_egl_does_not_initialise(gl_context):
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["osmesa", "osmesa"]
+
+
+def test_show_ids_labels_the_drawn_branches(gl_context, tree_dir, tmp_path):
+    from prunevis.render.camera import default_camera
+    from prunevis.render.labels import visible_labels
+    from prunevis.render.state import ViewState
+
+    plain, labelled = tmp_path / "plain.png", tmp_path / "ids.png"
+    base = ["render", str(tree_dir), "--size", "320x200", "--cut", "1"]
+    assert main([*base, "--out", str(plain)]) == 0
+    assert main([*base, "--out", str(labelled), "--show-ids"]) == 0
+    a, b = (np.asarray(Image.open(p)).astype(int) for p in (plain, labelled))
+    tree = simple_tree()
+    spots = visible_labels(tree, default_camera(tree), ViewState(cut=frozenset([1])), 320, 200)
+    assert sorted(spots) == [0, 2, 3]
+    for x, y in spots.values():  # a dark box with white text at each label
+        patch = np.abs(a - b)[int(y) - 4:int(y) + 5, int(x) - 4:int(x) + 5]
+        assert patch.max() > 60

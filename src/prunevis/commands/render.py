@@ -27,6 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cut", default="", metavar="IDS", help="comma-separated branch ids to hide as cut")
     parser.add_argument("--analyze", action="store_true", help="draw only the selected branches")
     parser.add_argument("--no-shadow", action="store_true", help="no shadow on the ground")
+    parser.add_argument("--show-ids", action="store_true", help="label each drawn branch with its id")
     parser.add_argument("--turntable", type=int, default=0, metavar="N",
                         help="N frames all round the tree, starting at --azimuth")
     parser.add_argument("--fps", type=float, default=12.0, help="frames per second of a turntable GIF/MP4")
@@ -80,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     selected = parse_ids(args.select, tree.branch_ids, "--select")
     state = ViewState(selected=selected, current=selected[-1] if selected else None,
                       cut=frozenset(parse_ids(args.cut, tree.branch_ids, "--cut")), analyze=args.analyze,
-                      highlight_rank=args.highlight_rank, shadow=not args.no_shadow)
+                      highlight_rank=args.highlight_rank, shadow=not args.no_shadow, show_ids=args.show_ids)
     if args.turntable:
         from ..render.turntable import write_turntable
 
@@ -95,6 +96,10 @@ def run(args: argparse.Namespace) -> int:
 
     camera = default_camera(tree, args.azimuth, args.elevation)
     image = render_image(tree, camera, state, size, args.backend)
+    if state.show_ids:
+        from ..render.labels import draw_labels
+
+        image = draw_labels(image, tree, camera, state)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_bytes_atomic(out, encode_png(image))
     print(f"{out}: {size[0]}x{size[1]} ({tree.name}, {len(tree.branches)} branches)", file=sys.stdout)

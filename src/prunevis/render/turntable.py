@@ -15,6 +15,7 @@ from ..model import Tree
 from ..model.atomic import write_bytes_atomic
 from .camera import default_camera
 from .headless import HeadlessContext
+from .labels import draw_labels
 from .state import ViewState
 
 
@@ -40,9 +41,11 @@ def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400)
         renderer = TreeRenderer()
         try:
             renderer.set_tree(tree)
+            state = state or ViewState()
             for _ in range(frames):
-                renderer.draw(ctx.width, ctx.height, camera, state or ViewState(), ctx.fbo)
-                yield ctx.read()
+                renderer.draw(ctx.width, ctx.height, camera, state, ctx.fbo)
+                image = ctx.read()
+                yield draw_labels(image, tree, camera, state) if state.show_ids else image
                 camera.orbit(360.0 / frames, 0.0)
         finally:
             renderer.release()
