@@ -83,7 +83,8 @@ def _smooth(values: np.ndarray, size: int) -> np.ndarray:
 def depth_along(piece: Piece, depth: np.ndarray, filled: np.ndarray, smooth_px: int = 9,
                 free: tuple[bool, bool] = (False, False)) -> np.ndarray:
     """(k,) surface depth in metres along ``piece``: the measured values, interpolated along the piece over
-    gaps (NaN in ``depth``), values off the running median by more than 5 % dropped, then median-filtered.
+    gaps (NaN in ``depth``), values off the running median (over 3 windows or an eighth of the piece) by
+    more than 5 % dropped, then median-filtered.
 
     A piece without any measured value runs linearly between the ``filled`` depths (nearest mask pixel
     with a measured depth) of its two ends; a free end (a tip, see ``free_ends``) takes the other end's
@@ -98,7 +99,7 @@ def depth_along(piece: Piece, depth: np.ndarray, filled: np.ndarray, smooth_px: 
         return np.linspace(z0, z1, len(z))
     at = np.arange(len(z))
     z = np.interp(at, at[ok], z[ok])
-    ref = _smooth(z, 3 * smooth_px)
+    ref = _smooth(z, max(3 * smooth_px, len(z) // 8))  # long pieces: a crossing branch is no outlier to 3 windows
     good = ok & (np.abs(z - ref) <= 0.05 * ref)
     if good.any():
         z = np.interp(at, at[good], z[good])

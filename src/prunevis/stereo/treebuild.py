@@ -6,11 +6,12 @@ Mapping (the pieces are disconnected once junctions are removed):
   along it are the trunk's. Without a path (no skeleton), the trunk is the chain grown from the most
   voluminous piece through pieces that continue it (gap under 6 end radii + 2 cm, chord within 40
   degrees of the trunk's end direction and starting ahead of it, radius at least 40 % of the end);
-- every other piece with an end touching the trunk (within 2 trunk radii + 1 cm of its axis) starts a
-  primary branch, first circle at that end; the branch is grown through junctions along its thickest
-  aligned continuation (the trunk rule, thickest branches first); a branch shorter than 4 first radii is a
-  stub of a junction and is dropped. Ids 1, 2, ... by union height. Pieces in no branch (secondary shoots,
-  pieces cut off at junctions) stay in the obstacle model only;
+- every other piece with an end touching the trunk (in the image within 2 trunk radii + 3 px of the trunk
+  path; without a path, in 3D within 2 trunk radii + 1 cm of its axis) starts a primary branch, first
+  circle at that end; the branch is grown through junctions along its thickest aligned continuation (the
+  trunk rule, thickest branches first); a branch shorter than 4 first radii is a junction stub, dropped.
+  Ids 1, 2, ... by union height. Pieces in no branch (secondary shoots, pieces cut off at junctions) stay
+  in the obstacle model only;
 - the obstacle model holds one frustum module per fitted segment of the trunk (piece -1) and of every
   piece not on the trunk.
 """
@@ -60,6 +61,24 @@ def _on_trunk(result: StereoResult) -> np.ndarray:
     near[result.trunk.piece.pixels[:, 0], result.trunk.piece.pixels[:, 1]] = True
     near = ndimage.binary_dilation(near, iterations=2)
     return np.array([near[p.piece.pixels[:, 0], p.piece.pixels[:, 1]].mean() >= 0.5 for p in result.pieces])
+
+
+def _image_slack(result: StereoResult):
+    """None without a trunk path; else a function of end pixels (2, 2) rows, cols giving, per end, the
+    image distance to the trunk path minus twice the trunk's radius there minus 3 px (<= 0: touching)."""
+    from scipy.spatial import cKDTree
+
+    if result.trunk is None:
+        return None
+    pixels = result.trunk.piece.pixels
+    radius = result.trunk.piece.radius_px
+    tree = cKDTree(pixels)
+
+    def slack(ends: np.ndarray) -> np.ndarray:
+        dist, idx = tree.query(ends.astype(float))
+        return dist - 2.0 * radius[idx] - 3.0
+
+    return slack
 
 
 def _trunk(result: StereoResult, chains: list[Chain]) -> tuple[Chain, dict[int, Chain]]:
@@ -136,11 +155,14 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     trunk_ids = sorted(set(range(len(chains))) - set(pool))
     tp, tr = trunk.points, trunk.radii
     branches, branch_ids, secondary = [], [], []
+    image_slack = _image_slack(result)
     for key, c in sorted(pool.items()):
         ends = np.stack([c.points[0], c.points[-1]])
         dist = np.stack([point_segment_distance(ends, tp[j], tp[j + 1]) for j in range(len(tp) - 1)], 1)
         j = np.argmin(dist, axis=1)
         slack = dist[[0, 1], j] - 2 * np.maximum(tr[j], tr[j + 1]) - 0.01
+        if image_slack is not None:  # in the image where there is a trunk path: depth noise cannot part them
+            slack = image_slack(result.pieces[key].piece.pixels[[0, -1]])
         if slack.min() > 0:
             secondary.append(key)
             continue
