@@ -26,23 +26,34 @@ void tap(int n) {
     }
 }
 
+#ifndef RADIUS
+#define RADIUS 2
+#endif
 #define ID(dx, dy) texelFetchOffset(u_ids, p, 0, ivec2(dx, dy)).r
-#define TAP(dx, dy) tap(ID(dx, dy))
+// the neighbourhood searched: a cross out to RADIUS pixels plus diagonals (RADIUS is set by the renderer)
+#if RADIUS <= 1
+#define TAPS(F) F(1, 0) F(-1, 0) F(0, 1) F(0, -1) F(1, 1) F(-1, 1) F(1, -1) F(-1, -1)
+#elif RADIUS == 2
+#define TAPS(F) F(1, 0) F(-1, 0) F(0, 1) F(0, -1) F(2, 0) F(-2, 0) F(0, 2) F(0, -2) \
+                F(2, 2) F(-2, 2) F(2, -2) F(-2, -2)
+#else
+#define TAPS(F) F(1, 0) F(-1, 0) F(0, 1) F(0, -1) F(2, 0) F(-2, 0) F(0, 2) F(0, -2) \
+                F(3, 0) F(-3, 0) F(0, 3) F(0, -3) F(2, 2) F(-2, 2) F(2, -2) F(-2, -2)
+#endif
+#define ACCUMULATE(dx, dy) { int n_ = ID(dx, dy); any_bits |= n_; all_bits &= n_; }
+#define TAP(dx, dy) tap(ID(dx, dy));
 
 void main() {
     p = ivec2(gl_FragCoord.xy);
     if (gl_FragCoord.x >= u_rect.x && gl_FragCoord.y >= u_rect.y && gl_FragCoord.x <= u_rect.z &&
         gl_FragCoord.y <= u_rect.w) {
         c = texelFetch(u_ids, p, 0).r;
-        // branch-free test first: all twelve neighbours equal c exactly when their OR and AND both equal c
-        int n1 = ID(1, 0), n2 = ID(-1, 0), n3 = ID(0, 1), n4 = ID(0, -1);
-        int n5 = ID(2, 0), n6 = ID(-2, 0), n7 = ID(0, 2), n8 = ID(0, -2);
-        int n9 = ID(2, 2), n10 = ID(-2, 2), n11 = ID(2, -2), n12 = ID(-2, -2);
-        int any_bits = n1 | n2 | n3 | n4 | n5 | n6 | n7 | n8 | n9 | n10 | n11 | n12;
-        int all_bits = n1 & n2 & n3 & n4 & n5 & n6 & n7 & n8 & n9 & n10 & n11 & n12;
+        // branch-free test first: all neighbours equal c exactly when their OR and AND both equal c
+        int any_bits = c;
+        int all_bits = c;
+        TAPS(ACCUMULATE)
         if (any_bits != c || all_bits != c) {
-            tap(n1); tap(n2); tap(n3); tap(n4); tap(n5); tap(n6);
-            tap(n7); tap(n8); tap(n9); tap(n10); tap(n11); tap(n12);
+            TAPS(TAP)
         }
     }
     if (best > 0.0) {

@@ -193,3 +193,14 @@ def test_pick_after_set_tree_before_any_draw_sees_the_new_tree(gl_context, rende
     ys, xs = np.nonzero(ids_other >= 0)
     for k in np.random.default_rng(3).choice(len(xs), 10, replace=False):
         assert renderer.pick(xs[k], ys[k], w, h, camera) == ids_other[ys[k], xs[k]]
+
+
+def test_contour_width_follows_outline_px(gl_context, renderer, tree):
+    camera = default_camera(tree, -90.0, 10.0)
+    renderer.set_tree(tree)
+    counts = []
+    for px in (1, 2, 3):
+        renderer.outline_px = px
+        image = draw(gl_context, renderer, camera, ViewState(selected=(2,), current=2))
+        counts.append(int((np.linalg.norm(image - np.array(colors.CURRENT) * 255, axis=-1) < 40).sum()))
+    assert 0 < counts[0] < counts[1] < counts[2]

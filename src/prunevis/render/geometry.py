@@ -75,7 +75,7 @@ def build_geometry(tree: Tree, sides: int = 12) -> TreeGeometry:
 
 
 def screen_rect(lo: np.ndarray, hi: np.ndarray, view_proj: np.ndarray, width: int, height: int,
-                margin: float = 3.0) -> tuple[float, float, float, float]:
+                margin: float = 4.0) -> tuple[float, float, float, float]:
     """GL pixel rectangle (x0, y0, x1, y1), origin bottom-left, holding the boxes ``lo``/``hi`` (k, 3)
     projected by ``view_proj`` (4x4), grown by ``margin`` pixels; the whole view when a box is behind the eye."""
     lo, hi = np.asarray(lo, np.float64).reshape(-1, 3), np.asarray(hi, np.float64).reshape(-1, 3)

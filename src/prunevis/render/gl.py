@@ -21,9 +21,17 @@ def shader_source(name: str) -> str:
     return path.read_text(encoding="utf-8")
 
 
-def _compile(kind: int, name: str) -> int:
+def _with_defines(source: str, defines: dict[str, int] | None) -> str:
+    """``source`` with ``#define NAME value`` lines right after its ``#version`` line."""
+    if not defines:
+        return source
+    first, _, rest = source.partition("\n")
+    return "\n".join([first, *(f"#define {k} {int(v)}" for k, v in defines.items()), rest])
+
+
+def _compile(kind: int, name: str, defines: dict[str, int] | None = None) -> int:
     shader = GL.glCreateShader(kind)
-    GL.glShaderSource(shader, shader_source(name))
+    GL.glShaderSource(shader, _with_defines(shader_source(name), defines))
     GL.glCompileShader(shader)
     if not GL.glGetShaderiv(shader, GL.GL_COMPILE_STATUS):
         log = GL.glGetShaderInfoLog(shader).decode(errors="replace").strip()
@@ -35,13 +43,14 @@ def _compile(kind: int, name: str) -> int:
 class Program:
     """One linked program of ``shaders/<name>.vert.glsl`` + ``shaders/<name>.frag.glsl``.
 
-    Uniform locations are looked up once and cached; ``set`` takes numpy-friendly values.
+    ``defines`` (e.g. ``{"RADIUS": 3}``) are set in both stages. Uniform locations are looked up once and
+    cached; ``set`` takes numpy-friendly values.
     """
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, defines: dict[str, int] | None = None) -> None:
         self.name = name
-        vert = _compile(GL.GL_VERTEX_SHADER, f"{name}.vert.glsl")
-        frag = _compile(GL.GL_FRAGMENT_SHADER, f"{name}.frag.glsl")
+        vert = _compile(GL.GL_VERTEX_SHADER, f"{name}.vert.glsl", defines)
+        frag = _compile(GL.GL_FRAGMENT_SHADER, f"{name}.frag.glsl", defines)
         prog = GL.glCreateProgram()
         GL.glAttachShader(prog, vert)
         GL.glAttachShader(prog, frag)

@@ -106,6 +106,7 @@ class TreeRenderer:
         self.ambient = 0.32
         self.shadow_strength = 0.6
         self.triplanar_scale = 12.0  # bark texture repeats per metre where a mesh has no UVs
+        self.outline_px: int | None = None  # contour width in pixels (1..3); None: 2, or 3 from 1000 px up
         self._tree: Tree | None = None
         self._overlay_tree: Tree | None = None
         self._geometry: TreeGeometry | None = None
@@ -145,10 +146,11 @@ class TreeRenderer:
         self.light_direction = d / np.linalg.norm(d)
 
     # -- GL objects -----------------------------------------------------------------------------
-    def _program(self, name: str) -> Program:
-        prog = self._programs.get(name)
+    def _program(self, name: str, **defines: int) -> Program:
+        key = name + "".join(f":{k}={v}" for k, v in sorted(defines.items()))
+        prog = self._programs.get(key)
         if prog is None:
-            prog = self._programs[name] = Program(name)
+            prog = self._programs[key] = Program(name, defines)
             GL.glBindVertexArray(self._empty_vao)
             prog.use()
             for uniform, unit in (("u_bark", UNIT_BARK), ("u_sky", UNIT_SKY), ("u_parts", UNIT_PARTS),
@@ -298,7 +300,8 @@ class TreeRenderer:
             GL.glScissor(x0, y0, x1 - x0, y1 - y0)
         GL.glViewport(0, 0, width, height)
         GL.glDisable(GL.GL_DEPTH_TEST)
-        prog = self._program("composite").use()
+        radius = self.outline_px or (3 if min(width, height) >= 1000 else 2)
+        prog = self._program("composite", RADIUS=int(np.clip(radius, 1, 3))).use()
         prog.set("u_rect", np.array(rect))
         prog.set("u_copy", int(not blit))
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_COLOR)
