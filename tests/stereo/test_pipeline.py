@@ -9,7 +9,7 @@ import pytest
 
 from prunevis.cli import main
 from prunevis.errors import PrunevisError
-from prunevis.model import read_tree_dir
+from prunevis.model import Branch, StackedCircles, Tree, Trunk, read_tree_dir
 from prunevis.stereo.camera import Camera
 from prunevis.stereo.pipeline import process
 from prunevis.stereo.treebuild import build_tree
@@ -116,6 +116,44 @@ def test_synthetic_pair_runs_through_the_binocular_route(tmp_path) -> None:
     assert 0.01 < np.median(t.radii) < 0.035
     assert np.abs(t.centers[:, :2]).max() < 0.06 and t.centers[:, 2].max() - t.centers[:, 2].min() > 0.8
     assert (out / "obstacles" / "obstacles.json").is_file() and (out / "centre_line.png").is_file()
+
+
+def _planar_tree() -> Tree:
+    """A trunk (radius 3 -> 1.5 cm, 1.5 m) with two branches in the camera's view plane (x-z), 1.2 cm
+    radius tapering to 0.6 cm, 0.6 m long, rising at 30 degrees to the left and right."""
+    z = np.linspace(0.0, 1.5, 16)
+    trunk = Trunk(StackedCircles(np.column_stack([0 * z, 0 * z, z]), np.linspace(0.03, 0.015, 16)))
+    branches = []
+    for i, (side, height) in enumerate(((1.0, 0.6), (-1.0, 0.95))):
+        d = np.array([side * np.cos(np.radians(30)), 0.0, np.sin(np.radians(30))])
+        start = np.array([0, 0, height]) + d * 0.03
+        t = np.linspace(0, 0.6, 7)[:, None]
+        branches.append(Branch(i, StackedCircles(start + t * d, np.linspace(0.012, 0.006, 7))))
+    return Tree("planar", trunk, branches)
+
+
+def test_synthetic_pair_gives_back_branches_and_diameters(tmp_path) -> None:
+    from prunevis.synth.stereo_pair import write_stereo_pair
+
+    truth = _planar_tree()
+    pair = write_stereo_pair(truth, tmp_path / "pair", seed=3, size=(360, 480))
+    out = tmp_path / "out"
+    assert main(["stereo", "--left", str(pair / "left.png"), "--right", str(pair / "right.png"),
+                 "--calib", str(pair / "calib.json"), "--out", str(out)]) == 0
+    got = read_tree_dir(out)
+    assert len(got.branches) == 2
+    for found, true in zip(got.branches, truth.branches):  # ids by union height, as the truth's
+        first = found.circles.centers[0]
+        assert first[0] * true.circles.centers[1, 0] > 0  # same side
+        assert abs(first[2] - true.circles.centers[0, 2]) < 0.08  # union height within 8 cm
+        # the first circle sits at the trunk's surface: compare with the truth's radius there
+        true_r = np.interp(np.linalg.norm(first[[0, 2]] - true.circles.centers[0, [0, 2]]),
+                           np.linspace(0, 0.6, 7), true.circles.radii)
+        assert found.circles.radii[0] == pytest.approx(true_r, rel=0.35)
+        length = np.linalg.norm(np.diff(found.circles.centers, axis=0), axis=1).sum()
+        assert 0.35 < length < 0.75
+    t = got.trunk.circles
+    assert t.centers[:, 2].max() > 1.3 and np.median(t.radii) == pytest.approx(0.022, rel=0.35)
 
 
 def test_real_rgbd_frame_runs_through(tmp_path) -> None:
