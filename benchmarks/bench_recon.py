@@ -7,7 +7,8 @@ default ReconConfig. Baseline (measured in the same run): ray casting one 512x42
 tree with Open3D's RaycastingScene, the least a depth pipeline costs. Figures per tree: wall time of
 each stage (seconds and as a ratio to the baseline), peak resident memory per stage (MiB, the
 process's high-water mark reset at each stage on Linux), and the accuracy starting point: recall of
-the primary branches and the median absolute diameter error against the truth.
+the primary branches, the median absolute diameter error and the median angle between the
+reconstructed and true basal cylinder axes.
 """
 
 from __future__ import annotations
@@ -69,8 +70,8 @@ def main() -> int:
     out = sys.stdout
     out.write(f"captures: front+back, fusion {args.fusion or 'off (single frames)'}, noise {args.noise}\n")
     out.write(f"{'seed':>4} {'branches':>8} {'raycast ms':>10} " + " ".join(f"{s:>9}" for s in STAGES)
-              + f" {'total s':>8} {'x base':>7} {'peak MiB':>8} {'recall':>6} {'med |dD| mm':>11}\n")
-    totals, recalls, errors = [], [], []
+              + f" {'total s':>8} {'x base':>7} {'peak MiB':>8} {'recall':>6} {'med |dD| mm':>11} {'axis deg':>8}\n")
+    totals, recalls, errors, axes = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in SEEDS:
             tree = generate_tree(seed)
@@ -95,14 +96,17 @@ def main() -> int:
             totals.append(total)
             recalls.append(match.recall)
             errors.append(match.median_abs_diameter_error_m)
+            axes.append(match.median_axis_error_rad)
             out.write(f"{seed:>4} {len(tree.branches):>8} {1000 * base:>10.1f} "
                       + " ".join(f"{timings[s]:>9.2f}" for s in STAGES)
                       + f" {total:>8.2f} {total / base:>7.0f} {max(peaks.values()):>8.0f} {match.recall:>6.2f}"
-                      f" {1000 * match.median_abs_diameter_error_m:>11.1f}\n")
+                      f" {1000 * match.median_abs_diameter_error_m:>11.1f}"
+                      f" {np.degrees(match.median_axis_error_rad):>8.1f}\n")
             out.write("     peak MiB per stage: " + ", ".join(f"{s} {peaks.get(s, float('nan')):.0f}"
                                                             for s in STAGES) + "\n")
     out.write(f"mean wall time per tree {np.mean(totals):.2f} s (target < 5 s on 2 cores); "
-              f"mean recall {np.mean(recalls):.2f}; median |diameter error| {1000 * np.nanmedian(errors):.1f} mm\n")
+              f"mean recall {np.mean(recalls):.2f}; median |diameter error| {1000 * np.nanmedian(errors):.1f} mm; "
+              f"median axis error {np.degrees(np.nanmedian(axes)):.1f} deg\n")
     return 0
 
 

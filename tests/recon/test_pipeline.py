@@ -36,6 +36,7 @@ def test_two_views_give_the_branches_and_their_diameters(synthetic) -> None:
     match = match_branches(tree, truth)
     assert match.recall >= 0.5, (match.recall, match.found_count)
     assert match.median_abs_diameter_error_m < 0.004
+    assert np.degrees(match.median_axis_error_rad) < 10.0
     rc = tree.trunk.circles
     d30 = 2 * np.interp(0.3, rc.centers[:, 2], rc.radii)
     assert abs(d30 - truth.truth.trunk_diameter_30cm) < 0.15 * truth.truth.trunk_diameter_30cm

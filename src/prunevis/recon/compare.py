@@ -9,21 +9,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.tree import Tree
+from ..model.tree import Branch, Tree
 
 
 @dataclass(frozen=True)
 class BranchMatch:
-    """pairs : (k, 2) (truth id, reconstructed id); diameter_error_m : (k,) reconstructed - true."""
+    """pairs : (k, 2) (truth id, reconstructed id); diameter_error_m : (k,) reconstructed - true;
+    axis_error_rad : (k,) angle between the basal cylinder axes (NaN where one has no cylinder)."""
 
     pairs: np.ndarray
     diameter_error_m: np.ndarray
+    axis_error_rad: np.ndarray
     truth_count: int
     found_count: int
 
     @property
     def recall(self) -> float:
         return len(self.pairs) / self.truth_count if self.truth_count else 0.0
+
+    @property
+    def median_axis_error_rad(self) -> float:
+        ok = np.isfinite(self.axis_error_rad)
+        return float(np.median(self.axis_error_rad[ok])) if ok.any() else float("nan")
 
     @property
     def median_abs_diameter_error_m(self) -> float:
@@ -43,7 +50,8 @@ def match_branches(found: Tree, truth: Tree, gate_m: float = 0.08) -> BranchMatc
     from scipy.optimize import linear_sum_assignment
 
     if not found.branches or not truth.branches:
-        return BranchMatch(np.zeros((0, 2), np.int64), np.zeros(0), len(truth.branches), len(found.branches))
+        return BranchMatch(np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0), len(truth.branches),
+                           len(found.branches))
 
     def start_dir(t: Tree) -> tuple[np.ndarray, np.ndarray]:
         starts = np.array([b.circles.centers[0] for b in t.branches])
@@ -60,4 +68,11 @@ def match_branches(found: Tree, truth: Tree, gate_m: float = 0.08) -> BranchMatc
     pairs = np.array([[truth.branches[r].id, found.branches[c].id] for r, c in zip(rows, cols)]).reshape(-1, 2)
     err = np.array([found.branches[c].diameter - true_diameter(truth, truth.branches[r].id)
                     for r, c in zip(rows, cols)])
-    return BranchMatch(pairs, err, len(truth.branches), len(found.branches))
+    axis = np.array([_axis_angle(truth.branches[r], found.branches[c]) for r, c in zip(rows, cols)])
+    return BranchMatch(pairs, err, axis, len(truth.branches), len(found.branches))
+
+
+def _axis_angle(a: Branch, b: Branch) -> float:
+    if a.cylinder is None or b.cylinder is None:
+        return float("nan")
+    return float(np.arccos(np.clip(abs(float(a.cylinder.axis @ b.cylinder.axis)), 0.0, 1.0)))
