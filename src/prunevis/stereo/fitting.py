@@ -107,17 +107,26 @@ def depth_along(piece: Piece, depth: np.ndarray, filled: np.ndarray, smooth_px: 
 
 
 def fit_piece(piece: Piece, depth: np.ndarray, filled: np.ndarray, camera: Camera, tolerance_px: float = 1.5,
-              smooth_px: int = 9, free: tuple[bool, bool] = (False, False)) -> FittedPiece:
+              smooth_px: int = 9, free: tuple[bool, bool] = (False, False), straighten: bool = False
+              ) -> FittedPiece:
     """Fit ``piece`` and give its key points 3D positions and radii.
 
     depth : (h, w) metres with NaN where unknown; filled : the same filled inside the mask; depth and radius
     along the piece are median-filtered over ``smooth_px`` pixels (see ``depth_along``, also for ``free``).
+    ``straighten``: fit a running mean of the pixel positions over one diameter instead of the pixels (for
+    a path through junctions, where the thinned line kinks towards each branch).
     """
-    rows, cols = piece.pixels[:, 0], piece.pixels[:, 1]
-    key = douglas_peucker(piece.pixels.astype(np.float64), tolerance_px)
+    from scipy import ndimage
+
+    path = piece.pixels.astype(np.float64)
+    if straighten and len(path) > 2:
+        size = max(3, int(2 * piece.median_radius_px) | 1)
+        path = ndimage.uniform_filter1d(path, size=min(size, len(path)), axis=0, mode="nearest")
+    rows, cols = path[:, 0], path[:, 1]
+    key = douglas_peucker(path, tolerance_px)
     z_surface = depth_along(piece, depth, filled, smooth_px, free)
     r_px = _smooth(piece.radius_px, smooth_px)
     r_m = r_px * z_surface / camera.focal
     centre = camera.back_project(rows, cols, z_surface + r_m)
-    return FittedPiece(piece, key, centre[key], r_m[key], segment_deviation(piece.pixels.astype(float), key),
+    return FittedPiece(piece, key, centre[key], r_m[key], segment_deviation(path, key),
                        segment_deviation(centre, key))

@@ -110,7 +110,7 @@ def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stereo
               for p, f in zip(pieces, free)]
     path = trunk_path(skeleton, edt)
     trunk = None if path is None else fit_piece(path, depth, filled, camera, options.tolerance_px,
-                                                 2 * options.smooth_px + 1, (True, True))
+                                                 2 * options.smooth_px + 1, (True, True), straighten=True)
     seconds["fitting"] = time.perf_counter() - t
     return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds, trunk)
 

@@ -31,6 +31,7 @@ from .obstacle import ObstacleModel
 from .pipeline import StereoResult
 
 MIN_BRANCH_LENGTH_TO_RADIUS = 4.0
+BASAL_LENGTH_M = 0.15
 COS_40, COS_50 = float(np.cos(np.radians(40.0))), float(np.cos(np.radians(50.0)))
 
 
@@ -99,6 +100,21 @@ def _trunk(result: StereoResult, chains: list[Chain]) -> tuple[Chain, dict[int, 
 def _volume(c: Chain) -> float:
     seg = np.linalg.norm(np.diff(c.points, axis=0), axis=1)
     return float(np.sum(np.pi * (0.5 * (c.radii[1:] + c.radii[:-1])) ** 2 * seg))
+
+
+def _basal_axis(c: Chain, basal_m: float = BASAL_LENGTH_M) -> tuple[np.ndarray, float]:
+    """Unit direction (3,) and length (m) of the chord over a branch's first ``basal_m`` along its key
+    points (or its whole length if shorter): the cylinder the pruning measures read the angle from; a
+    longer chord than the first segment averages the depth noise of one view."""
+    seg = np.linalg.norm(np.diff(c.points, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(seg)])
+    s = min(basal_m, float(along[-1]))
+    end = np.array([np.interp(s, along, c.points[:, k]) for k in range(3)])
+    chord = end - c.points[0]
+    norm = float(np.linalg.norm(chord))
+    if norm < 1e-9:
+        chord, norm = c.points[-1] - c.points[0], float(np.linalg.norm(c.points[-1] - c.points[0]))
+    return chord / max(norm, 1e-12), max(norm, 1e-6)
 
 
 def _length(c: Chain) -> float:
@@ -185,8 +201,8 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     tree_branches = []
     for new_id, k in enumerate(order, start=1):
         b = branches[k]
-        axis = b.points[1] - b.points[0]
-        cyl = Cylinder(b.points[0], axis, float(b.radii[0]), float(np.linalg.norm(axis)))
+        axis, height = _basal_axis(b)
+        cyl = Cylinder(b.points[0], axis, float(b.radii[0]), height)
         tree_branches.append(Branch(new_id, StackedCircles(b.points, b.radii), cyl, _mesh(b.points, b.radii, sides)))
     tree = Tree(name, Trunk(StackedCircles(tp, tr), _mesh(tp, tr, sides)), tuple(tree_branches),
                 ground_z=float(tp[:, 2].min() - tr[0]), source="prunevis stereo (citrus route)")
