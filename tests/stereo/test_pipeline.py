@@ -92,7 +92,7 @@ def test_nothing_found_is_an_error() -> None:
         process(np.zeros((50, 50), bool), np.ones((50, 50)), CAMERA)
 
 
-def test_synthetic_pair_runs_through_the_binocular_route(tmp_path) -> None:
+def test_synthetic_pair_runs_through_the_binocular_route(tmp_path, capsys) -> None:
     from PIL import Image
 
     from prunevis.synth.stereo_pair import write_stereo_pair
@@ -104,9 +104,17 @@ def test_synthetic_pair_runs_through_the_binocular_route(tmp_path) -> None:
     left, right = (np.asarray(Image.open(pair / n)) for n in ("left.png", "right.png"))
     assert left.shape == (480, 320, 3) and not np.array_equal(left, right)
     out = tmp_path / "out"
+    arm = tmp_path / "arm.txt"
+    arm.write_text("# across the trunk at 30 cm\n-0.5 0 0.3\n0.5 0 0.3\n0.5 0.3 0.3\n")
     code = main(["stereo", "--left", str(pair / "left.png"), "--right", str(pair / "right.png"),
-                 "--calib", str(pair / "calib.json"), "--out", str(out), "--sides", "8"])
+                 "--calib", str(pair / "calib.json"), "--out", str(out), "--sides", "8", "--arm-path", str(arm)])
     assert code == 0
+    printed = capsys.readouterr().out
+    assert "centre-line pixels ->" in printed and "HITS a branch" in printed
+    arm.write_text("-0.5 -0.6 0.3\n0.5 -0.6 0.3\n")  # 60 cm in front of the trunk
+    main(["stereo", "--left", str(pair / "left.png"), "--right", str(pair / "right.png"),
+          "--calib", str(pair / "calib.json"), "--out", str(out), "--arm-path", str(arm)])
+    assert "is clear" in capsys.readouterr().out
     got = read_tree_dir(out)
     report = json.loads((out / "stereo_report.json").read_text())
     truth_mask = np.asarray(Image.open(pair / "truth" / "mask_left.png")) > 0

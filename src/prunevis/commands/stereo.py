@@ -41,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..errors import PrunevisError
     from ..model import write_tree_dir
+    from ..stereo.camera import CAMERA_TO_ZUP
     from ..stereo.obstacle_io import obstacle_files
     from ..stereo.picture import centre_line_picture
     from ..stereo.pipeline import StereoOptions, run_binocular, run_rgbd
@@ -64,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
     tree, obstacles, mapping = build_tree(result, args.name or out.name, args.sides)
     report = {"image": str(image), **result.report(), "sides": args.sides, "modules": len(obstacles),
               "primary_branches": len(tree.branches), **{k: len(v) for k, v in mapping.items()}}
+    c2t = result.camera.camera_to_tree
     extra = {f"obstacles/{k}": v for k, v in obstacle_files(obstacles, args.sides,
-                                                             result.camera.camera_to_tree).items()}
+                                                             CAMERA_TO_ZUP if c2t is None else c2t).items()}
     extra["stereo_report.json"] = (json.dumps(report, indent=1) + "\n").encode()
     extra["centre_line.png"] = centre_line_picture(result)
     write_tree_dir(tree, out, sides=args.sides, extra=extra)
