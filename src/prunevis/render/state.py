@@ -20,7 +20,8 @@ class ViewState:
     selected : branch ids in order of selection; current : the current branch (drawn yellow-orange);
     hover : branch under the mouse (white outline); cut : ids not drawn; analyze : draw only selected
     branches; highlight_rank : contour every visible branch by diameter rank; shadow : ground shadow;
-    show_ids : ask the window to label branches with their ids (the renderer draws no text);
+    show_ids : label branches with their ids (text, not GL: the window draws it with Qt,
+    headless pictures with Pillow via render/labels.py);
     overlay : a second tree drawn as a translucent ghost over the first (e.g. ground truth), or None;
     reference : a reference's cuts (training review), outlined magenta, or green where also selected.
     """
