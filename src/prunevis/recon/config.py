@@ -84,7 +84,7 @@ class ReconConfig:
     trunk_clearance_m: float = 0.012
     cluster_eps_m: float = 0.012
     cluster_spacing_factor: float = 3.5
-    min_branch_points: int = 60
+    min_branch_points: int = 30
     attach_distance_m: float = 0.04
     cylinder_iterations: int = 300
     cylinder_inlier_m: float = 0.003
