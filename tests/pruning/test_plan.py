@@ -82,7 +82,7 @@ def test_invalid_plans_are_refused(tmp_path, mutate, message):
     with pytest.raises(PrunevisError, match=message):
         read_plan(path)
     path.write_text("{")
-    with pytest.raises(PrunevisError, match="not valid JSON"):
+    with pytest.raises(PrunevisError, match="invalid JSON"):
         read_plan(path)
 
 

@@ -25,7 +25,7 @@ def test_default_file_absent_gives_defaults(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("content, message", [
-    ("{", "not valid JSON"),
+    ("{", "invalid JSON"),
     ('{"target_ltr": -1}', "must be > 0"),
     ('{"target_ltr": "x"}', "finite number"),
     ('{"well_low_factor": 1.2}', "below well_high_factor"),

@@ -113,7 +113,7 @@ def test_bad_records_name_the_file(tmp_path, change, message):
 def test_invalid_json_names_file_and_line(tmp_path):
     path = tmp_path / "broken.json"
     path.write_text('{\n  "format": "prunevis-training-record",\n  "trainee": oops\n}')
-    with pytest.raises(PrunevisError, match=r"broken\.json:3: training record is not valid JSON"):
+    with pytest.raises(PrunevisError, match=r"broken\.json:3: invalid JSON"):
         read_record(path)
 
 
@@ -143,7 +143,7 @@ def test_class_summary_rows_csv_and_plot(tmp_path):
 def test_a_damaged_record_in_a_class_folder_is_an_error(tmp_path):
     write_record(played()[0], tmp_path)
     (tmp_path / "half.json").write_text('{"format": "prunevis-training-record", "trainee": "x"')
-    with pytest.raises(PrunevisError, match=r"half\.json:1: training record is not valid JSON"):
+    with pytest.raises(PrunevisError, match=r"half\.json:1: invalid JSON"):
         find_records(tmp_path)
     with pytest.raises(PrunevisError, match="not a folder"):
         find_records(tmp_path / "nowhere")

@@ -90,3 +90,16 @@ def read_keyed(path: Path, keys: dict[str, int]) -> dict[str, np.ndarray]:
     if missing:
         raise TreeFormatError(path, f"missing {', '.join(missing)}")
     return found
+
+
+def read_json(path: Path, max_bytes: int = MAX_TEXT_BYTES) -> object:
+    """A JSON file's value; missing, oversized, non-UTF-8 or invalid files raise TreeFormatError (with line)."""
+    import json
+
+    text = read_text(Path(path), max_bytes)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TreeFormatError(path, f"invalid JSON: {exc.msg}", exc.lineno) from None
+    except RecursionError:
+        raise TreeFormatError(path, "JSON nested too deeply") from None

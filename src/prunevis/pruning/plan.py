@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import PrunevisError, PruningError
 from ..model.atomic import write_text_atomic
+from ..model.textio import read_json
 from ..model.tree import Tree
 from .measure import BranchArrays, TreeMeasures, ltr, measure_tree
 from .settings import Settings
@@ -197,14 +198,7 @@ def plan_from_dict(data: dict, where: str = "plan") -> Plan:
 def read_plan(path: Path | str) -> Plan:
     """Read and validate a JSON plan file."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PrunevisError(f"{p}: cannot read plan: {getattr(exc, 'strerror', None) or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PrunevisError(f"{p}:{exc.lineno}: plan is not valid JSON: {exc.msg}") from None
+    data = read_json(p)
     return plan_from_dict(data, str(p))
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..errors import PrunevisError
 from ..model.atomic import write_text_atomic
+from ..model.textio import read_json
 from . import severity
 
 SETTINGS_VERSION = 1
@@ -117,14 +118,7 @@ def load_settings(path: Path | str | None = None) -> Settings:
         if explicit:
             raise PrunevisError(f"{p}: settings file does not exist")
         return Settings()
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PrunevisError(f"{p}: cannot read settings: {exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PrunevisError(f"{p}:{exc.lineno}: settings are not valid JSON: {exc.msg}") from None
+    data = read_json(p)
     return settings_from_dict(data, p)
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from ..errors import PrunevisError
 from ..model.atomic import write_text_atomic
+from ..model.textio import read_json
 from .training import ReferenceSpec
 
 EXERCISE_FORMAT = "prunevis-exercise"
@@ -140,14 +141,7 @@ def exercise_from_dict(data: object, path: Path) -> Exercise:
 def read_exercise(path: Path | str) -> Exercise:
     """Read ``exercise.json`` (or the one inside the folder ``path``)."""
     p = exercise_file(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PrunevisError(f"{p}: cannot read exercise: {getattr(exc, 'strerror', None) or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PrunevisError(f"{p}:{exc.lineno}: exercise is not valid JSON: {exc.msg}") from None
+    data = read_json(p)
     return exercise_from_dict(data, p)
 
 

@@ -19,6 +19,7 @@ from typing import Any
 
 from ..errors import PrunevisError
 from ..model.atomic import write_text_atomic
+from ..model.textio import read_json
 from .training import Reference, TrainingScore
 
 RECORD_FORMAT = "prunevis-training-record"
@@ -174,13 +175,6 @@ def check_record(data: object, where: str) -> None:
 def read_record(path: Path | str) -> dict:
     """Read and check one record file."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PrunevisError(f"{p}: cannot read training record: {getattr(exc, 'strerror', None) or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PrunevisError(f"{p}:{exc.lineno}: training record is not valid JSON: {exc.msg}") from None
+    data = read_json(p)
     check_record(data, str(p))
     return data

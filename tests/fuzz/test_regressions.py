@@ -1,0 +1,59 @@
+"""Cases the fuzz campaign found, kept as regression tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from prunevis.errors import PrunevisError
+from prunevis.model.images import read_image
+from prunevis.model.textio import read_json
+from prunevis.pruning.plan import read_plan
+
+
+def test_a_plan_that_is_a_link_to_an_endless_device_is_refused(tmp_path: Path) -> None:
+    link = tmp_path / "plan.json"
+    link.symlink_to("/dev/zero")
+    with pytest.raises(PrunevisError, match="expected a file"):
+        read_plan(link)
+
+
+def test_json_with_bad_utf8_names_the_line(tmp_path: Path) -> None:
+    bad = tmp_path / "intrinsics.json"
+    bad.write_bytes(b'{"fx": 1,\n"fy": \xff}')
+    with pytest.raises(PrunevisError, match=r"intrinsics.json:2: not valid UTF-8"):
+        read_json(bad)
+
+
+def test_deeply_nested_json_is_an_error_not_a_crash(tmp_path: Path) -> None:
+    deep = tmp_path / "plan.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(PrunevisError):
+        read_json(deep)
+
+
+def test_a_broken_png_is_an_image_error(tmp_path: Path) -> None:
+    from PIL import Image
+
+    good = tmp_path / "depth.png"
+    Image.new("I;16", (64, 48)).save(good)
+    data = bytearray(good.read_bytes())
+    data[40:48] = b"\xe1\xc2\r\x9a\x00\x00\x00\x00"
+    good.write_bytes(bytes(data))
+    with pytest.raises(PrunevisError, match="depth.png: not a readable image"):
+        read_image(good)
+
+
+def test_a_gigapixel_header_is_refused_before_decoding(tmp_path: Path) -> None:
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    header = struct.pack(">IIBBBBB", 100_000, 100_000, 8, 0, 0, 0, 0)
+    bomb = tmp_path / "photo.png"
+    bomb.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IEND", b""))
+    with pytest.raises(PrunevisError, match="photo.png: image.* refused"):
+        read_image(bomb)
