@@ -151,7 +151,27 @@ def build_targets(work: Path) -> list[Target]:
         shutil.copy(REAL / "qsm" / "Tree_1_TreeQSM.txt", q / "tree_qsm.txt")
         targets.append(Target("qsm", q, [q / "tree_qsm.txt"], lambda root: load_tree(root / "tree_qsm.txt")))
     targets += _cloud_and_capture_targets(work)
+    targets += _stereo_targets(work)
     return targets
+
+
+def _stereo_targets(work: Path) -> list[Target]:
+    """The citrus route's RGB-D inputs: intrinsics JSON, colour and depth images (the real DATR frame)."""
+    datr = REAL / "datr-apple"
+    if not datr.is_dir():
+        return []
+    from prunevis.stereo.camera import read_camera, read_color, read_depth_mm
+
+    folder = work / "rgbd"
+    folder.mkdir()
+    for name in ("frame_00001_color.png", "frame_00001_depth_mm.png", "frame_00001_intrinsics.json"):
+        shutil.copy(datr / name, folder / name.replace("frame_00001_", ""))
+
+    def read(root: Path) -> object:
+        return (read_camera(root / "intrinsics.json"), read_color(root / "color.png"),
+                read_depth_mm(root / "depth_mm.png"))
+
+    return [Target("rgbd", folder, _files(folder), read)]
 
 
 def _cloud_and_capture_targets(work: Path) -> list[Target]:

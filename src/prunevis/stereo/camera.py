@@ -11,7 +11,6 @@ file for RGB-D input is the same without ``baseline_m``. The camera frame is x r
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PrunevisError, TreeFormatError
+from ..model.images import read_image
+from ..model.textio import read_json
 
 # camera (x right, y down, z forward) to a +z-up frame: x stays, forward becomes +y, down becomes -z
 CAMERA_TO_ZUP = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0], [0, -1.0, 0, 0], [0, 0, 0, 1.0]])
@@ -83,14 +84,7 @@ def _number(data: dict, key: str, path: Path, positive: bool = True) -> float:
 def read_camera(path: Path, need_baseline: bool = False) -> Camera:
     """Read an intrinsics or calibration JSON file (see the module docstring); defects raise TreeFormatError."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise TreeFormatError(path, f"cannot read: {exc.strerror or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise TreeFormatError(path, f"invalid JSON: {exc.msg}", exc.lineno) from None
+    data = read_json(path)
     if not isinstance(data, dict):
         raise TreeFormatError(path, "calibration must be a JSON object")
     if "K" in data:
@@ -117,16 +111,15 @@ def read_camera(path: Path, need_baseline: bool = False) -> Camera:
 
 def read_color(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     """(h, w, 3) uint8 RGB of an image file and its (h, w) bool alpha mask (None without alpha)."""
-    from PIL import Image
-
-    path = Path(path)
-    try:
-        with Image.open(path) as img:
-            img.load()
-            mode = img.mode
-            arr = np.asarray(img.convert("RGBA") if mode in ("RGBA", "LA", "PA") else img.convert("RGB"))
-    except (OSError, ValueError) as exc:
-        raise TreeFormatError(path, f"cannot read image: {exc}") from None
+    arr = read_image(Path(path))
+    if arr.ndim == 2:
+        arr = np.repeat(arr[..., None], 3, axis=2)
+    if arr.dtype != np.uint8:
+        arr = (arr.astype(np.float64) * (255.0 / max(float(arr.max()), 1.0))).astype(np.uint8)
+    if arr.shape[2] == 2:  # grey + alpha
+        arr = np.concatenate([np.repeat(arr[..., :1], 3, axis=2), arr[..., 1:]], axis=2)
+    if arr.shape[2] not in (3, 4):
+        raise TreeFormatError(path, f"colour image must have 3 or 4 channels, found {arr.shape[2]}")
     if arr.shape[2] == 4:
         return np.ascontiguousarray(arr[..., :3]), arr[..., 3] > 127
     return arr, None
@@ -134,14 +127,8 @@ def read_color(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
 
 def read_depth_mm(path: Path) -> np.ndarray:
     """(h, w) float64 depth in metres from a 16-bit PNG in millimetres; 0 (no depth) becomes NaN."""
-    from PIL import Image
-
     path = Path(path)
-    try:
-        with Image.open(path) as img:
-            arr = np.asarray(img)
-    except (OSError, ValueError) as exc:
-        raise TreeFormatError(path, f"cannot read depth image: {exc}") from None
+    arr = read_image(path)
     if arr.ndim != 2 or arr.dtype.kind not in "ui":
         raise TreeFormatError(path, f"depth must be a one-channel integer image in mm, found {arr.dtype} {arr.shape}")
     depth = arr.astype(np.float64) / 1000.0

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import TreeFormatError
 from ..model import Mesh
+from ..model.textio import read_json
 from .obstacle import ObstacleModel
 
 FORMAT = "prunevis-obstacles"
@@ -45,12 +46,7 @@ def read_obstacles(path: Path) -> ObstacleModel:
     path = Path(path)
     if path.is_dir():
         path = path / "obstacles.json"
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise TreeFormatError(path, f"cannot read: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise TreeFormatError(path, f"invalid JSON: {exc.msg}", exc.lineno) from None
+    doc = read_json(path)
     if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != 1:
         raise TreeFormatError(path, f"not a {FORMAT} version 1 file")
     mods = doc.get("modules")
