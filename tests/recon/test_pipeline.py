@@ -105,3 +105,20 @@ def test_real_datr_cloud_runs_through(tmp_path) -> None:
     assert main(["reconstruct", str(cloud), "--units", "mm", "--up", "-y", "--out", str(tmp_path / "datr")]) == 0
     tree = load_tree(tmp_path / "datr")
     assert 0.02 < tree.trunk.circles.radii[0] < 0.1 and len(tree.branches) >= 1
+
+
+def test_icp_corrects_a_wrong_back_pose(synthetic, tmp_path) -> None:
+    _, cap = synthetic
+    copy = tmp_path / "capture"
+    shutil.copytree(cap, copy)
+    path = copy / "back" / "pose.json"
+    pose = np.array(json.loads(path.read_text())["camera_to_world"])
+    error = np.eye(4)
+    c, s = np.cos(np.radians(4.0)), np.sin(np.radians(4.0))
+    error[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    error[:3, 3] = [0.03, -0.02, 0.0]
+    path.write_text(json.dumps({"camera_to_world": (error @ pose).tolist()}))
+    merge = reconstruct(copy).provenance["merge"][0]
+    left = np.array(merge["transform"]) @ error  # identity when the error is undone
+    assert np.linalg.norm(left[:3, 3]) < 0.006
+    assert abs(np.degrees(np.arctan2(left[1, 0], left[0, 0]))) < 3.0
