@@ -104,16 +104,17 @@ def branch_direction(points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
 
 
 def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
-                 rng: np.random.Generator) -> Branch | None:
+                 rng: np.random.Generator, max_radius: float = 0.08) -> Branch | None:
     """Stacked circles of one primary branch (points (n, 3), union point ``attach`` (3,)), or None when
-    fewer than two layers give a circle."""
+    fewer than two layers give a circle. No circle is wider than ``max_radius`` (m; the pipeline
+    passes the trunk's radius at the union: a branch is thinner than the trunk it grows from)."""
     axis, fit = branch_direction(points, attach, cfg, rng)
     rot = _rotation_between(axis, np.array([0.0, 0.0, 1.0]))
     local = (points - attach) @ rot.T
     basal = local[(local[:, 2] >= 0) & (local[:, 2] < 3 * cfg.branch_layer_m)]
     start_c = np.median(basal[:, :2], axis=0) if len(basal) else np.zeros(2)
-    start_r = fit.radius if fit is not None and fit.radius < 0.08 else 0.01
-    stack = layered_circles(local, cfg, rng, cfg.branch_layer_m, 0.0, start_c, start_r, max_radius=0.08)
+    start_r = fit.radius if fit is not None and fit.radius < max_radius else min(0.01, 0.5 * max_radius)
+    stack = layered_circles(local, cfg, rng, cfg.branch_layer_m, 0.0, start_c, start_r, max_radius=max_radius)
     if len(stack.radii) < 2:
         return None
     centres = stack.centers @ rot + attach

@@ -157,7 +157,8 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     branch_cfg = noise_scaled(cfg, cfg.noise_inlier_factor * seg.noise).replace(
         branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
     for pts, attach in zip(seg.branch_points, seg.attach):
-        b = model_branch(len(branches), pts, attach, branch_cfg, rng)
+        trunk_r = float(np.interp(attach[2], seg.trunk.centers[:, 2], seg.trunk.radii))
+        b = model_branch(len(branches), pts, attach, branch_cfg, rng, max_radius=max(trunk_r, 0.005))
         if b is not None:
             inter[f"branch_{b.id}"] = pts
             branches.append(b)
