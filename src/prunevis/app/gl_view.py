@@ -17,21 +17,12 @@ from PySide6.QtWidgets import QWidget
 
 from ..render.camera import OrbitCamera, tree_bounds
 from ..render.colors import LABEL
+from ..render.labels import label_anchor
 from ..render.state import ViewState
 
 DRAG_THRESHOLD_PX = 4
 ORBIT_DEG_PER_PX = 0.4
 WHEEL_STEP = 1.15  # zoom factor per wheel notch (120 eighths of a degree)
-
-
-def label_anchor(branch: Any) -> np.ndarray:
-    """(3,) metres: where a branch's id label goes, on what is drawn: the mesh vertex nearest the mesh's
-    centroid, or (no mesh) the circle centre two thirds of the way along."""
-    if branch.mesh is not None and len(branch.mesh.vertices):
-        verts = branch.mesh.vertices
-        return verts[int(np.argmin(np.linalg.norm(verts - verts.mean(axis=0), axis=1)))]
-    centers = branch.circles.centers
-    return centers[min(len(centers) - 1, (2 * len(centers)) // 3)]
 
 
 class TreeGLView(QOpenGLWidget):
