@@ -67,10 +67,36 @@ def fit_trunk(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.ran
         raise PrunevisError("no trunk: fewer than two trunk layers gave a circle (is +z up? try --up)")
     inlier = cfg.noise_inlier_factor * surface_noise(points, trunk)
     if inlier > 1.2 * cfg.circle_inlier_m:  # noisier than the defaults assume: refit with wider inliers
-        wider = layered_circles(points, noise_scaled(cfg, inlier), rng, cfg.trunk_layer_m,
-                                ground_z + cfg.trunk_start_m, centre, radius)
+        cfg = noise_scaled(cfg, inlier)
+        wider = layered_circles(points, cfg, rng, cfg.trunk_layer_m, ground_z + cfg.trunk_start_m, centre, radius)
         if len(wider.radii) >= 2:
             trunk = wider
+    return _continue_trunk(points, trunk, cfg, rng)
+
+
+def _continue_trunk(points: np.ndarray, trunk: LayeredCircles, cfg: ReconConfig, rng: np.random.Generator,
+                    tries: int = 3) -> LayeredCircles:
+    """Pick the trunk up again where its stack stopped below the top of the cloud (a fork, a bend, an
+    occluded stretch): a circle of about the last radius within 15 cm of the last centre, in the
+    lowest 6 cm of the points up to 25 cm above the last layer, restarts the stack from there."""
+    for _ in range(tries):
+        top, r = trunk.centers[-1], float(trunk.radii[-1])
+        z = points[:, 2]
+        near = np.hypot(points[:, 0] - top[0], points[:, 1] - top[1]) < 0.15
+        above = points[near & (z > top[2] + cfg.trunk_layer_m) & (z < top[2] + 0.25)]
+        if len(above) < 20:
+            break
+        slab = above[above[:, 2] < above[:, 2].min() + 0.06]
+        circle = ransac_circle(slab[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m,
+                               (0.6 * r, 1.4 * r), (top[:2], r, cfg.prior_weight))
+        if circle is None or circle.inliers < 10:
+            break
+        z0 = float(slab[:, 2].min())
+        more = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, circle.radius)
+        if len(more.radii) < 3:
+            break
+        trunk = LayeredCircles(np.concatenate([trunk.centers, more.centers]), np.concatenate([trunk.radii, more.radii]),
+                               np.concatenate([trunk.point_counts, more.point_counts]))
     return trunk
 
 
