@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from prunevis.errors import TreeFormatError
 from prunevis.model import load_tree, read_tree_dir, write_tree_dir
@@ -82,3 +84,41 @@ def test_empty_and_missing_directories(tmp_path: Path) -> None:
         load_tree(tmp_path)
     with pytest.raises(TreeFormatError, match="no such"):
         load_tree(tmp_path / "nope")
+
+
+def test_a_100_mb_junk_file_is_refused_without_reading_it(tmp_path: Path) -> None:
+    target = _broken(tmp_path, lambda t: None)
+    with open(target / "trunk" / "circles.txt", "wb") as handle:
+        handle.truncate(100 * 1024 * 1024)  # sparse: no 100 MB is written or read
+    with pytest.raises(TreeFormatError, match="circles.txt: file is 105 MB, larger than"):
+        load_tree(target)
+
+
+def test_a_mesh_object_with_no_faces_and_a_wrong_layout(tmp_path: Path) -> None:
+    target = _broken(tmp_path, lambda t: (t / "tree.obj").write_text("o trunk\nv 0 0 0\n"))
+    with pytest.raises(TreeFormatError, match="tree.obj: no faces"):
+        load_tree(target)
+    wrong = tmp_path / "wrong"
+    (wrong / "some" / "folder").mkdir(parents=True)
+    (wrong / "notes.txt").write_text("hello")
+    with pytest.raises(TreeFormatError, match="not a tree"):
+        load_tree(wrong)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=st.sampled_from(["tree.json", "trunk/circles.txt", "branches/1/circles.txt", "branches/1/cylinder.txt",
+                             "tree.obj", "truth.json"]),
+       junk=st.one_of(st.binary(max_size=300), st.text(max_size=300).map(str.encode),
+                      st.lists(st.sampled_from(["0", "1", "-1", "nan", "inf", "1e308", "x", " ", "\n", "#", "{",
+                                                "}", '"', ":", "[", "]", ",", "f", "v", "o", "/"]),
+                               max_size=80).map(lambda parts: "".join(parts).encode())))
+def test_generated_junk_in_any_file_gives_only_tree_format_errors(tmp_path_factory, name: str, junk: bytes) -> None:
+    target = tmp_path_factory.mktemp("junk") / "t"
+    write_tree_dir(simple_tree(2), target, sides=4)
+    (target / name).write_bytes(junk)
+    try:
+        tree = load_tree(target)
+    except TreeFormatError as exc:
+        assert "\n" not in str(exc) and exc.path.name in (Path(name).name, "tree.json", "truth.json", "t")
+    else:  # junk that happens to be valid must still give a sound tree
+        assert all(np.isfinite(b.circles.radii).all() and (b.circles.radii > 0).all() for b in tree.branches)
