@@ -122,3 +122,14 @@ def test_icp_corrects_a_wrong_back_pose(synthetic, tmp_path) -> None:
     left = np.array(merge["transform"]) @ error  # identity when the error is undone
     assert np.linalg.norm(left[:3, 3]) < 0.006
     assert abs(np.degrees(np.arctan2(left[1, 0], left[0, 0]))) < 3.0
+
+
+def test_fused_capture_reconstructs(tmp_path) -> None:
+    from prunevis.synth.tree import generate_tree
+
+    truth = generate_tree(6, n_branches=8, height_m=1.5)
+    cap = write_capture(truth, tmp_path / "capture", ["front", "back"], fusion=4, seed=6)
+    assert (cap / "front" / "cloud.ply").is_file()
+    result = reconstruct(cap)
+    match = match_branches(result.tree, truth)
+    assert match.recall >= 0.5 and match.median_abs_diameter_error_m < 0.005
