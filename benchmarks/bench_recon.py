@@ -8,12 +8,16 @@ tree with Open3D's RaycastingScene, the least a depth pipeline costs. Figures pe
 each stage (seconds and as a ratio to the baseline), peak resident memory per stage (MiB, the
 process's high-water mark reset at each stage on Linux), and the accuracy starting point: recall of
 the primary branches, the median absolute diameter error and the median angle between the
-reconstructed and true basal cylinder axes.
+reconstructed and true basal cylinder axes. Each capture is also reconstructed with its poses
+withheld, to measure the skeleton-feature merge: the turn left in the back view's recovered pose
+and how far that error moves the tree's points.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
 import sys
 import tempfile
 import time
@@ -62,6 +66,29 @@ def raycast_baseline(tree) -> float:
     return min(times)
 
 
+def merge_without_poses(cap: Path, tree, seed: int) -> tuple[float, float, float]:
+    """With the capture's poses withheld (skeleton features + ICP only): the turn (deg) left between
+    the back view and the truth, the median distance (m) by which that error moves the tree's circle
+    centres, and the run's wall time (s)."""
+    bare = cap.with_name(cap.name + "-noposes")
+    shutil.copytree(cap, bare)
+    poses = {}
+    for v in ("front", "back"):
+        poses[v] = np.array(json.loads((bare / v / "pose.json").read_text())["camera_to_world"])
+        (bare / v / "pose.json").unlink()
+    t0 = time.perf_counter()
+    result = reconstruct(bare, ReconConfig(seed=seed))
+    wall = time.perf_counter() - t0
+    to0, to1 = (np.array(v["to_frame"]) for v in result.provenance["views"])
+    # levelled frame k -> world is pose_k @ inv(to_k); a perfect merge makes this world -> world map identity
+    err = poses["front"] @ np.linalg.inv(to0) @ np.array(result.provenance["merge"][0]["transform"]) @ to1 \
+        @ np.linalg.inv(poses["back"])
+    centres = np.concatenate([tree.trunk.circles.centers] + [b.circles.centers for b in tree.branches])
+    moved = centres @ err[:3, :3].T + err[:3, 3]
+    angle = float(np.degrees(np.arccos(np.clip((np.trace(err[:3, :3]) - 1) / 2, -1, 1))))
+    return angle, float(np.median(np.linalg.norm(moved - centres, axis=1))), wall
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--fusion", type=int, default=0, help="frames fused per view (default: single frames)")
@@ -102,6 +129,9 @@ def main() -> int:
                       + f" {total:>8.2f} {total / base:>7.0f} {max(peaks.values()):>8.0f} {match.recall:>6.2f}"
                       f" {1000 * match.median_abs_diameter_error_m:>11.1f}"
                       f" {np.degrees(match.median_axis_error_rad):>8.1f}\n")
+            angle, shift, wall = merge_without_poses(cap, tree, seed)
+            out.write(f"     without poses (skeleton features + ICP): back view turned {angle:.2f} deg off, tree "
+                      f"points moved {1000 * shift:.1f} mm (median), {wall:.2f} s\n")
             out.write("     peak MiB per stage: " + ", ".join(f"{s} {peaks.get(s, float('nan')):.0f}"
                                                             for s in STAGES) + "\n")
     out.write(f"mean wall time per tree {np.mean(totals):.2f} s (target < 5 s on 2 cores); "

@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import TreeFormatError
+from ..model.images import read_image
+from ..model.textio import read_json
 
 INTRINSIC_KEYS = ("width", "height", "fx", "fy", "cx", "cy")
 
@@ -36,12 +37,7 @@ class View:
 
 
 def _json(path: Path) -> Any:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise TreeFormatError(path, f"invalid JSON: {exc.msg}", exc.lineno) from None
-    except OSError as exc:
-        raise TreeFormatError(path, f"cannot read: {exc.strerror}") from None
+    return read_json(path)
 
 
 def is_view_dir(path: Path) -> bool:
@@ -94,13 +90,7 @@ def _pose(path: Path) -> np.ndarray:
 
 
 def _depth_png(path: Path, intrinsics: dict[str, float]) -> np.ndarray:
-    from PIL import Image
-
-    try:
-        with Image.open(path) as img:
-            depth = np.asarray(img)
-    except OSError as exc:
-        raise TreeFormatError(path, f"cannot read depth image: {exc}") from None
+    depth = read_image(path)
     if depth.ndim != 2 or depth.dtype.kind not in "ui":
         raise TreeFormatError(path, f"depth must be a single-channel 16-bit image, found {depth.dtype} {depth.shape}")
     if depth.shape != (int(intrinsics["height"]), int(intrinsics["width"])):

@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PrunevisError, TreeFormatError
+from .cloud_header import check_pcd, check_ply
 
+MAX_CLOUD_BYTES = 8 * 1024**3
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 UP_AXES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0), "+z": (2, 1.0), "-z": (2, -1.0)}
 
@@ -22,6 +24,7 @@ UP_AXES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0), "+z
 def _read_open3d(path: Path) -> np.ndarray:
     import open3d as o3d
 
+    (check_ply if path.suffix.lower() == ".ply" else check_pcd)(path)
     cloud = o3d.io.read_point_cloud(str(path))
     pts = np.asarray(cloud.points, dtype=np.float64)
     if len(pts) == 0:
@@ -80,6 +83,10 @@ def read_cloud(path: Path) -> np.ndarray:
         return np.concatenate([read_cloud(p) for p in files])
     if not path.exists():
         raise TreeFormatError(path, "no such file")
+    if not path.is_file():
+        raise TreeFormatError(path, "expected a point-cloud file, found a folder or a device")
+    if path.stat().st_size > MAX_CLOUD_BYTES:
+        raise TreeFormatError(path, f"file is larger than the {MAX_CLOUD_BYTES // 1024**3} GB limit")
     reader = READERS.get(path.suffix.lower())
     if reader is None:
         raise TreeFormatError(path, f"unknown point-cloud extension {path.suffix!r} (known: {' '.join(READERS)})")

@@ -142,36 +142,46 @@ def initial_transform(ref: Skeleton, mov: Skeleton) -> tuple[np.ndarray, int]:
     return out, len(pairs)
 
 
-def _yaw_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """4x4 turn about +z and shift that best maps src (k, 3) onto dst (k, 3) (least squares)."""
-    a = src[:, :2] - src[:, :2].mean(0)
-    b = dst[:, :2] - dst[:, :2].mean(0)
-    h = a.T @ b
+def _yaw_fit(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """4x4 turn about +z and shift that best maps src (k, 3) onto dst (k, 3) (weighted least squares)."""
+    w = np.ones(len(src)) if weights is None else weights
+    w = w / w.sum()
+    cs, cd = w @ src, w @ dst
+    a = src[:, :2] - cs[:2]
+    b = dst[:, :2] - cd[:2]
+    h = (a * w[:, None]).T @ b
     out = np.eye(4)
     out[:3, :3] = _yaw(float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])))
-    out[:3, 3] = dst.mean(0) - out[:3, :3] @ src.mean(0)
+    out[:3, 3] = cd - out[:3, :3] @ cs
     return out
 
 
-def refine(ref: np.ndarray, mov: np.ndarray, init: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float]:
-    """Trimmed ICP of skeleton points mov (m, 3) onto ref (r, 3) from ``init``, over a turn about +z
-    and a shift (both views are levelled, so tilt is not free). Correspondences: nearest points within
-    ``icp_distance_m``, halved down to 1 cm as it converges, the worst 30 % dropped. Returns the 4x4
-    transform and the RMS distance (m) of the kept pairs."""
+def refine(ref: Skeleton, mov: Skeleton, init: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float]:
+    """Trimmed ICP of the moving skeleton's points onto the reference's from ``init``, over a turn about
+    +z and a shift (both views are levelled, so tilt is not free). Correspondences: nearest points
+    within ``icp_distance_m``, halved down to 1 cm as it converges, the worst 30 % dropped. Trunk
+    centres (unbiased) together weigh ``trunk_weight`` times all branch samples, so they fix the shift
+    while the branches, spread round the trunk, fix the turn. Returns the 4x4 transform and the RMS
+    distance (m) of the kept pairs."""
     from scipy.spatial import cKDTree
 
-    tree = cKDTree(ref)
+    tree = cKDTree(ref.samples)
+    n_trunk = len(mov.trunk)
+    n = len(mov.samples)
+    base_w = np.ones(n)
+    if 0 < n_trunk < n:
+        base_w[:n_trunk] = cfg.trunk_weight * (n - n_trunk) / n_trunk
     transform = init.copy()
     limit = cfg.icp_distance_m
     rms = float("nan")
     for _ in range(60):
-        moved = mov @ transform[:3, :3].T + transform[:3, 3]
+        moved = mov.samples @ transform[:3, :3].T + transform[:3, 3]
         dist, idx = tree.query(moved, distance_upper_bound=limit)
         ok = np.isfinite(dist)
         if ok.sum() < 6:
             break
         keep = ok & (dist <= np.quantile(dist[ok], 0.7))
-        step = _yaw_fit(moved[keep], ref[idx[keep]])
+        step = _yaw_fit(moved[keep], ref.samples[idx[keep]], base_w[keep])
         transform = step @ transform
         rms = float(np.sqrt(np.mean(dist[keep] ** 2)))
         if np.linalg.norm(step[:3, 3]) < 1e-5 and abs(step[1, 0]) < 1e-5:
@@ -199,7 +209,7 @@ def merge_views(ref: Skeleton, mov: Skeleton, use_poses: bool, cfg: ReconConfig)
         init, matched = np.eye(4), 0
     else:
         init, matched = initial_transform(ref, mov)
-    transform, residual = refine(ref.samples, mov.samples, init, cfg)
+    transform, residual = refine(ref, mov, init, cfg)
     overlap = trunk_overlap(ref.trunk, mov.trunk @ transform[:3, :3].T + transform[:3, 3], cfg.overlap_distance_m)
     if overlap < cfg.overlap_min_fraction:
         raise PrunevisError(
