@@ -38,7 +38,9 @@ class ReconConfig:
     ``window_radius_factor`` x the neighbours' radius + ``window_margin_m`` of the predicted centre;
     a circle whose radius differs from the neighbours' median by more than ``radius_jump`` (fraction)
     is rejected, and so is one whose centre is more than ``centre_jump`` radii from where the circles
-    below predict it; ``max_missed_layers`` rejected layers in a row end the trunk. The predicted circle
+    below predict it; ``max_missed_layers`` rejected layers in a row end the trunk, which is then
+    picked up again above the gap where it goes on; no trunk circle is wider than ``trunk_taper_cap``
+    x the median of the lowest five. The predicted circle
     counts as ``prior_weight`` points in the RANSAC score and the refinement (0: off). When the
     points' robust spread about the fitted trunk surface times ``noise_inlier_factor`` exceeds the
     inlier distances, the trunk is refitted and the branches fitted with that wider inlier distance.
@@ -83,6 +85,7 @@ class ReconConfig:
     prior_weight: float = 3.0
     noise_inlier_factor: float = 1.5
     max_missed_layers: int = 8
+    trunk_taper_cap: float = 1.3
     trunk_clearance_m: float = 0.012
     cluster_eps_m: float = 0.012
     cluster_spacing_factor: float = 3.5

@@ -71,14 +71,21 @@ def fit_trunk(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.ran
         wider = layered_circles(points, cfg, rng, cfg.trunk_layer_m, ground_z + cfg.trunk_start_m, centre, radius)
         if len(wider.radii) >= 2:
             trunk = wider
-    return _continue_trunk(points, trunk, cfg, rng)
+    cap = cfg.trunk_taper_cap * float(np.median(trunk.radii[:5]))  # a trunk does not thicken upwards
+    if trunk.radii.max() > cap:
+        capped = layered_circles(points, cfg, rng, cfg.trunk_layer_m, ground_z + cfg.trunk_start_m, centre,
+                                 min(radius, cap), max_radius=cap)
+        if len(capped.radii) >= 2:
+            trunk = capped
+    return _continue_trunk(points, trunk, cfg, rng, cap)
 
 
 def _continue_trunk(points: np.ndarray, trunk: LayeredCircles, cfg: ReconConfig, rng: np.random.Generator,
-                    tries: int = 3) -> LayeredCircles:
+                    cap: float, tries: int = 3) -> LayeredCircles:
     """Pick the trunk up again where its stack stopped below the top of the cloud (a fork, a bend, an
     occluded stretch): a circle of about the last radius within 15 cm of the last centre, in the
-    lowest 6 cm of the points up to 25 cm above the last layer, restarts the stack from there."""
+    lowest 6 cm of the points up to 25 cm above the last layer, restarts the stack from there. No
+    circle is wider than ``cap`` (m)."""
     for _ in range(tries):
         top, r = trunk.centers[-1], float(trunk.radii[-1])
         z = points[:, 2]
@@ -88,11 +95,11 @@ def _continue_trunk(points: np.ndarray, trunk: LayeredCircles, cfg: ReconConfig,
             break
         slab = above[above[:, 2] < above[:, 2].min() + 0.06]
         circle = ransac_circle(slab[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m,
-                               (0.6 * r, 1.4 * r), (top[:2], r, cfg.prior_weight))
+                               (0.6 * r, min(1.4 * r, cap)), (top[:2], r, cfg.prior_weight))
         if circle is None or circle.inliers < 10:
             break
         z0 = float(slab[:, 2].min())
-        more = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, circle.radius)
+        more = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, circle.radius, max_radius=cap)
         if len(more.radii) < 3:
             break
         trunk = LayeredCircles(np.concatenate([trunk.centers, more.centers]), np.concatenate([trunk.radii, more.radii]),
