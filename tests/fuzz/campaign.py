@@ -230,6 +230,9 @@ def _in_child(target: Target) -> tuple[str, str]:
     if pid == 0:  # child
         os.close(read_end)
         try:
+            quiet = os.open(os.devnull, os.O_WRONLY)  # C libraries (Open3D, RPly) print their own warnings
+            os.dup2(quiet, 1)
+            os.dup2(quiet, 2)
             resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
             outcome, detail = _call(target)
             os.write(write_end, f"{outcome}\t{detail}".encode(errors="replace")[:4000])

@@ -57,3 +57,46 @@ def test_a_gigapixel_header_is_refused_before_decoding(tmp_path: Path) -> None:
     bomb.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IEND", b""))
     with pytest.raises(PrunevisError, match="photo.png: image.* refused"):
         read_image(bomb)
+
+
+def test_a_pcd_header_declaring_a_trillion_points_allocates_nothing(tmp_path: Path) -> None:
+    from prunevis.recon.clouds import read_cloud
+
+    cloud = tmp_path / "layer.pcd"
+    cloud.write_text("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000000000000\n"
+                     "HEIGHT 1\nPOINTS 1000000000000\nDATA ascii\n0 0 0\n")
+    with pytest.raises(PrunevisError, match="layer.pcd: header declares 1000000000000 points"):
+        read_cloud(cloud)
+
+
+def test_a_ply_header_declaring_more_than_the_file_holds(tmp_path: Path) -> None:
+    from prunevis.recon.clouds import read_cloud
+
+    cloud = tmp_path / "points.ply"
+    cloud.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 4294967295\nproperty double x\n"
+                      b"property double y\nproperty double z\nend_header\n" + b"\x00" * 48)
+    with pytest.raises(PrunevisError, match="points.ply: header declares elements"):
+        read_cloud(cloud)
+
+
+@pytest.mark.parametrize("name", ["points.xyz", "layer.pcd"])
+def test_a_cloud_that_is_a_link_to_an_endless_device_is_refused(tmp_path: Path, name: str) -> None:
+    from prunevis.recon.clouds import read_cloud
+
+    link = tmp_path / name
+    link.symlink_to("/dev/zero")
+    with pytest.raises(PrunevisError, match="found a folder or a device"):
+        read_cloud(link)
+
+
+def test_capture_intrinsics_in_the_wrong_encoding(tmp_path: Path) -> None:
+    from PIL import Image
+
+    from prunevis.recon.capture import read_capture
+
+    view = tmp_path / "front"
+    view.mkdir()
+    Image.new("I;16", (8, 6)).save(view / "depth.png")
+    (view / "intrinsics.json").write_bytes('{"width": 8, "name": "caméra"}'.encode("cp1252"))
+    with pytest.raises(PrunevisError, match="intrinsics.json:1: not valid UTF-8"):
+        read_capture(tmp_path)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TreeFormatError
+from .cloud_header import check_ply
 from .obj import read_obj
 from .tree import Mesh
 
@@ -77,6 +78,9 @@ def read_ply(path: Path) -> Mesh:
     """One PLY part (ASCII or binary); unused vertices are dropped, normals computed.
 
     The common ASCII triangle layout is parsed with numpy; anything else goes through trimesh."""
+    if not path.is_file():
+        raise TreeFormatError(path, "expected a mesh file, found a folder or a device")
+    check_ply(path)
     size = path.stat().st_size
     if size > MAX_PLY_BYTES:
         raise TreeFormatError(path, f"mesh is {size / 1e6:.0f} MB, larger than the {MAX_PLY_BYTES / 1e6:.0f} MB limit")

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PrunevisError, TreeFormatError
-from .cloud_header import check_pcd, check_ply
+from ..model.cloud_header import check_pcd, check_ply
 
 MAX_CLOUD_BYTES = 8 * 1024**3
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}

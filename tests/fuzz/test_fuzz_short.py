@@ -1,0 +1,16 @@
+"""The short, fixed-seed fuzz campaign CI runs (scripts/fuzz runs the long one)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_short_campaign_finds_no_crash_hang_or_memory_blowup() -> None:
+    done = subprocess.run([sys.executable, "-m", "tests.fuzz.campaign", "--cases", "300", "--seed", "11"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert "| all | 300 |" in done.stdout, done.stdout + done.stderr
+    assert done.returncode == 0, done.stdout
