@@ -26,7 +26,7 @@ class BranchInfoBox(QGroupBox):
         self.diameter_label = QLabel()
         self.angle_label = QLabel()
         self.ratio_label = QLabel()
-        form = QFormLayout(self)
+        self.form = form = QFormLayout(self)  # more rows may follow (app/compare_info.py)
         form.addRow("Branch id", self.id_label)
         form.addRow("Diameter (cm)", self.diameter_label)
         form.addRow("Branch to trunk angle (deg)", self.angle_label)

@@ -18,6 +18,8 @@ from ..render.state import ViewState
 from .auto_panel import AutoPanel
 from .branch_info import branch_summary
 from .branch_table import BranchTable
+from .compare_controller import CompareController
+from .compare_info import CompareRows
 from .gl_view import TreeGLView
 from .loader import TreeLoader
 from .manual_panel import ManualPanel
@@ -56,6 +58,7 @@ class MainWindow(QMainWindow):
         self.loader.failed.connect(self._on_load_failed)
 
         self.actions = build_actions(self)
+        self.compare = CompareController(self)  # File > Compare with Ground Truth (app/compare_*.py)
         self.view = TreeGLView(self)
         self.photo = PhotoPane(self)
         self.manual_table = BranchTable(self.manual, self)
@@ -91,6 +94,9 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(main)
         build_menus(self)
         self.training = install_training(self)  # Training menu and dock (app/training_*.py)
+        self.compare_rows = CompareRows(self.manual_panel.info, self.compare)
+        self.compare.changed.connect(self._update_view)
+        self.actions["show_truth"].toggled.connect(self._update_view)
 
         self.view.clicked.connect(self._on_view_clicked)
         self.view.hovered.connect(self._on_hover)
@@ -162,6 +168,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"prunevis - {tree.name}")
         warn = f" ({len(tree.warnings)} repair(s) on load: {tree.warnings[0]})" if tree.warnings else ""
         self.statusBar().showMessage(f"{tree.name}: {len(tree.branches)} primary branches{warn}")
+        self.compare.clear()
         self._update_view()
 
     def recent(self) -> list[str]:
@@ -222,7 +229,9 @@ class MainWindow(QMainWindow):
     def view_state(self) -> ViewState:
         """What the view shows for the active session and the View switches."""
         session = self.session
-        switches = {name: self.actions[name].isChecked() for name in ("analyze", "highlight_rank", "show_ids")}
+        switches: dict[str, Any] = {name: self.actions[name].isChecked()
+                                    for name in ("analyze", "highlight_rank", "show_ids")}
+        switches["overlay"] = self.compare.overlay()
         if session is None:
             return ViewState(**switches)
         if hasattr(self.active, "view_state"):  # the training bridge draws its own review
@@ -242,7 +251,7 @@ class MainWindow(QMainWindow):
         a["reset"].setEnabled(has and bool(session.cut or session.selected))
         a["undo"].setEnabled(has and session.can_undo)
         a["redo"].setEnabled(has and session.can_redo)
-        for name in ("export_plan", "open_plan", "screenshot"):
+        for name in ("export_plan", "open_plan", "screenshot", "compare"):
             a[name].setEnabled(has)
 
     # ---- pruning ---------------------------------------------------------------------------------
@@ -320,4 +329,5 @@ class MainWindow(QMainWindow):
 
     def closeEvent(self, event: QCloseEvent) -> None:
         self.loader.wait()
+        self.compare.wait()
         super().closeEvent(event)

@@ -40,6 +40,8 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
         "open_plan": _action(window, "Open &Pruning Plan...", partial(choose_plan, window)),
         "export_plan": _action(window, "&Export Pruning Plan...", partial(choose_export, window), "Ctrl+E"),
         "screenshot": _action(window, "Save &Screenshot...", partial(choose_screenshot, window), "Ctrl+Shift+S"),
+        "compare": _action(window, "&Compare with Ground Truth...", partial(choose_truth, window),
+                           tip="Measure the open tree against a true tree or a caliper CSV"),
         "quit": _action(window, "&Quit", window.close, Key.Quit),
         "undo": _action(window, "Undo", partial(run, "undo"), "Ctrl+Z"),
         "redo": _action(window, "Redo", partial(run, "redo"), "Ctrl+Shift+Z"),
@@ -54,6 +56,8 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
         "highlight_rank": _action(window, "Highlight Diameter Rank", shortcut="H", checkable=True,
                                   tip="Contours from red (thickest) to green (thinnest)"),
         "show_ids": _action(window, "Show Branch IDs", shortcut="I", checkable=True),
+        "show_truth": _action(window, "Show Ground Truth", shortcut="G", checkable=True,
+                              tip="Draw the compared true tree over this one as a translucent ghost"),
         "manual_mode": _action(window, "Manual Mode", lambda: window.tabs.setCurrentIndex(0), "Ctrl+1"),
         "auto_mode": _action(window, "Automatic Mode", lambda: window.tabs.setCurrentIndex(1), "Ctrl+2"),
         "shortcuts": _action(window, "&Keyboard Shortcuts", partial(show_shortcuts, window), "F1"),
@@ -72,13 +76,15 @@ def build_menus(window: MainWindow) -> None:
     file_menu.addAction(a["open_plan"])
     file_menu.addAction(a["export_plan"])
     file_menu.addAction(a["screenshot"])
+    file_menu.addAction(a["compare"])
     file_menu.addSeparator()
     file_menu.addAction(a["quit"])
     edit = bar.addMenu("&Edit")
     for name in ("undo", "redo", None, "cut_current", "cut_selected", "reset", None, "severity", "mld"):
         edit.addSeparator() if name is None else edit.addAction(a[name])
     view = bar.addMenu("&View")
-    for name in ("reset_view", None, "analyze", "highlight_rank", "show_ids", None, "manual_mode", "auto_mode"):
+    for name in ("reset_view", None, "analyze", "highlight_rank", "show_ids", "show_truth", None, "manual_mode",
+                 "auto_mode"):
         view.addSeparator() if name is None else view.addAction(a[name])
     bar.addMenu("&Help").addAction(a["shortcuts"])
 
@@ -129,6 +135,15 @@ def choose_export(window: MainWindow) -> None:
                                           "Pruning plan (*.json *.csv)")
     if path:
         window.export_plan(Path(path))
+
+
+def choose_truth(window: MainWindow) -> None:
+    from . import compare_dialog
+
+    start = window.recent()[0] if window.recent() else str(Path.home())
+    path = compare_dialog.ask_truth_path(window, start)
+    if path is not None:
+        window.compare.start(path)
 
 
 def choose_plan(window: MainWindow) -> None:
