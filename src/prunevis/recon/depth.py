@@ -63,14 +63,17 @@ def thin_and_denoise(points: np.ndarray, cfg: ReconConfig, std: float | None = N
     return denoise(thin(points, cfg.voxel_m), cfg, std)
 
 
-def _occupancy(points: np.ndarray, normal: np.ndarray, cell: float = 0.05) -> float:
+def _occupancy(points: np.ndarray, normal: np.ndarray, cell: float = 0.05, min_size: float = 1.0) -> float:
     """Fraction of the 5 cm cells inside the 2-98 % extent of points (n, 3) projected on their plane
-    that hold a point: near 1 for a wall, small for branches that happen to lie in one plane."""
+    that hold a point: near 1 for a wall, small for branches that happen to lie in one plane; 0 when
+    the extent is under ``min_size`` metres either way (a trunk is dense but narrow)."""
     u = np.cross(normal, [0.0, 0.0, 1.0])
     u = u / max(float(np.linalg.norm(u)), 1e-9)
     v = np.cross(normal, u)
     uv = np.column_stack([points @ u, points @ v])
     lo, hi = np.percentile(uv, 2, axis=0), np.percentile(uv, 98, axis=0)
+    if np.min(hi - lo) < min_size:
+        return 0.0  # a strip (a trunk seen edge-on), not a wall
     inside = uv[np.all((uv >= lo) & (uv <= hi), axis=1)]
     shape = np.maximum(np.ceil((hi - lo) / cell).astype(int), 1)
     cells = np.unique(np.minimum(((inside - lo) / cell).astype(int), shape - 1), axis=0)
@@ -80,7 +83,7 @@ def _occupancy(points: np.ndarray, normal: np.ndarray, cell: float = 0.05) -> fl
 def remove_walls(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
     """Drop large near-vertical planes (room walls, a backdrop): RANSAC planes with normal within
     ``wall_tilt_deg`` of horizontal holding at least ``wall_min_fraction`` of the points and covering
-    their extent densely (``_occupancy`` >= 0.5), up to four."""
+    their extent (at least 1 m each way) densely (``_occupancy`` >= 0.5), up to four."""
     import open3d as o3d
 
     o3d.utility.random.seed(cfg.seed)
