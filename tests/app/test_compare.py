@@ -246,3 +246,30 @@ def test_the_chooser_takes_a_directory_or_a_file(qtbot, tmp_path) -> None:  # no
         assert dialog.chosen() == chosen
         dialog.accept()
         assert dialog.result() == QDialog.DialogCode.Accepted, chosen
+
+
+def test_a_comparison_finishing_after_another_tree_opened_is_dropped(qtbot, make_window, dialogs, tmp_path,
+                                                                     monkeypatch) -> None:  # noqa: ANN001
+    import threading
+
+    import prunevis.evaluate.metrics as metrics
+
+    recon_path, truth_path = write_pair(tmp_path)
+    window = make_window()
+    open_and_wait(qtbot, window, recon_path)
+    release = threading.Event()
+    real_evaluate = metrics.evaluate
+
+    def held_evaluate(*args, **kw):  # noqa: ANN002, ANN003, ANN202 - waits until the test lets it finish
+        assert release.wait(30)
+        return real_evaluate(*args, **kw)
+
+    monkeypatch.setattr(metrics, "evaluate", held_evaluate)
+    monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": truth_path)
+    window.actions["compare"].trigger()
+    assert window.compare.busy
+    open_and_wait(qtbot, window, truth_path)  # another tree while the comparison still runs
+    release.set()
+    qtbot.waitUntil(lambda: not window.compare.busy, timeout=LOAD_TIMEOUT_MS)
+    assert window.compare.result is None and window.view.state.overlay is None and not rows_visible(window)
+    assert "dropped" in window.statusBar().currentMessage() and not dialogs.calls
