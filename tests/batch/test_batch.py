@@ -118,3 +118,14 @@ def test_missing_inputs_and_bad_batch_files(tmp_path) -> None:
     with pytest.raises(PrunevisError, match="algorithm"):
         jobs_from_file(bad, ("prune",))
     assert Job("a", "b", ("prune",)).options == {}
+
+
+def test_the_full_chain_reconstructs_evaluates_and_prunes_a_captured_tree(tmp_path) -> None:
+    out = tmp_path / "tree"
+    assert main(["synth", str(out), "--seed", "4", "--views", "front,back"]) == 0
+    jobs = jobs_from_inputs([str(out)], parse_stages("reconstruct,evaluate,prune"))
+    (row,) = run_batch(jobs, tmp_path / "results", serial=True)
+    assert row["status"] == "ok", row["error"]
+    assert (tmp_path / "results" / "trees" / jobs[0].tree_id / "recon" / "tree.json").is_file()
+    assert row["recall"] is not None and row["recall"] > 0.3  # evaluated against the synthetic truth
+    assert row["ltr_after"] is not None and row["branch_count"] > 3

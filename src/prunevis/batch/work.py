@@ -23,9 +23,11 @@ def row_path(out: Path, tree_id: str) -> Path:
 
 
 def _reconstruct(src: Path, dst: Path, seed: int) -> Path:
-    from ..recon.pipeline import reconstruct_to_dir
+    from ..recon.config import ReconConfig
+    from ..recon.pipeline import reconstruct
+    from ..recon.writer import write_reconstruction
 
-    return reconstruct_to_dir(src, dst, seed=seed)
+    return write_reconstruction(reconstruct(src, ReconConfig(seed=seed)), dst)
 
 
 def _stages(job: Job, out: Path, settings_path: str | None, row: dict[str, Any]) -> None:
