@@ -75,9 +75,10 @@ def read_caliper_csv(path: Path | str) -> CaliperTruth:
         cells = [c.strip() for c in cells]
         if len(cells) != len(header):
             raise TreeFormatError(path, f"expected {len(header)} columns, found {len(cells)}", number)
-        kind = cells[part].lower() if part is not None else "branch"
+        written = cells[part] if part is not None else "branch"
+        kind = written.lower()
         if kind not in ("branch", "trunk"):
-            raise TreeFormatError(path, f"part must be 'branch' or 'trunk', found {cells[part]!r}", number)
+            raise TreeFormatError(path, f"part must be 'branch' or 'trunk', found {written!r}", number)
         d = parse_float(cells[diam[0]], path, number, header[diam[0]]) * diam[1]
         if d <= 0:
             raise TreeFormatError(path, f"diameter must be positive, found {cells[diam[0]]}", number)

@@ -140,7 +140,7 @@ def write_report(result: Evaluation, folder: Path, overlay: bool = True) -> Path
     folder.mkdir(parents=True, exist_ok=True)
     plot_diameters(result, folder / "diameters.png")
     plot_errors(result, folder / "errors.png")
-    note = "The overlay picture was not requested."
+    note: str | None = "The overlay picture was not requested."
     if overlay:
         from .overlay import render_overlay
 

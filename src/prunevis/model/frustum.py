@@ -8,6 +8,7 @@ builds independent modules, as the citrus paper's obstacle model does.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from .tree import Mesh, StackedCircles
 
@@ -90,7 +91,7 @@ def circles_to_mesh(circles: StackedCircles, sides: int = 12, caps: bool = True)
 
 def frustum_modules(
     p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray, sides: int = 12,
-    dtype: type = np.float64,
+    dtype: npt.DTypeLike = np.float64,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Independent frusta from circles (p0, r0) to (p1, r1), all at once.
 

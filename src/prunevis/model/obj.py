@@ -141,15 +141,14 @@ def _part_mesh(name: str, faces: list[tuple[list[str], int]], vertices: np.ndarr
                normals: np.ndarray | None, uvs: np.ndarray | None, path: Path) -> Mesh:
     tri_v: list[tuple[int, int, int]] = []
     tri_t: list[tuple[int, int, int]] = []
-    have_t = uvs is not None
     fast = _fast_triangles(faces, len(vertices), None if uvs is None else len(uvs))
     for tokens, line in faces if fast is None else ():
         if len(tokens) < 3:
             raise TreeFormatError(path, f"face of object {name!r} has fewer than 3 vertices", line)
         refs = [t.split("/") for t in tokens]
         vi = [_index(r[0], len(vertices), path, line) for r in refs]
-        ti = [_index(r[1], len(uvs), path, line) if have_t and len(r) > 1 and r[1] else -1
-              for r in refs] if have_t else [-1] * len(vi)
+        ti = [_index(r[1], len(uvs), path, line) if len(r) > 1 and r[1] else -1
+              for r in refs] if uvs is not None else [-1] * len(vi)
         for k in range(1, len(vi) - 1):
             tri_v.append((vi[0], vi[k], vi[k + 1]))
             tri_t.append((ti[0], ti[k], ti[k + 1]))

@@ -10,9 +10,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 
-def _as_array(value: object, shape_tail: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
+def _as_array(value: object, shape_tail: tuple[int, ...], dtype: npt.DTypeLike = np.float64) -> np.ndarray:
     arr = np.asarray(value, dtype=dtype)
     if arr.ndim != len(shape_tail) + 1 or arr.shape[1:] != shape_tail:
         raise ValueError(f"expected shape (n, {', '.join(map(str, shape_tail))}), got {arr.shape}")

@@ -117,8 +117,8 @@ def read_mesh_parts(root: Path) -> MeshParts | None:
     if obj.exists():
         parts = read_obj(obj)
         trunk = parts.pop("trunk", None)
-        names = tuple(parts)
-        return MeshParts(trunk, names, tuple(parts[n] for n in names), obj)
+        obj_names = tuple(parts)
+        return MeshParts(trunk, obj_names, tuple(parts[n] for n in obj_names), obj)
     folder = root / "PLY"
     if not folder.is_dir():
         return None

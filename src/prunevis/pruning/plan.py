@@ -14,6 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -173,8 +174,8 @@ def plan_schema() -> dict:
     return json.loads(resources.files("prunevis").joinpath("schemas/plan.schema.json").read_text("utf-8"))
 
 
-def validate_plan_dict(data: object, where: str = "plan") -> None:
-    """Raise PrunevisError (one line naming ``where``) unless ``data`` follows the schema."""
+def validate_plan_dict(data: object, where: str = "plan") -> dict:
+    """``data`` itself once it follows the schema; else raise PrunevisError (one line naming ``where``)."""
     import jsonschema
 
     validator = jsonschema.Draft202012Validator(plan_schema())
@@ -183,10 +184,12 @@ def validate_plan_dict(data: object, where: str = "plan") -> None:
         err = errors[0]
         at = "/".join(str(p) for p in err.absolute_path) or "top level"
         raise PrunevisError(f"{where}: not a valid pruning plan at {at}: {err.message}")
+    return cast(dict, data)  # the schema's top level is "type": "object"
 
 
-def plan_from_dict(data: dict, where: str = "plan") -> Plan:
-    validate_plan_dict(data, where)
+def plan_from_dict(data: object, where: str = "plan") -> Plan:
+    """The plan in a JSON value (as read from a plan file), once it follows the schema."""
+    data = validate_plan_dict(data, where)
     known = {"format", "version", "tree", "tree_path", "ltr_before", "ltr_after", "band_after", "rule", "frame",
              "trunk", "cuts"}
     return Plan(tree=data["tree"], ltr_before=float(data["ltr_before"]), ltr_after=float(data["ltr_after"]),

@@ -113,7 +113,7 @@ def settings_from_dict(data: object, path: Path) -> Settings:
 def load_settings(path: Path | str | None = None) -> Settings:
     """Read settings from ``path`` (or the user's config folder); defaults where the default file is absent."""
     explicit = path is not None
-    p = Path(path) if explicit else default_settings_path()
+    p = Path(path) if path is not None else default_settings_path()
     if not p.exists():
         if explicit:
             raise PrunevisError(f"{p}: settings file does not exist")

@@ -153,8 +153,8 @@ def _check_fields(data: dict, fields: tuple[_Field, ...], where: str, prefix: st
             raise PrunevisError(f"{where}: training record: {prefix + f.key!r} has a bad value {value!r}")
 
 
-def check_record(data: object, where: str) -> None:
-    """Raise PrunevisError naming ``where`` unless ``data`` is a training record of a known version."""
+def check_record(data: object, where: str) -> dict:
+    """``data`` itself once it is a training record of a known version; else raise PrunevisError naming ``where``."""
     if not isinstance(data, dict) or data.get("format") != RECORD_FORMAT:
         raise PrunevisError(f"{where}: not a training record (format is not {RECORD_FORMAT!r})")
     if data.get("version") != RECORD_VERSION:
@@ -170,11 +170,10 @@ def check_record(data: object, where: str) -> None:
     for k, cut in enumerate(data["cuts"]):
         if not isinstance(cut, dict) or isinstance(cut.get("branch"), bool) or not isinstance(cut.get("branch"), int):
             raise PrunevisError(f"{where}: training record: cuts[{k}] has no branch id")
+    return data
 
 
 def read_record(path: Path | str) -> dict:
     """Read and check one record file."""
     p = Path(path)
-    data = read_json(p)
-    check_record(data, str(p))
-    return data
+    return check_record(read_json(p), str(p))

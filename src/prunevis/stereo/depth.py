@@ -23,7 +23,7 @@ def sgbm_depth(left: np.ndarray, right: np.ndarray, camera: Camera, max_disparit
         raise PrunevisError(f"left and right images differ in size: {left.shape} vs {right.shape}")
     num = int(np.ceil(max(16, max_disparity_px) / 16.0) * 16)
     channels = 3
-    matcher = cv2.StereoSGBM_create(
+    matcher = cv2.StereoSGBM.create(
         minDisparity=0, numDisparities=num, blockSize=block_size,
         P1=8 * channels * block_size**2, P2=32 * channels * block_size**2, disp12MaxDiff=1,
         uniquenessRatio=5, speckleWindowSize=60, speckleRange=2, mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)

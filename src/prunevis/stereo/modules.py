@@ -13,9 +13,10 @@ as the paper describes it (the per-module baseline of the Table 1 benchmark).
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 
-def paper_axes(p0: np.ndarray, p1: np.ndarray, dtype: type = np.float64
+def paper_axes(p0: np.ndarray, p1: np.ndarray, dtype: npt.DTypeLike = np.float64
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The three rotated axes of eq. 5 (rows 0, 1, 2 of Y), each (m, 3), and the heights D (m,) of eq. 1.
 
@@ -71,7 +72,7 @@ def module_faces(m: int, sides: int) -> np.ndarray:
 
 
 def paper_frustum_modules(p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray, sides: int = 12,
-                          dtype: type = np.float64) -> tuple[np.ndarray, np.ndarray]:
+                          dtype: npt.DTypeLike = np.float64) -> tuple[np.ndarray, np.ndarray]:
     """All modules at once by eqs. 1-7: vertices (m * 2 * sides, 3) of ``dtype``, metres, and int32 faces
     (m * 2 * sides, 3), side walls winding outward.
 
@@ -95,7 +96,7 @@ def paper_frustum_modules(p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np
     return verts.reshape(-1, 3), module_faces(m, sides)
 
 
-def _ring_matrix(sides: int, dtype: type) -> np.ndarray:
+def _ring_matrix(sides: int, dtype: npt.DTypeLike) -> np.ndarray:
     """(9, 3 * sides) matrix taking [R Y0, R Y2, P] to the ring's vertex coordinates (x, y, z per vertex)."""
     angle = 2.0 * np.pi * np.arange(sides) / sides
     mat = np.zeros((9, sides, 3))

@@ -10,8 +10,12 @@ would otherwise count as junctions (more than two neighbours) on every diagonal 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
 
 EIGHT = np.ones((3, 3), bool)
 
@@ -73,7 +77,7 @@ class Piece:
         return float(np.median(self.radius_px))
 
 
-def skeleton_graph(skeleton: np.ndarray) -> tuple[np.ndarray, np.ndarray, object]:
+def skeleton_graph(skeleton: np.ndarray) -> tuple[np.ndarray, np.ndarray, csr_matrix]:
     """Pixel rows (n,), cols (n,) of ``skeleton`` and its 8-neighbour graph (n x n CSR, step lengths 1 or
     sqrt 2)."""
     from scipy.sparse import coo_matrix
