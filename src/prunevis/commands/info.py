@@ -5,6 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..model.tree import Tree
+    from ..pruning.measure import TreeMeasures
+    from ..pruning.settings import Settings
 
 HELP = "measure a tree (any layout): trunk diameter and TCSA, LTR and its band, per-branch measures"
 
@@ -14,24 +20,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="FILE|-", help="write the measures as JSON to FILE (- for stdout)")
 
 
-def info_dict(tree: object, measures: object, settings: object) -> dict:
+def info_dict(tree: Tree, measures: TreeMeasures, settings: Settings) -> dict:
     """The JSON document of ``info`` (units in the key names)."""
     from ..pruning.measure import ltr
 
-    value = ltr(measures)  # type: ignore[arg-type]
-    arr = measures.arrays  # type: ignore[attr-defined]
+    value = ltr(measures)
+    arr = measures.arrays
     branches = [{
         "id": int(arr.ids[i]), "diameter_cm": round(float(arr.diameter[i]) * 100, 4),
         "lcsa_cm2": round(float(arr.lcsa[i]) * 1e4, 4), "angle_deg": round(math.degrees(float(arr.angle[i])), 3),
         "ratio": round(float(arr.ratio[i]), 5), "union_height_m": round(float(arr.union_height[i]), 5),
     } for i in range(len(arr))]
-    band = settings.band(value)  # type: ignore[attr-defined]
+    band = settings.band(value)
     return {
-        "tree": tree.name, "path": None if tree.path is None else str(tree.path),  # type: ignore[attr-defined]
-        "ltr": round(value, 6), "band": band.name, "target_ltr": settings.target_ltr,  # type: ignore[attr-defined]
-        "trunk": {"diameter_cm": round(measures.trunk_diameter_30cm * 100, 4),  # type: ignore[attr-defined]
-                  "tcsa_cm2": round(measures.tcsa * 1e4, 4),  # type: ignore[attr-defined]
-                  "circumference_cm": round(measures.tc * 100, 4)},  # type: ignore[attr-defined]
+        "tree": tree.name, "path": None if tree.path is None else str(tree.path),
+        "ltr": round(value, 6), "band": band.name, "target_ltr": settings.target_ltr,
+        "trunk": {"diameter_cm": round(measures.trunk_diameter_30cm * 100, 4),
+                  "tcsa_cm2": round(measures.tcsa * 1e4, 4),
+                  "circumference_cm": round(measures.tc * 100, 4)},
         "branches": branches,
     }
 

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 HELP = "citrus route: stereo or RGB-D branch images to frustum modules, a tree directory and an obstacle model"
@@ -55,8 +56,9 @@ def run(args: argparse.Namespace) -> int:
         raise PrunevisError(f"--sides must be at least 3, found {args.sides}")
     options = StereoOptions(tolerance_px=args.tolerance_px, min_length_to_radius=args.min_length_ratio,
                             depth_range_m=tuple(args.depth_range_m) if args.depth_range_m else None,
-                            max_disparity_px=args.max_disparity_px,
-                            **({"colour": None} if args.no_colour_rule else {}))
+                            max_disparity_px=args.max_disparity_px)
+    if args.no_colour_rule:
+        options = replace(options, colour=None)
     if all(binocular):
         result, image = run_binocular(Path(args.left), Path(args.right), Path(args.calib), options), args.left
     else:

@@ -59,9 +59,11 @@ def run(args: argparse.Namespace) -> int:
     settings = getattr(args, "settings", None)
     try:
         from ..app.main import run_window
-    except ModuleNotFoundError:
-        run_window = None
-    if run_window is not None and has_display():
+    except ModuleNotFoundError:  # no window toolkit installed
+        window = False
+    else:
+        window = True
+    if window and has_display():
         return int(run_window(path, settings_path=Path(settings) if settings else None))
     print("prunevis view: no display (or no window toolkit): showing the tree's summary instead", file=sys.stderr)
     from . import info

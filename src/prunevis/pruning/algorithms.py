@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -19,7 +20,7 @@ def check_target(target: float) -> float:
     return float(target)
 
 
-def thickness_order(measures: TreeMeasures, cut_ids: object = ()) -> list[int]:
+def thickness_order(measures: TreeMeasures, cut_ids: Iterable[int] = ()) -> list[int]:
     """Ids of the remaining branches, thickest first (ties: smaller id first)."""
     arr = measures.arrays
     keep = arr.remaining_mask(cut_ids)
@@ -27,11 +28,11 @@ def thickness_order(measures: TreeMeasures, cut_ids: object = ()) -> list[int]:
     return [int(arr.ids[i]) for i in order if keep[i]]
 
 
-def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: object = ()) -> list[int]:
+def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: Iterable[int] = ()) -> list[int]:
     """Ids to cut, thickest first, so that LTR after them is <= ``target`` and LTR with the last of them kept
     is > ``target`` (empty when LTR is already at or below the target). ``cut_ids`` are already gone."""
     target = check_target(target)
-    cut = [int(c) for c in cut_ids]  # type: ignore[attr-defined]
+    cut = [int(c) for c in cut_ids]
     order = thickness_order(measures, cut)
     if not order:
         return []
@@ -48,14 +49,19 @@ def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: object = ()) -
     return order[:k]
 
 
+def _md_mm(tc_m: float | np.ndarray, target: float, coefficients: MldCoefficients | None) -> float | np.ndarray:
+    """Paper equation 3, MD = a + b TC + c LTR, for one TC or an array of them (metres in, mm out)."""
+    c = coefficients or MldCoefficients()
+    return c.a + c.b * (tc_m * 100.0) + c.c * check_target(target)
+
+
 def max_diameter_mm(tc_m: float, target: float, coefficients: MldCoefficients | None = None) -> float:
     """MD in mm (paper equation 3) for a trunk circumference ``tc_m`` (metres; the equation takes cm)."""
-    c = coefficients or MldCoefficients()
-    return float(c.a + c.b * (tc_m * 100.0) + c.c * check_target(target))
+    return float(_md_mm(tc_m, target, coefficients))
 
 
 def mld_algorithm(measures: TreeMeasures, target: float, coefficients: MldCoefficients | None = None,
-                  cut_ids: object = ()) -> list[int]:
+                  cut_ids: Iterable[int] = ()) -> list[int]:
     """Ids of every remaining branch thicker than MD (diameter in mm > MD), thickest first."""
     md = max_diameter_mm(measures.tc, target, coefficients)
     arr = measures.arrays
@@ -66,7 +72,7 @@ def mld_algorithm(measures: TreeMeasures, target: float, coefficients: MldCoeffi
 
 def batch_thickness_rank(bm: BatchMeasures, cut: np.ndarray | None = None) -> np.ndarray:
     """(T, B) int positions sorted thickest first per tree (ties: smaller id; padding and cut last)."""
-    keep = bm.valid if cut is None else bm.valid & ~cut
+    keep = bm.remaining_mask(cut)
     key = np.where(keep, bm.diameter, -np.inf)
     return np.lexsort((bm.ids, -key), axis=-1)
 
@@ -74,7 +80,7 @@ def batch_thickness_rank(bm: BatchMeasures, cut: np.ndarray | None = None) -> np
 def batch_ltr_algorithm(bm: BatchMeasures, target: float, cut: np.ndarray | None = None) -> np.ndarray:
     """(T, B) bool: the branches the LTR algorithm cuts in each tree of a batch."""
     target = check_target(target)
-    keep = bm.valid if cut is None else bm.valid & ~cut
+    keep = bm.remaining_mask(cut)
     order = batch_thickness_rank(bm, cut)
     lcsa = np.take_along_axis(np.where(keep, bm.lcsa, 0.0), order, axis=1)
     total = lcsa.sum(axis=1, keepdims=True)
@@ -88,7 +94,5 @@ def batch_ltr_algorithm(bm: BatchMeasures, target: float, cut: np.ndarray | None
 def batch_mld_algorithm(bm: BatchMeasures, target: float, coefficients: MldCoefficients | None = None,
                         cut: np.ndarray | None = None) -> np.ndarray:
     """(T, B) bool: the branches thicker than each tree's MD."""
-    c = coefficients or MldCoefficients()
-    md = c.a + c.b * (bm.tc * 100.0) + c.c * check_target(target)
-    keep = bm.valid if cut is None else bm.valid & ~cut
-    return keep & (bm.diameter * 1000.0 > md[:, None])
+    md = np.asarray(_md_mm(bm.tc, target, coefficients))
+    return bm.remaining_mask(cut) & (bm.diameter * 1000.0 > md[:, None])

@@ -5,6 +5,7 @@ intersection of the criteria that are on, ``"or"`` their union (the original cod
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,6 +91,18 @@ def _in_range(values: np.ndarray, rng: Range) -> np.ndarray:
     return (values >= rng[0]) & (values <= rng[1])
 
 
+def _range_masks(criteria: Criteria, diameter: np.ndarray, angle: np.ndarray, ratio: np.ndarray) -> list[np.ndarray]:
+    """One bool mask (shape of the inputs) per range criterion that is on; diameter in m, angle in rad."""
+    masks = []
+    if criteria.diameter_cm is not None:
+        masks.append(_in_range(diameter * 100.0, criteria.diameter_cm))
+    if criteria.angle_deg is not None:
+        masks.append(_in_range(np.degrees(angle), criteria.angle_deg))
+    if criteria.ratio is not None:
+        masks.append(_in_range(ratio, criteria.ratio))
+    return masks
+
+
 def _combine(masks: list[np.ndarray], combine: str) -> np.ndarray:
     if not masks:
         raise PruningError("no selection criterion is on")
@@ -99,18 +112,12 @@ def _combine(masks: list[np.ndarray], combine: str) -> np.ndarray:
     return out
 
 
-def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: object = ()) -> np.ndarray:
+def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> np.ndarray:
     """(n,) bool over ``measures.arrays`` (tree order): the remaining branches the criteria pick."""
     arr = measures.arrays
-    cut = [int(c) for c in cut_ids]  # type: ignore[attr-defined]
+    cut = [int(c) for c in cut_ids]
     keep = arr.remaining_mask(cut)
-    masks = []
-    if criteria.diameter_cm is not None:
-        masks.append(_in_range(arr.diameter * 100.0, criteria.diameter_cm))
-    if criteria.angle_deg is not None:
-        masks.append(_in_range(np.degrees(arr.angle), criteria.angle_deg))
-    if criteria.ratio is not None:
-        masks.append(_in_range(arr.ratio, criteria.ratio))
+    masks = _range_masks(criteria, arr.diameter, arr.angle, arr.ratio)
     if criteria.ltr is not None:
         rule = criteria.ltr
         ids = (ltr_algorithm(measures, rule.target, cut) if rule.algorithm == "ltr"
@@ -121,9 +128,9 @@ def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: object = 
     return _combine(masks, criteria.combine) & keep
 
 
-def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: object = ()) -> list[int]:
+def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> list[int]:
     """Ids of the remaining branches the criteria pick, thickest first (ties: smaller id first)."""
-    cut = [int(c) for c in cut_ids]  # type: ignore[attr-defined]
+    cut = [int(c) for c in cut_ids]
     mask = criteria_mask(measures, criteria, cut)
     picked = {int(i) for i in measures.arrays.ids[mask]}
     return [b for b in thickness_order(measures, cut) if b in picked]
@@ -131,14 +138,8 @@ def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: obje
 
 def batch_criteria_mask(bm: BatchMeasures, criteria: Criteria, cut: np.ndarray | None = None) -> np.ndarray:
     """(T, B) bool: the criteria over every tree of a batch at once."""
-    keep = bm.valid if cut is None else bm.valid & ~cut
-    masks = []
-    if criteria.diameter_cm is not None:
-        masks.append(_in_range(bm.diameter * 100.0, criteria.diameter_cm))
-    if criteria.angle_deg is not None:
-        masks.append(_in_range(np.degrees(bm.angle), criteria.angle_deg))
-    if criteria.ratio is not None:
-        masks.append(_in_range(bm.ratio, criteria.ratio))
+    keep = bm.remaining_mask(cut)
+    masks = _range_masks(criteria, bm.diameter, bm.angle, bm.ratio)
     if criteria.ltr is not None:
         rule = criteria.ltr
         masks.append(batch_ltr_algorithm(bm, rule.target, cut) if rule.algorithm == "ltr"

@@ -18,13 +18,14 @@ and ``measure_tree`` is ``measure_batch`` on a batch of one, so both share one c
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
 
 from ..errors import PruningError
-from ..model.tree import Tree
+from ..model.tree import Branch, Tree
 
 TRUNK_HEIGHT_M = 0.30  # TCSA is taken 30 cm above the ground
 _EPS = 1e-12
@@ -69,17 +70,17 @@ class BranchArrays:
     def __len__(self) -> int:
         return len(self.ids)
 
-    def index_of(self, branch_ids: object) -> np.ndarray:
+    def index_of(self, branch_ids: Iterable[int]) -> np.ndarray:
         """(k,) int positions of ``branch_ids`` in these arrays; unknown ids raise PruningError."""
         lookup = {int(b): k for k, b in enumerate(self.ids.tolist())}
-        wanted = [int(b) for b in branch_ids]  # type: ignore[attr-defined]
+        wanted = [int(b) for b in branch_ids]
         missing = [b for b in wanted if b not in lookup]
         if missing:
             known = ", ".join(map(str, lookup)) or "none"
             raise PruningError(f"unknown branch id(s): {', '.join(map(str, missing))} (known: {known})")
         return np.array([lookup[b] for b in wanted], dtype=np.int64)
 
-    def remaining_mask(self, cut_ids: object = ()) -> np.ndarray:
+    def remaining_mask(self, cut_ids: Iterable[int] = ()) -> np.ndarray:
         """(n,) bool, True for the branches not in ``cut_ids`` (unknown cut ids raise PruningError)."""
         mask = np.ones(len(self.ids), dtype=bool)
         mask[self.index_of(cut_ids)] = False
@@ -145,13 +146,17 @@ class BatchMeasures:
     trunk_diameter_at_union: np.ndarray
     first_centers: np.ndarray
 
+    def remaining_mask(self, cut: np.ndarray | None = None) -> np.ndarray:
+        """(T, B) bool, True for the real branch slots not marked in ``cut`` ((T, B) bool, or None: none cut)."""
+        return self.valid if cut is None else self.valid & ~cut
 
-def _branch_direction(branch: object) -> np.ndarray:
+
+def _branch_direction(branch: Branch) -> np.ndarray:
     """(3,) raw growing direction of a branch: cylinder axis, else first-to-second circle, else normal."""
-    cyl = branch.cylinder  # type: ignore[attr-defined]
+    cyl = branch.cylinder
     if cyl is not None:
         return np.asarray(cyl.axis, dtype=np.float64)
-    circles = branch.circles  # type: ignore[attr-defined]
+    circles = branch.circles
     if len(circles) >= 2:
         step = circles.centers[1:] - circles.centers[0]
         length = np.linalg.norm(step, axis=1)
@@ -328,7 +333,7 @@ def measure_tree(tree: Tree) -> TreeMeasures:
                         MappingProxyType(branches), arrays)
 
 
-def ltr(measures: TreeMeasures, cut_ids: object = ()) -> float:
+def ltr(measures: TreeMeasures, cut_ids: Iterable[int] = ()) -> float:
     """Limb-to-trunk ratio (equation 2): sum of the LCSA of the remaining branches over TCSA (unitless)."""
     if measures.tcsa <= 0.0:
         raise PruningError("trunk cross-sectional area is zero: LTR is undefined")
@@ -338,5 +343,5 @@ def ltr(measures: TreeMeasures, cut_ids: object = ()) -> float:
 
 def batch_ltr(bm: BatchMeasures, cut: np.ndarray | None = None) -> np.ndarray:
     """(T,) LTR of each tree of a batch; ``cut`` : (T, B) bool marks cut branches."""
-    keep = bm.valid if cut is None else bm.valid & ~cut
+    keep = bm.remaining_mask(cut)
     return np.sum(np.where(keep, bm.lcsa, 0.0), axis=1) / np.where(bm.tcsa > 0, bm.tcsa, np.nan)

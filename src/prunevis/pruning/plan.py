@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -24,6 +24,9 @@ from ..model.textio import read_json
 from ..model.tree import Tree
 from .measure import BranchArrays, TreeMeasures, ltr, measure_tree
 from .settings import Settings
+
+if TYPE_CHECKING:
+    from .session import PruningSession
 
 PLAN_FORMAT = "prunevis-plan"
 PLAN_VERSION = 1
@@ -205,13 +208,13 @@ def read_plan(path: Path | str) -> Plan:
     return plan_from_dict(data, str(p))
 
 
-def apply_plan(session: object, plan: Plan, diameter_tolerance_cm: float = 0.05) -> frozenset[int]:
+def apply_plan(session: PruningSession, plan: Plan, diameter_tolerance_cm: float = 0.05) -> frozenset[int]:
     """Cut the plan's branches in ``session`` as one undo step; returns the ids cut.
 
     Raises PruningError when a branch is unknown or its diameter differs from the plan's by more than
     ``diameter_tolerance_cm`` (the plan was made for another tree).
     """
-    measures = session.measures  # type: ignore[attr-defined]
+    measures = session.measures
     ids = plan.branch_ids
     index = measures.arrays.index_of(ids)
     for cut, i in zip(plan.cuts, index):
@@ -219,4 +222,4 @@ def apply_plan(session: object, plan: Plan, diameter_tolerance_cm: float = 0.05)
         if abs(have - float(cut["diameter_cm"])) > diameter_tolerance_cm:
             raise PruningError(f"plan for {plan.tree!r} does not fit this tree: branch {cut['branch']} is "
                                f"{have:.2f} cm here, {float(cut['diameter_cm']):.2f} cm in the plan")
-    return session.cut_branches(ids)  # type: ignore[attr-defined]
+    return session.cut_branches(ids)

@@ -54,8 +54,9 @@ def band_bounds(target: float, well_low_factor: float = 0.6, well_high_factor: f
 def bands(target: float, well_low_factor: float = 0.6, well_high_factor: float = 1.0) -> tuple[Band, Band, Band]:
     """The three bands, from the most pruned to the least."""
     low, high = band_bounds(target, well_low_factor, well_high_factor)
-    return (Band(SEVERELY_PRUNED, YELLOW, 0.0, low), Band(WELL_PRUNED, GREEN, low, high),
-            Band(NOT_PRUNED_ENOUGH, RED, high, math.inf))
+    return (Band(SEVERELY_PRUNED, BAND_COLORS[SEVERELY_PRUNED], 0.0, low),
+            Band(WELL_PRUNED, BAND_COLORS[WELL_PRUNED], low, high),
+            Band(NOT_PRUNED_ENOUGH, BAND_COLORS[NOT_PRUNED_ENOUGH], high, math.inf))
 
 
 def classify(ltr_value: float, target: float, well_low_factor: float = 0.6, well_high_factor: float = 1.0) -> Band:

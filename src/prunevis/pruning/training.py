@@ -99,7 +99,8 @@ def reference_cuts(tree: Tree, spec: ReferenceSpec, settings: Settings | None = 
         from .plan import apply_plan, read_plan
         from .session import PruningSession
 
-        plan = read_plan(spec.plan_path)  # type: ignore[arg-type]
+        assert spec.plan_path is not None  # ReferenceSpec refuses a plan reference without a path
+        plan = read_plan(spec.plan_path)
         if spec.target is None and isinstance(plan.rule.get("ltr"), dict) and "target" in plan.rule["ltr"]:
             target = float(plan.rule["ltr"]["target"])
         probe = PruningSession(tree, settings)
@@ -108,7 +109,7 @@ def reference_cuts(tree: Tree, spec: ReferenceSpec, settings: Settings | None = 
         except PruningError as exc:
             raise PruningError(f"{spec.plan_path}: {exc}") from None
         cuts = plan.branch_ids
-        label = f"expert plan {Path(spec.plan_path).name}"  # type: ignore[arg-type]
+        label = f"expert plan {Path(spec.plan_path).name}"
     return Reference(spec, tuple(int(c) for c in cuts), target, label, ltr(measures, cuts))
 
 
@@ -193,6 +194,7 @@ def score_cuts(measures: TreeMeasures, trainee_cuts: Iterable[int], reference: R
     jaccard = 1.0 if not (t_set | r_set) else len(common) / len(t_set | r_set)
     before, after = ltr(measures, ()), ltr(measures, trainee)
     band = settings.band(after)
+    red, green, blue = (float(c) for c in band.color_rgb)
     well = next(b for b in settings.bands() if b.name == WELL_PRUNED)
     low, high = min(well.low, reference.ltr_after), max(well.high, reference.ltr_after)
     factor = ltr_factor(after, low, high)
@@ -216,6 +218,6 @@ def score_cuts(measures: TreeMeasures, trainee_cuts: Iterable[int], reference: R
     return TrainingScore(trainee=trainee, reference=ref, common=common, missed=missed, extra=extra,
                          ltr_before=before, ltr_after=after, reference_ltr=reference.ltr_after,
                          target=reference.target, band=band.name,
-                         band_rgb=tuple(float(c) for c in band.color_rgb),  # type: ignore[arg-type]
+                         band_rgb=(red, green, blue),
                          accepted=(low, high), agreement=agreement, jaccard=jaccard, ltr_factor=factor,
                          score=score, explanation=tuple(lines))
