@@ -14,6 +14,7 @@ from PIL import Image
 from prunevis.cli import main
 from prunevis.errors import PrunevisError
 from prunevis.model import load_tree, write_tree_dir
+from prunevis.render.camera import default_camera
 from prunevis.synth.photos import (
     BACKGROUND_RGB,
     TRUNK_RGB,
@@ -159,6 +160,10 @@ def test_azimuth_convention_puts_branches_on_the_right_side(shot) -> None:
             xs = np.nonzero(ids == b.id)[1]
             if abs(side) > 0.5 and len(xs) > 10:
                 assert np.sign(xs.mean() - trunk_x) == np.sign(side), (entry["azimuth_deg"], b.id)
+                # the window's own camera at that azimuth (its home framing) sees the branch on that side too
+                window = default_camera(tree, entry["azimuth_deg"]).project(
+                    np.array([b.circles.centers[-1], tree.trunk.circles.centers[0]]), 640, 400)
+                assert np.sign(window[0, 0] - window[1, 0]) == np.sign(side)
                 checked += 1
     assert checked >= N
 
@@ -175,6 +180,24 @@ def test_synth_cli_writes_photos_and_keeps_the_capture(tmp_path, capsys) -> None
     assert (out / "capture" / "capture.json").is_file() and (out / "capture" / "front" / "depth.png").is_file()
     assert len(read_labels(out)["images"]) == 4
     assert tree.truth is not None and len(tree.branches) == 10
+
+
+def test_a_failed_render_leaves_the_tree_directory_alone(tmp_path, monkeypatch) -> None:
+    out = tmp_path / "t"
+    write_tree_dir(simple_tree(), out)
+    (out / "capture").mkdir()
+    before = sorted(p.relative_to(out) for p in out.rglob("*"))
+
+    def failing(command, **kwargs):
+        assert kwargs["env"].get("PYOPENGL_PLATFORM") in (None, "egl", "osmesa")  # never the window's GLX
+        return subprocess.CompletedProcess(command, 2, "", "Traceback...\nerror: EGL: no context here\n")
+
+    monkeypatch.setenv("PYOPENGL_PLATFORM", "glx")
+    monkeypatch.setattr("prunevis.synth.photos.subprocess.run", failing)
+    with pytest.raises(PrunevisError, match="turntable photos: EGL: no context here$"):
+        write_turntable_photos(simple_tree(), out, 4)
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == before
+    assert not list(tmp_path.glob(".prunevis-*"))
 
 
 def test_refuses_a_folder_that_is_not_a_tree(tmp_path) -> None:

@@ -251,7 +251,9 @@ def write_turntable_photos(tree: Tree, out_dir: Path, n: int, size: tuple[int, i
     The photos go to ``out_dir/photos/NNN.png``, listed in tree.json with their azimuths (degrees,
     ``photo_azimuths(n, start_deg)``); ``label_views`` of them get a label image in ``out_dir/labels/``.
     Other folders already in ``out_dir`` (capture/, stereo/) are kept; ``out_dir`` is replaced
-    atomically. ``size`` (w, h) pixels. Returns the photos as the tree directory now lists them.
+    atomically. ``size`` (w, h) pixels. The renderer's process reads the tree from ``out_dir`` when
+    ``tree.path`` is that tree directory (as after ``prunevis synth`` wrote it), else from a temporary
+    copy of ``tree``. Returns the photos as the tree directory now lists them.
     Raises PrunevisError when ``out_dir`` holds something other than a tree or rendering fails.
     """
     out_dir = Path(out_dir)
