@@ -42,6 +42,7 @@ def test_two_views_give_the_branches_and_their_diameters(synthetic) -> None:
     assert abs(d30 - truth.truth.trunk_diameter_30cm) < 0.15 * truth.truth.trunk_diameter_30cm
     merge = result.provenance["merge"][0]
     assert merge["initial"] == "poses" and merge["residual_m"] < 0.01 and merge["overlap"] > 0.5
+    assert np.allclose(merge["transform"], np.eye(4))  # exact poses are kept, not pulled off by the ICP
     again = reconstruct(cap, ReconConfig(seed=1)).tree  # seeded: the same run gives the same tree
     assert len(again.branches) == len(tree.branches)
     assert all(np.array_equal(a.circles.radii, b.circles.radii) for a, b in zip(again.branches, tree.branches))

@@ -27,7 +27,9 @@ class ReconConfig:
     Merge (recon/merge.py): ``merge_initial`` "auto" uses the views' poses when every view has one,
     else the skeleton features; "skeleton" always uses the features; "poses" requires poses. ICP on
     the skeletons (trunk centres and branch axes) with correspondences up to ``icp_distance_m``; all
-    trunk centres together weigh ``trunk_weight`` times all branch samples.
+    trunk centres together weigh ``trunk_weight`` times all branch samples. Views with poses keep them
+    when the skeletons agree at the poses within ``pose_trust_m`` (trimmed RMS of the skeleton
+    points; ICP's own accuracy is about 2 deg, so it only corrects poses that are clearly off).
     The views overlap when, after alignment, at least ``overlap_min_fraction`` of the second view's
     trunk centres (in the height span both trunks cover, at least 10 cm) lie within
     ``overlap_distance_m`` of the first view's trunk axis; otherwise the run fails.
@@ -72,6 +74,7 @@ class ReconConfig:
     merge_initial: str = "auto"
     icp_distance_m: float = 0.05
     trunk_weight: float = 3.0
+    pose_trust_m: float = 0.01
     overlap_distance_m: float = 0.02
     overlap_min_fraction: float = 0.3
     trunk_layer_m: float = 0.02

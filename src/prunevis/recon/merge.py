@@ -203,13 +203,37 @@ def trunk_overlap(ref: np.ndarray, mov: np.ndarray, distance: float) -> float:
     return float(np.mean(np.linalg.norm(common[:, :2] - axis, axis=1) <= distance))
 
 
+def skeleton_residual(ref: Skeleton, mov: Skeleton, transform: np.ndarray, gate_m: float) -> float:
+    """RMS distance (m) of the best 70 % of the moving skeleton's points (moved by ``transform``) to
+    their nearest reference skeleton points within ``gate_m``; ``gate_m`` when none is that near."""
+    from scipy.spatial import cKDTree
+
+    moved = mov.samples @ transform[:3, :3].T + transform[:3, 3]
+    dist, _ = cKDTree(ref.samples).query(moved, distance_upper_bound=gate_m)
+    ok = np.isfinite(dist)
+    if ok.sum() < 6:
+        return gate_m
+    keep = ok & (dist <= np.quantile(dist[ok], 0.7))
+    return float(np.sqrt(np.mean(dist[keep] ** 2)))
+
+
 def merge_views(ref: Skeleton, mov: Skeleton, use_poses: bool, cfg: ReconConfig) -> MergeResult:
-    """Align the moving view's skeleton to the reference one; fail when they do not overlap."""
+    """Align the moving view's skeleton to the reference one; fail when they do not overlap.
+
+    With poses the skeletons are compared at the poses first: when they agree within
+    ``pose_trust_m`` (``skeleton_residual``) the poses are kept, since the skeleton ICP itself is
+    only good to about 2 deg (branch axes seen from one side are estimates); otherwise ICP corrects
+    them."""
     if use_poses:
         init, matched = np.eye(4), 0
+        at_poses = skeleton_residual(ref, mov, init, cfg.icp_distance_m)
+        if at_poses <= cfg.pose_trust_m:
+            transform, residual = init, at_poses
+        else:
+            transform, residual = refine(ref, mov, init, cfg)
     else:
         init, matched = initial_transform(ref, mov)
-    transform, residual = refine(ref, mov, init, cfg)
+        transform, residual = refine(ref, mov, init, cfg)
     overlap = trunk_overlap(ref.trunk, mov.trunk @ transform[:3, :3].T + transform[:3, 3], cfg.overlap_distance_m)
     if overlap < cfg.overlap_min_fraction:
         raise PrunevisError(
