@@ -60,6 +60,19 @@ def test_flying_pixels_at_depth_edges() -> None:
     assert np.mean((edge > 1.05) & (edge < 2.95)) > 0.5
 
 
+def test_fusion_drops_flying_pixels_but_keeps_thin_branches() -> None:
+    from prunevis.synth._kinect_fusion import drop_unsupported
+
+    depth = np.full((40, 40), 3.0)
+    depth[:, 10:13] = 1.0  # a branch three pixels wide
+    depth[5, 13] = 2.0  # a flying pixel beside it
+    depth[20, 30] = 0.0  # a dropout
+    out = drop_unsupported(depth)
+    assert out[5, 13] == 0.0 and out[20, 30] == 0.0
+    assert np.all(out[:, 10:13] == 1.0)  # every pixel of the branch, edges included, is kept
+    assert np.count_nonzero(out) == np.count_nonzero(depth) - 1
+
+
 def test_fusion_writes_one_cloud_per_side(tmp_path) -> None:
     from prunevis.recon.clouds import read_cloud
 

@@ -2,8 +2,11 @@
 
 Open3D's tensor ``VoxelBlockGrid`` (hashed voxel blocks, CPU, tsdf + weight, no colour) is used: 4 mm
 voxels, 16 mm truncation, depth beyond the tree (camera distance + 1 m) ignored so the room walls stay
-out; surface points need the weight of 30 % of the frames. (The legacy ScalableTSDFVolume of the
-open3d-cpu 0.20 wheel extracts no points, so it is not used.)
+out; surface points need the weight of 15 % of the frames (``MIN_WEIGHT_FRACTION``). Each frame is
+first cleaned as Kinect v2 drivers do before fusion (libfreenect2's edge-aware filter): a pixel with
+fewer than ``SUPPORT_MIN`` of its 8 neighbours within ``SUPPORT_M`` in depth is a flying pixel and is
+dropped, so mixed returns at the silhouettes do not carve the thin branches out of the volume.
+(The legacy ScalableTSDFVolume of the open3d-cpu 0.20 wheel extracts no points, so it is not used.)
 Frames use the true poses (KinectFusion's own tracking is not simulated).
 """
 
@@ -17,6 +20,24 @@ import numpy as np
 SWEEP_DEG = 20.0
 VOXEL_M = 0.004
 TRUNC_M = 0.016
+SUPPORT_M = 0.01
+SUPPORT_MIN = 2
+MIN_WEIGHT_FRACTION = 0.15  # share of the frames that must see a surface point
+
+
+def drop_unsupported(depth: np.ndarray, tolerance_m: float = SUPPORT_M, min_support: int = SUPPORT_MIN) -> np.ndarray:
+    """Copy of a depth image (h, w) metres (0 = none) without its flying pixels: pixels that have fewer
+    than ``min_support`` of their 8 neighbours within ``tolerance_m`` metres in depth."""
+    valid = depth > 0
+    pad = np.pad(np.where(valid, depth, np.nan), 1, constant_values=np.nan)
+    h, w = depth.shape
+    support = np.zeros(depth.shape, np.int32)
+    with np.errstate(invalid="ignore"):
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if dy or dx:
+                    support += np.abs(pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] - depth) <= tolerance_m
+    return np.where(valid & (support >= min_support), depth, 0.0)
 
 
 def ply_bytes(points: np.ndarray) -> bytes:
@@ -51,12 +72,13 @@ def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: st
         pose = view_pose(tree, azimuth_deg, intr, float(off))
         rng_seed = int(np.random.default_rng([*seed, k + 1]).integers(2**31))
         depth, _, _ = render_depth(tree, pose, noise, rng_seed, intr, scene)
+        depth = drop_unsupported(depth)
         depth_max = float(np.linalg.norm(pose[:3, 3] - target)) + 1.0
         image = o3d.t.geometry.Image(o3c.Tensor(depth.astype(np.float32)))
         extrinsic = o3c.Tensor(np.linalg.inv(pose), o3c.float64)
         blocks = grid.compute_unique_block_coordinates(image, intrinsic, extrinsic, 1.0, depth_max, trunc_mult)
         grid.integrate(blocks, image, intrinsic, extrinsic, 1.0, depth_max, trunc_mult)
-    min_weight = max(1.0, 0.3 * len(offsets))
+    min_weight = max(1.0, MIN_WEIGHT_FRACTION * len(offsets))
     pts = grid.extract_point_cloud(weight_threshold=min_weight).point.positions.numpy().astype(np.float64)
     world_to_cam = np.linalg.inv(nominal)
     cam = pts @ world_to_cam[:3, :3].T + world_to_cam[:3, 3]
