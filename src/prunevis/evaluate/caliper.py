@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import TreeFormatError
-from ..model.textio import parse_float, read_text
+from ..model.textio import content_lines, parse_float
 
 _UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
 
@@ -53,11 +53,7 @@ def _unit_column(header: list[str], stem: str, path: Path, line: int) -> tuple[i
 def read_caliper_csv(path: Path | str) -> CaliperTruth:
     """Read a caliper sheet; any defect raises TreeFormatError naming the file and line."""
     path = Path(path)
-    rows = []
-    for number, raw in enumerate(read_text(path).splitlines(), start=1):
-        text = raw.split("#", 1)[0].strip()
-        if text:
-            rows.append((number, next(csv.reader(io.StringIO(text)))))
+    rows = [(number, next(csv.reader(io.StringIO(text)))) for number, text in content_lines(path)]
     if not rows:
         raise TreeFormatError(path, "empty caliper sheet: expected a header such as diameter_mm,union_height_cm")
     header_line, header = rows[0]

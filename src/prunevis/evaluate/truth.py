@@ -14,7 +14,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..model.tree import Tree
-from ..pruning.measure import BranchArrays, BranchMeasures, TreeMeasures, measure_tree
+from ..pruning.measure import BranchArrays, TreeMeasures, measure_tree
 from .caliper import CaliperTruth
 from .match import BranchFeature
 
@@ -43,12 +43,7 @@ def _arrays_with(measures: TreeMeasures, diameter: np.ndarray, angle: np.ndarray
     ratio_base = np.where(a.trunk_diameter_at_union > 0, a.trunk_diameter_at_union, trunk_diameter)
     arrays = replace(a, diameter=diameter, lcsa=np.pi * diameter**2 / 4.0, angle=angle,
                      union_height=union_height, ratio=diameter / np.where(ratio_base > 0, ratio_base, np.inf))
-    branches = {
-        int(arrays.ids[i]): BranchMeasures(int(arrays.ids[i]), float(arrays.diameter[i]), float(arrays.lcsa[i]),
-                                           float(arrays.angle[i]), float(arrays.ratio[i]), arrays.union_point[i],
-                                           float(arrays.union_height[i]))
-        for i in range(len(arrays))
-    }
+    branches = arrays.measures_by_id()
     return TreeMeasures(trunk_diameter, math.pi * trunk_diameter**2 / 4.0, math.pi * trunk_diameter,
                         MappingProxyType(branches), arrays)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,14 @@ def parse_float(token: str, path: Path, line: int, what: str = "value") -> float
     return value
 
 
+def content_lines(path: Path) -> Iterator[tuple[int, str]]:
+    """(1-based line number, text) of each line of the file that holds more than a ``#`` comment or blanks."""
+    for number, raw in enumerate(read_text(path).splitlines(), start=1):
+        text = raw.split("#", 1)[0].strip()
+        if text:
+            yield number, text
+
+
 def read_rows(path: Path, columns: int, what: str = "row") -> tuple[np.ndarray, list[int]]:
     """Rows of ``columns`` whitespace-separated finite numbers; ``#`` starts a comment.
 
@@ -48,10 +57,7 @@ def read_rows(path: Path, columns: int, what: str = "row") -> tuple[np.ndarray, 
     """
     rows: list[list[float]] = []
     lines: list[int] = []
-    for number, raw in enumerate(read_text(path).splitlines(), start=1):
-        text = raw.split("#", 1)[0].strip()
-        if not text:
-            continue
+    for number, text in content_lines(path):
         tokens = text.replace(",", " ").split()
         if len(tokens) != columns:
             raise TreeFormatError(path, f"expected {columns} numbers per {what}, found {len(tokens)}", number)
@@ -74,10 +80,7 @@ def read_circles(path: Path) -> np.ndarray:
 def read_keyed(path: Path, keys: dict[str, int]) -> dict[str, np.ndarray]:
     """Lines ``key n1 n2 ...``, each key once with its count of numbers (e.g. ``{"base": 3}``)."""
     found: dict[str, np.ndarray] = {}
-    for number, raw in enumerate(read_text(path).splitlines(), start=1):
-        text = raw.split("#", 1)[0].strip()
-        if not text:
-            continue
+    for number, text in content_lines(path):
         key, *tokens = text.split()
         if key not in keys:
             raise TreeFormatError(path, f"unknown key {key!r} (expected {', '.join(keys)})", number)

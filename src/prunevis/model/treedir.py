@@ -22,7 +22,7 @@ from ..errors import TreeFormatError
 from .atomic import atomic_directory, repair_interrupted_swap
 from .frustum import circles_to_mesh
 from .obj import obj_text, read_obj
-from .textio import read_circles, read_keyed, read_text
+from .textio import read_circles, read_json, read_keyed
 from .tree import Branch, BranchTruth, Cylinder, GroundTruth, Mesh, Photo, StackedCircles, Tree, Trunk
 
 FORMAT = "prunevis-tree"
@@ -33,14 +33,6 @@ CYLINDER_KEYS = {"base": 3, "axis": 3, "radius": 1, "height": 1}
 
 def is_tree_dir(path: Path) -> bool:
     return (Path(path) / MANIFEST).is_file()
-
-
-def _load_json(path: Path) -> Any:
-    text = read_text(path)
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise TreeFormatError(path, f"invalid JSON: {exc.msg}", exc.lineno) from None
 
 
 def _require(cond: bool, path: Path, reason: str) -> None:
@@ -88,8 +80,9 @@ def read_tree_dir(root: Path) -> Tree:
     if not root.is_dir():
         raise TreeFormatError(root, "not a directory")
     manifest_path = root / MANIFEST
-    manifest = _load_json(manifest_path)
-    _require(isinstance(manifest, dict), manifest_path, "manifest must be a JSON object")
+    manifest = read_json(manifest_path)
+    if not isinstance(manifest, dict):
+        raise TreeFormatError(manifest_path, "manifest must be a JSON object")
     _require(manifest.get("format") == FORMAT, manifest_path, f"format must be {FORMAT!r}")
     version = manifest.get("version")
     _require(version == VERSION, manifest_path, f"unsupported version {version!r} (this reads {VERSION})")
@@ -97,8 +90,8 @@ def read_tree_dir(root: Path) -> Tree:
     _require(manifest.get("up", "+z") == "+z", manifest_path, "up must be '+z'")
     ground_z = _finite(manifest.get("ground_z", 0.0), manifest_path, "ground_z")
     ids = manifest.get("branches")
-    _require(isinstance(ids, list) and all(isinstance(i, int) and not isinstance(i, bool) for i in ids),
-             manifest_path, "branches must be a list of integer ids")
+    if not (isinstance(ids, list) and all(isinstance(i, int) and not isinstance(i, bool) for i in ids)):
+        raise TreeFormatError(manifest_path, "branches must be a list of integer ids")
     _require(len(set(ids)) == len(ids), manifest_path, "branch ids are not unique")
 
     meshes: dict[str, Mesh] = {}
@@ -129,8 +122,9 @@ def read_tree_dir(root: Path) -> Tree:
 
 
 def _read_truth(path: Path) -> GroundTruth:
-    data = _load_json(path)
-    _require(isinstance(data, dict), path, "truth must be a JSON object")
+    data = read_json(path)
+    if not isinstance(data, dict):
+        raise TreeFormatError(path, "truth must be a JSON object")
     branches = {}
     for i, entry in enumerate(data.get("branches", [])):
         _require(isinstance(entry, dict) and isinstance(entry.get("id"), int), path,

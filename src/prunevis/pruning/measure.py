@@ -86,6 +86,15 @@ class BranchArrays:
         mask[self.index_of(cut_ids)] = False
         return mask
 
+    def measures_by_id(self) -> dict[int, BranchMeasures]:
+        """The same measures one branch at a time, keyed by branch id (tree order)."""
+        return {
+            int(self.ids[i]): BranchMeasures(int(self.ids[i]), float(self.diameter[i]), float(self.lcsa[i]),
+                                             float(self.angle[i]), float(self.ratio[i]), self.union_point[i],
+                                             float(self.union_height[i]))
+            for i in range(len(self))
+        }
+
 
 @dataclass(frozen=True, eq=False)
 class TreeMeasures:
@@ -323,12 +332,7 @@ def measure_tree(tree: Tree) -> TreeMeasures:
                 arrays.union_height, arrays.direction, arrays.trunk_direction, arrays.trunk_diameter_at_union,
                 arrays.first_center):
         arr.setflags(write=False)
-    branches = {
-        int(arrays.ids[i]): BranchMeasures(int(arrays.ids[i]), float(arrays.diameter[i]), float(arrays.lcsa[i]),
-                                           float(arrays.angle[i]), float(arrays.ratio[i]), arrays.union_point[i],
-                                           float(arrays.union_height[i]))
-        for i in range(n)
-    }
+    branches = arrays.measures_by_id()
     return TreeMeasures(float(bm.trunk_diameter_30cm[0]), float(bm.tcsa[0]), float(bm.tc[0]),
                         MappingProxyType(branches), arrays)
 
