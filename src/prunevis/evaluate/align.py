@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..model.tree import Tree
+from ..model.tree import Mesh, StackedCircles, Tree
 
 
 def trunk_base(tree: Tree) -> np.ndarray:
@@ -25,10 +25,10 @@ def translate_tree(tree: Tree, offset: np.ndarray) -> Tree:
     """``tree`` moved by ``offset`` (3,) metres: circles, cylinders, meshes and the ground height."""
     offset = np.asarray(offset, dtype=float).reshape(3)
 
-    def circles(c):  # StackedCircles -> StackedCircles
+    def circles(c: StackedCircles) -> StackedCircles:
         return replace(c, centers=c.centers + offset)
 
-    def mesh(m):  # Mesh | None -> Mesh | None
+    def mesh(m: Mesh | None) -> Mesh | None:
         return None if m is None else replace(m, vertices=m.vertices + offset)
 
     branches = tuple(replace(b, circles=circles(b.circles), mesh=mesh(b.mesh),
