@@ -45,16 +45,16 @@ void tap(int n) {
 
 void main() {
     p = ivec2(gl_FragCoord.xy);
-    if (gl_FragCoord.x >= u_rect.x && gl_FragCoord.y >= u_rect.y && gl_FragCoord.x <= u_rect.z &&
-        gl_FragCoord.y <= u_rect.w) {
-        c = texelFetch(u_ids, p, 0).r;
-        // branch-free test first: all neighbours equal c exactly when their OR and AND both equal c
-        int any_bits = c;
-        int all_bits = c;
-        TAPS(ACCUMULATE)
-        if (any_bits != c || all_bits != c) {
-            TAPS(TAP)
-        }
+    c = texelFetch(u_ids, p, 0).r;
+    // branch-free test first: all neighbours equal c exactly when their OR and AND both equal c
+    int any_bits = c;
+    int all_bits = c;
+    TAPS(ACCUMULATE)
+    bool edge = (any_bits != c || all_bits != c) && gl_FragCoord.x >= u_rect.x && gl_FragCoord.y >= u_rect.y &&
+                gl_FragCoord.x <= u_rect.z && gl_FragCoord.y <= u_rect.w;
+    if (!edge && u_copy == 0) discard;  // most pixels: a block with no edge in it skips the rest
+    if (edge) {
+        TAPS(TAP)
     }
     if (best > 0.0) {
         o_color = vec4(outline, 1.0);

@@ -1,5 +1,6 @@
 #version 330 core
-// Lit ground with the tree's shadow (shadow map, 4 bilinear PCF taps), fading into the sky at its rim.
+// Lit ground with the tree's shadow (shadow map, 4 bilinear PCF taps), fading into the sky at its rim
+// (the sky image drawn this frame, read at the same pixel).
 in vec3 v_world;
 in vec3 v_light;
 uniform vec3 u_center;
@@ -7,12 +8,11 @@ uniform float u_half;
 uniform vec3 u_color;
 uniform vec3 u_light_dir;
 uniform vec3 u_light_color;
-uniform vec3 u_eye;
 uniform float u_ambient;
 uniform int u_shadow;
 uniform float u_shadow_strength;
 uniform sampler2DShadow u_shadow_map;
-uniform samplerCube u_sky;
+uniform sampler2D u_sky_image;
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out int o_id;
 
@@ -33,7 +33,7 @@ void main() {
     float light = u_ambient + 0.9 * diffuse * (1.0 - u_shadow_strength * (1.0 - lit_fraction()));
     vec3 color = u_color * light * u_light_color;
     float fade = smoothstep(0.55, 1.0, length(v_world.xy - u_center.xy) / u_half);
-    if (fade > 0.0) color = mix(color, texture(u_sky, normalize(v_world - u_eye)).rgb, fade);
+    color = mix(color, texelFetch(u_sky_image, ivec2(gl_FragCoord.xy), 0).rgb, fade);
     o_color = vec4(color, 1.0);
     o_id = 0;
 }

@@ -1,8 +1,11 @@
 """The tree as one vertex buffer: every part's mesh with a per-vertex part index (vectorized).
 
 Part 0 is the trunk, part i + 1 is ``tree.branches[i]``. Parts without a mesh are built from their
-circles (``circles_to_mesh``). Vertices of parts without texture coordinates get ``has_uv = 0`` and
-are textured triplanarly in the shader.
+circles (``circles_to_mesh``). Bark texture coordinates are settled here, once per mesh, so the fragment
+shader makes one texture fetch: a part with its own coordinates gets its seam split (a triangle running
+across u = 0 gets copies of its vertices at u + 1); a part without them (tree4's OBJ) is mapped planarly
+triangle by triangle onto the world plane its face is most parallel to (x: (y, z), y: (x, z), z: (x, y);
+the CPU form of triplanar mapping), vertices shared by faces on different planes being duplicated.
 """
 
 from __future__ import annotations
@@ -14,16 +17,19 @@ import numpy as np
 from ..model import Mesh, Tree
 from ..model.frustum import circles_to_mesh
 
-# interleaved vertex layout: position (3), normal (3), uv (2), has_uv (1) as float32, then part (int32)
+# interleaved vertex layout: position (3), normal (3), uv (2) as float32, then part (int32)
 VERTEX_DTYPE = np.dtype([("position", np.float32, 3), ("normal", np.float32, 3), ("uv", np.float32, 2),
-                         ("has_uv", np.float32), ("part", np.int32)])
+                         ("part", np.int32)])
+TRIPLANAR_SCALE = 12.0  # bark texture repeats per metre where a mesh has no texture coordinates
+_PLANES = np.array([[1, 2], [0, 2], [0, 1]])  # world axes (s, t) of the plane picked by the dominant normal axis
 
 
 @dataclass(frozen=True, eq=False)
 class TreeGeometry:
     """vertices : (n,) VERTEX_DTYPE; indices : (m * 3,) uint32; part_ids : (p,) branch id per part
     (-1 for the trunk); bounds : ((3,), (3,)) metres; part_lo, part_hi : (p, 3) metres, each part's box
-    (NaN for a part without vertices)."""
+    (NaN for a part without vertices); index_ranges : (p, 2) int64 [first, end) of each part's indices
+    (parts lie one after the other, so visible parts are drawn as runs of the index buffer)."""
 
     vertices: np.ndarray
     indices: np.ndarray
@@ -31,6 +37,7 @@ class TreeGeometry:
     bounds: tuple[np.ndarray, np.ndarray]
     part_lo: np.ndarray
     part_hi: np.ndarray
+    index_ranges: np.ndarray
 
     @property
     def triangle_count(self) -> int:
@@ -44,21 +51,55 @@ def part_meshes(tree: Tree, sides: int = 12) -> list[Mesh]:
     return [m.with_normals() for m in parts]
 
 
-def build_geometry(tree: Tree, sides: int = 12) -> TreeGeometry:
-    """All parts of ``tree`` in one interleaved vertex array and one index array."""
+def split_uv_seam(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(source vertex (k,), uvs (k, 2), faces (m, 3)) of ``mesh`` with its u seam split: the vertices of a
+    face spanning more than half a turn of u get copies at u + 1 (u = 0..1 runs round the branch once)."""
+    uvs = np.asarray(mesh.uvs, np.float64)
+    faces = np.asarray(mesh.faces, np.int64).reshape(-1, 3)
+    n = len(uvs)
+    fu = uvs[faces, 0]
+    wraps = (fu.max(axis=1) - fu.min(axis=1)) > 0.5
+    lift = wraps[:, None] & (fu < 0.5)  # (m, 3) corners that take the copy at u + 1
+    keys = faces + n * lift
+    used, inverse = np.unique(keys.reshape(-1), return_inverse=True)
+    source = used % n
+    out = uvs[source].copy()
+    out[:, 0] += used >= n
+    return source, out, inverse.reshape(-1, 3)
+
+
+def planar_uvs(mesh: Mesh, scale: float = TRIPLANAR_SCALE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(source vertex (k,), uvs (k, 2), faces (m, 3)): each face textured on the world plane its normal
+    is most parallel to, ``scale`` repeats per metre; a vertex is copied once per plane its faces use."""
+    verts = np.asarray(mesh.vertices, np.float64)
+    faces = np.asarray(mesh.faces, np.int64).reshape(-1, 3)
+    tri = verts[faces]
+    face_normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    axis = np.argmax(np.abs(face_normal), axis=1)  # (m,) 0, 1, 2
+    keys = faces * 3 + axis[:, None]
+    used, inverse = np.unique(keys.reshape(-1), return_inverse=True)
+    source, plane = used // 3, used % 3
+    uvs = np.take_along_axis(verts[source], _PLANES[plane], axis=1) * scale
+    return source, uvs, inverse.reshape(-1, 3)
+
+
+def build_geometry(tree: Tree, sides: int = 12, triplanar_scale: float = TRIPLANAR_SCALE) -> TreeGeometry:
+    """All parts of ``tree`` in one interleaved vertex array and one index array (texture coordinates
+    settled per part: see the module docstring)."""
     meshes = part_meshes(tree, sides)
-    counts = np.array([len(m.vertices) for m in meshes])
+    pieces = [split_uv_seam(m) if m.uvs is not None else planar_uvs(m, triplanar_scale) for m in meshes]
+    counts = np.array([len(src) for src, _, _ in pieces], dtype=np.int64)
     total = int(counts.sum())
     vertices = np.zeros(total, dtype=VERTEX_DTYPE)
     if total:
-        vertices["position"] = np.concatenate([m.vertices for m in meshes])
-        vertices["normal"] = np.concatenate([m.normals for m in meshes if m.normals is not None])
-        vertices["uv"] = np.concatenate([m.uvs if m.uvs is not None else np.zeros((len(m.vertices), 2))
-                                         for m in meshes])
-        vertices["has_uv"] = np.repeat([0.0 if m.uvs is None else 1.0 for m in meshes], counts)
+        vertices["position"] = np.concatenate([m.vertices[src] for m, (src, _, _) in zip(meshes, pieces)])
+        vertices["normal"] = np.concatenate([np.asarray(m.normals)[src] for m, (src, _, _) in zip(meshes, pieces)])
+        vertices["uv"] = np.concatenate([uv for _, uv, _ in pieces])
         vertices["part"] = np.repeat(np.arange(len(meshes), dtype=np.int32), counts)
     offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-    indices = np.concatenate([m.faces.reshape(-1) + off for m, off in zip(meshes, offsets)] or [np.zeros(0)])
+    indices = np.concatenate([f.reshape(-1) + off for (_, _, f), off in zip(pieces, offsets)] or [np.zeros(0)])
+    ends = np.cumsum([f.size for _, _, f in pieces]).astype(np.int64)
+    index_ranges = np.column_stack([ends - [f.size for _, _, f in pieces], ends]).reshape(-1, 2)
     part_ids = np.array([-1] + [b.id for b in tree.branches], dtype=np.int64)
     part_lo = np.full((len(meshes), 3), np.nan)
     part_hi = np.full((len(meshes), 3), np.nan)
@@ -71,7 +112,20 @@ def build_geometry(tree: Tree, sides: int = 12) -> TreeGeometry:
     else:
         lo, hi = np.zeros(3), np.ones(3)
     lo[2] = min(lo[2], tree.ground_z)
-    return TreeGeometry(vertices, indices.astype(np.uint32), part_ids, (lo, hi), part_lo, part_hi)
+    return TreeGeometry(vertices, indices.astype(np.uint32), part_ids, (lo, hi), part_lo, part_hi, index_ranges)
+
+
+def visible_runs(index_ranges: np.ndarray, visible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first (r,), count (r,)) int64 of the index-buffer runs holding the ``visible`` (p,) bool parts,
+    neighbouring parts merged into one run (so a whole tree is one draw)."""
+    rows = np.asarray(index_ranges, np.int64).reshape(-1, 2)[np.asarray(visible, bool)]
+    rows = rows[rows[:, 1] > rows[:, 0]]
+    if not len(rows):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    starts = np.concatenate([[True], rows[1:, 0] != rows[:-1, 1]])
+    first = rows[starts, 0]
+    last = np.concatenate([np.nonzero(starts)[0][1:] - 1, [len(rows) - 1]])
+    return first, rows[last, 1] - first
 
 
 def screen_rect(lo: np.ndarray, hi: np.ndarray, view_proj: np.ndarray, width: int, height: int,

@@ -2,8 +2,13 @@
 
 GL objects are created lazily in the current context at the first ``draw``; ``set_tree`` only marks
 the geometry dirty and the upload happens at draw time (vispy's ``_prepare_draw``). The whole tree
-is one vertex buffer with a part index per vertex, so one draw call draws every part and the part-ID
-buffer gives the contours of all branches in one edge pass.
+is one vertex buffer with a part index per vertex; visible parts are drawn as runs of its index buffer
+(one draw call while nothing is cut) writing colour and part ID at once (two attachments), so the
+part-ID buffer gives the contours of all branches in one edge pass.
+
+What does not change from frame to frame is kept: the shadow map (redrawn when geometry, visibility or
+light change), the sky image (redrawn when the elevation, field of view or size change: the gradient runs
+along world z), the part table and the draw runs (when the view state changes).
 """
 
 from __future__ import annotations
@@ -18,14 +23,16 @@ from OpenGL import GL
 from ..model import Tree
 from . import colors
 from .camera import OrbitCamera, _lookat
-from .geometry import VERTEX_DTYPE, TreeGeometry, build_geometry, screen_rect
+from .geometry import TRIPLANAR_SCALE, VERTEX_DTYPE, TreeGeometry, build_geometry, screen_rect, visible_runs
 from .gl import Program, cube_map, texture_2d, update_texture_rgba32f
 from .state import ViewState, part_table
-from .targets import SceneTarget, ShadowTarget
+from .targets import SceneTarget, ShadowTarget, SkyTarget
 from .textures import bark_texture, sky_cube_faces
 
 PASSES = ("background", "shadow", "ground", "tree", "composite")
-UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS = range(6)
+_ONES3, _ONES4 = np.ones(3), np.ones(4)
+_GROUND = np.array(colors.GROUND)
+UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS, UNIT_SKY_IMAGE = range(7)
 
 
 def ortho(half: float, near: float, far: float) -> np.ndarray:
@@ -62,7 +69,7 @@ class _GpuMesh:
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.ibo)
         GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, geometry.indices.nbytes, geometry.indices, GL.GL_STATIC_DRAW)
         stride = VERTEX_DTYPE.itemsize
-        for loc, name, size in ((0, "position", 3), (1, "normal", 3), (2, "uv", 2), (3, "has_uv", 1)):
+        for loc, name, size in ((0, "position", 3), (1, "normal", 3), (2, "uv", 2)):
             GL.glEnableVertexAttribArray(loc)
             GL.glVertexAttribPointer(loc, size, GL.GL_FLOAT, GL.GL_FALSE, stride,
                                      ctypes.c_void_p(VERTEX_DTYPE.fields[name][1]))
@@ -73,19 +80,23 @@ class _GpuMesh:
                                 repeat=False)
         self._table_key: bytes | None = None
         self.table = np.zeros((2, len(geometry.part_ids), 4), np.float32)
+        self.runs: list[tuple[int, int]] = [(0, self.count)] if self.count else []
 
     def set_table(self, table: np.ndarray) -> None:
+        """Upload the (2, p, 4) part table when it changed, and work out the runs of visible parts."""
         key = table.tobytes()
         if key != self._table_key:
             update_texture_rgba32f(self.parts, table)
             self._table_key = key
             self.table = table
+            first, count = visible_runs(self.geometry.index_ranges, table[0, :, 0] > 0.5)
+            self.runs = [(int(f) * 4, int(n)) for f, n in zip(first, count)]  # byte offset, index count
 
     def draw(self) -> None:
-        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_PARTS)
-        GL.glBindTexture(GL.GL_TEXTURE_2D, self.parts)
+        """Draw the visible parts (the program in use decides what is written)."""
         GL.glBindVertexArray(self.vao)
-        GL.glDrawElements(GL.GL_TRIANGLES, self.count, GL.GL_UNSIGNED_INT, None)
+        for offset, count in self.runs:
+            GL.glDrawElements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(offset))
 
     def release(self) -> None:
         GL.glDeleteVertexArrays(1, [self.vao])
@@ -105,7 +116,7 @@ class TreeRenderer:
         self.light_direction = np.array([0.45, -0.55, 0.70])
         self.ambient = 0.32
         self.shadow_strength = 0.6
-        self.triplanar_scale = 12.0  # bark texture repeats per metre where a mesh has no UVs
+        self.triplanar_scale = TRIPLANAR_SCALE  # bark repeats per metre where a mesh has no UVs (at set_tree)
         self.outline_px: int | None = None  # contour width in pixels (1..3); None: 2, or 3 from 1000 px up
         self._tree: Tree | None = None
         self._overlay_tree: Tree | None = None
@@ -118,7 +129,9 @@ class TreeRenderer:
         self._empty_vao = 0
         self._bark = self._sky = 0
         self._scene: SceneTarget | None = None
+        self._sky_image: SkyTarget | None = None
         self._shadow: ShadowTarget | None = None
+        self._single_sampled: dict[tuple[int, int, int], bool] = {}  # (framebuffer, w, h): can take a blit
         self._shadow_key: bytes | None = None  # the shadow map depends on geometry, visibility and light only
         self._ids_key: bytes | None = None  # what the part-ID buffer holds (see _frame_key)
         self._uploads = 0  # counts mesh uploads, so a key never matches another tree's frame
@@ -130,7 +143,7 @@ class TreeRenderer:
         if tree is self._tree and (tree is None or self._geometry is not None):
             return
         self._tree = tree
-        self._geometry = build_geometry(tree, self.sides) if tree is not None else None
+        self._geometry = build_geometry(tree, self.sides, self.triplanar_scale) if tree is not None else None
         self._diameters = np.array([0.0] + [b.diameter for b in tree.branches]) if tree is not None else np.zeros(0)
         self._dirty = True
 
@@ -154,7 +167,8 @@ class TreeRenderer:
             GL.glBindVertexArray(self._empty_vao)
             prog.use()
             for uniform, unit in (("u_bark", UNIT_BARK), ("u_sky", UNIT_SKY), ("u_parts", UNIT_PARTS),
-                                  ("u_shadow_map", UNIT_SHADOW), ("u_scene_color", UNIT_COLOR), ("u_ids", UNIT_IDS)):
+                                  ("u_shadow_map", UNIT_SHADOW), ("u_scene_color", UNIT_COLOR), ("u_ids", UNIT_IDS),
+                                  ("u_sky_image", UNIT_SKY_IMAGE)):
                 prog.set(uniform, unit)
             prog.validate()
         return prog
@@ -178,15 +192,18 @@ class TreeRenderer:
             if self._overlay is not None:
                 self._overlay.release()
             self._overlay_tree = state.overlay
-            self._overlay = _GpuMesh(build_geometry(state.overlay, self.sides)) if state.overlay else None
+            self._overlay = (_GpuMesh(build_geometry(state.overlay, self.sides, self.triplanar_scale))
+                             if state.overlay else None)
             if self._overlay is not None:
                 table = np.zeros((2, len(self._overlay.geometry.part_ids), 4), np.float32)
                 table[0, :, 0] = 1.0
                 self._overlay.set_table(table)
         if self._scene is None or (self._scene.width, self._scene.height) != (width, height):
-            if self._scene is not None:
-                self._scene.release()
+            for target in (self._scene, self._sky_image):
+                if target is not None:
+                    target.release()
             self._scene = SceneTarget(width, height)
+            self._sky_image = SkyTarget(width, height)
         if self._shadow is None:
             self._shadow = ShadowTarget(self.shadow_map_size)
             self._shadow_key = None
@@ -196,6 +213,11 @@ class TreeRenderer:
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._bark)
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SKY)
         GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, self._sky)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SKY_IMAGE)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self._sky_image.color)
+        if self._mesh is not None:
+            GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_PARTS)
+            GL.glBindTexture(GL.GL_TEXTURE_2D, self._mesh.parts)
 
     # -- passes ---------------------------------------------------------------------------------
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -224,26 +246,43 @@ class TreeRenderer:
         self._mesh.draw()
         GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
 
-    def _draw_scene(self, camera: OrbitCamera, aspect: float, state: ViewState, light_vp: np.ndarray,
-                    background: bool = True) -> None:
-        view, proj = camera.view_matrix(), camera.projection_matrix(aspect)
-        view_proj = proj @ view
+    def _draw_sky(self, view: np.ndarray, proj: np.ndarray) -> None:
+        """Copy the sky image into the scene's colour, redrawing it first when the view ray of some pixel
+        changed its height: the gradient runs along world z, so turning about z, zooming or panning keep it."""
+        assert self._sky_image is not None and self._scene is not None
+        rot = view.copy()
+        rot[:3, 3] = 0.0
+        inverse = np.linalg.inv(proj @ rot)
+        key = np.round(inverse[2:], 7).tobytes()  # rows giving each ray's z and w (the rest turns about z)
+        if key != self._sky_image.key:
+            self._sky_image.bind()
+            GL.glDisable(GL.GL_DEPTH_TEST)
+            prog = self._program("background").use()
+            prog.set("u_inv_view_rot_proj", inverse)
+            GL.glBindVertexArray(self._empty_vao)
+            GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+            self._sky_image.key = key
+        self._scene.copy_color_from(self._sky_image.fbo)
+        self._scene.bind()
+
+    def _draw_scene(self, camera: OrbitCamera, view_proj: np.ndarray, state: ViewState, light_vp: np.ndarray,
+                    overlay: bool = True) -> None:
+        """Tree, then the ground where the tree does not hide it, then the overlay ghost."""
         eye = camera.eye()
         light = self.light_direction
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LEQUAL)
-        if self._mesh is not None:  # nearest first, so the ground and the sky skip what the tree hides
+        if self._mesh is not None:  # nearest first, so the ground skips what the tree hides
             prog = self._program("tree").use()
-            for name, value in (("u_view_proj", view_proj), ("u_light_dir", light), ("u_light_color", np.ones(3)),
-                                ("u_eye", eye), ("u_ambient", self.ambient),
-                                ("u_triplanar_scale", self.triplanar_scale), ("u_tint", np.ones(4))):
+            for name, value in (("u_view_proj", view_proj), ("u_light_dir", light), ("u_light_color", _ONES3),
+                                ("u_eye", eye), ("u_ambient", self.ambient), ("u_tint", _ONES4)):
                 prog.set(name, value)
             self._mesh.draw()
         center, half = self._ground()
         prog = self._program("ground").use()
         for name, value in (("u_view_proj", view_proj), ("u_center", center), ("u_half", half),
-                            ("u_color", np.array(colors.GROUND)), ("u_light_dir", light),
-                            ("u_light_color", np.ones(3)), ("u_eye", eye), ("u_ambient", self.ambient),
+                            ("u_color", _GROUND), ("u_light_dir", light),
+                            ("u_light_color", _ONES3), ("u_ambient", self.ambient),
                             ("u_shadow", int(state.shadow and self._mesh is not None)),
                             ("u_shadow_strength", self.shadow_strength), ("u_light_view_proj", light_vp)):
             prog.set(name, value)
@@ -251,15 +290,8 @@ class TreeRenderer:
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._shadow.depth if self._shadow else 0)
         GL.glBindVertexArray(self._empty_vao)
         GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
-        if not background:
-            return
-        rot = view.copy()
-        rot[:3, 3] = 0.0
-        GL.glDepthMask(GL.GL_FALSE)
-        prog = self._program("background").use()
-        prog.set("u_inv_view_rot_proj", np.linalg.inv(proj @ rot))
-        GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
-        if self._overlay is not None:
+        if overlay and self._overlay is not None:
+            GL.glDepthMask(GL.GL_FALSE)
             GL.glEnable(GL.GL_BLEND)
             GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
             GL.glColorMaski(1, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE)
@@ -268,7 +300,7 @@ class TreeRenderer:
             self._overlay.draw()
             GL.glColorMaski(1, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
             GL.glDisable(GL.GL_BLEND)
-        GL.glDepthMask(GL.GL_TRUE)
+            GL.glDepthMask(GL.GL_TRUE)
 
     def _outline_rect(self, view_proj: np.ndarray, width: int, height: int) -> tuple[float, float, float, float]:
         """GL pixel rectangle holding every visible outlined part (the edge search runs only there)."""
@@ -286,7 +318,9 @@ class TreeRenderer:
         pass only inside the outlined parts' screen box; else one full-screen copy-and-contour pass."""
         assert self._scene is not None
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, framebuffer)
-        blit = int(GL.glGetIntegerv(GL.GL_SAMPLE_BUFFERS)) == 0
+        blit = self._single_sampled.get((framebuffer, width, height))
+        if blit is None:  # asked once per target: a state query stalls the pipeline
+            blit = self._single_sampled[(framebuffer, width, height)] = int(GL.glGetIntegerv(GL.GL_SAMPLE_BUFFERS)) == 0
         rect = self._outline_rect(view_proj, width, height)
         if blit:
             GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self._scene.fbo)
@@ -308,8 +342,6 @@ class TreeRenderer:
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.color)
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_IDS)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.ids)
-        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_PARTS)
-        GL.glBindTexture(GL.GL_TEXTURE_2D, self._mesh.parts if self._mesh is not None else 0)
         GL.glBindVertexArray(self._empty_vao)
         GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
         GL.glDisable(GL.GL_SCISSOR_TEST)
@@ -326,18 +358,18 @@ class TreeRenderer:
         if state.shadow and self._mesh is not None:
             self._draw_shadow(light_vp)
         assert self._scene is not None
-        self._scene.bind()
-        self._scene.clear()
-        self._draw_scene(camera, width / height, state, light_vp)
-        view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
+        view, proj = camera.view_matrix(), camera.projection_matrix(width / height)
+        view_proj = proj @ view
+        self._draw_sky(view, proj)
+        self._scene.clear(color=False)
+        self._draw_scene(camera, view_proj, state, light_vp)
         self._draw_composite(framebuffer, width, height, view_proj)
-        self._ids_key = self._frame_key(width, height, camera)
+        self._ids_key = self._frame_key(width, height, view_proj)
         GL.glBindVertexArray(0)
 
-    def _frame_key(self, width: int, height: int, camera: OrbitCamera) -> bytes:
+    def _frame_key(self, width: int, height: int, view_proj: np.ndarray) -> bytes:
         """What the part-ID buffer depends on: size, camera matrices, visibility, the uploaded mesh."""
         table = self._mesh.table[0] if self._mesh is not None else np.zeros(0)
-        view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
         return np.array([width, height, self._uploads], np.int64).tobytes() + view_proj.tobytes() + table.tobytes()
 
     def pick(self, x: float, y: float, width: int, height: int, camera: OrbitCamera,
@@ -355,12 +387,13 @@ class TreeRenderer:
         previous = int(GL.glGetIntegerv(GL.GL_FRAMEBUFFER_BINDING))
         self._prepare(width, height, state)
         assert self._scene is not None
-        if self._frame_key(width, height, camera) != self._ids_key:  # the last frame's IDs are stale
+        view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
+        if self._frame_key(width, height, view_proj) != self._ids_key:  # the last frame's IDs are stale
             self._scene.bind()
             GL.glEnable(GL.GL_SCISSOR_TEST)
             GL.glScissor(px, py, 1, 1)
             self._scene.clear()
-            self._draw_scene(camera, width / height, replace(state, shadow=False), np.eye(4), background=False)
+            self._draw_scene(camera, view_proj, replace(state, shadow=False), np.eye(4), overlay=False)
             GL.glDisable(GL.GL_SCISSOR_TEST)
             self._ids_key = None
         part = self._scene.read_id(px, py) - 1
@@ -394,10 +427,11 @@ class TreeRenderer:
                 mesh.release()
         self._mesh = self._overlay = None
         self._overlay_tree = None
-        for target in (self._scene, self._shadow):
+        for target in (self._scene, self._sky_image, self._shadow):
             if target is not None:
                 target.release()
-        self._scene = self._shadow = None
+        self._scene = self._sky_image = self._shadow = None
+        self._single_sampled.clear()
         self._shadow_key = self._ids_key = None
         if self._empty_vao:
             GL.glDeleteVertexArrays(1, [self._empty_vao])

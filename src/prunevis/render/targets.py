@@ -1,4 +1,4 @@
-"""Off-screen targets of the renderer: the scene (colour + part-ID + depth) and the shadow map."""
+"""Off-screen targets of the renderer: the scene (colour + part-ID + depth), the sky image and the shadow map."""
 
 from __future__ import annotations
 
@@ -12,6 +12,39 @@ def _check(what: str) -> None:
     status = GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER)
     if status != GL.GL_FRAMEBUFFER_COMPLETE:
         raise PrunevisError(f"{what} framebuffer is incomplete (status 0x{int(status):x})")
+
+
+_BLACK = np.array([0, 0, 0, 1], np.float32)
+_ZERO_ID = np.zeros(4, np.int32)
+_COLOR_AND_IDS = np.array([GL.GL_COLOR_ATTACHMENT0, GL.GL_COLOR_ATTACHMENT1], np.uint32)
+_COLOR_ONLY = np.array([GL.GL_COLOR_ATTACHMENT0, GL.GL_NONE], np.uint32)
+
+
+class SkyTarget:
+    """The background image (RGBA8 texture) of ``width`` x ``height`` pixels, kept between frames; ``key``
+    says which view it was drawn for."""
+
+    def __init__(self, width: int, height: int) -> None:
+        self.width, self.height = width, height
+        self.key: bytes | None = None
+        self.fbo = int(GL.glGenFramebuffers(1))
+        self.color = int(GL.glGenTextures(1))
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self.color)
+        GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA8, width, height, 0, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, None)
+        GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_NEAREST)
+        GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_NEAREST)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
+        GL.glFramebufferTexture2D(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_TEXTURE_2D, self.color, 0)
+        GL.glDrawBuffer(GL.GL_COLOR_ATTACHMENT0)
+        _check("sky")
+
+    def bind(self) -> None:
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
+        GL.glViewport(0, 0, self.width, self.height)
+
+    def release(self) -> None:
+        GL.glDeleteFramebuffers(1, [self.fbo])
+        GL.glDeleteTextures(1, [self.color])
 
 
 class SceneTarget:
@@ -35,17 +68,29 @@ class SceneTarget:
         GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, GL.GL_DEPTH24_STENCIL8, width, height)
         GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_STENCIL_ATTACHMENT, GL.GL_RENDERBUFFER,
                                      self.depth)
-        GL.glDrawBuffers(2, [GL.GL_COLOR_ATTACHMENT0, GL.GL_COLOR_ATTACHMENT1])
+        GL.glDrawBuffers(2, _COLOR_AND_IDS)
         _check("scene")
 
     def bind(self) -> None:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
         GL.glViewport(0, 0, self.width, self.height)
 
-    def clear(self) -> None:
-        GL.glClearBufferfv(GL.GL_COLOR, 0, np.array([0, 0, 0, 1], np.float32))
-        GL.glClearBufferiv(GL.GL_COLOR, 1, np.zeros(4, np.int32))
+    def clear(self, color: bool = True) -> None:
+        """Clear IDs and depth, and the colour unless ``color`` is False (a sky image is copied in instead)."""
+        if color:
+            GL.glClearBufferfv(GL.GL_COLOR, 0, _BLACK)
+        GL.glClearBufferiv(GL.GL_COLOR, 1, _ZERO_ID)
         GL.glClearBufferfi(GL.GL_DEPTH_STENCIL, 0, 1.0, 0)
+
+    def copy_color_from(self, fbo: int) -> None:
+        """Colour attachment 0 of framebuffer ``fbo`` (same size) into this colour image, IDs untouched."""
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, fbo)
+        GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.fbo)
+        GL.glDrawBuffers(2, _COLOR_ONLY)  # a blit writes every draw buffer, and IDs are integers
+        GL.glBlitFramebuffer(0, 0, self.width, self.height, 0, 0, self.width, self.height, GL.GL_COLOR_BUFFER_BIT,
+                             GL.GL_NEAREST)
+        GL.glDrawBuffers(2, _COLOR_AND_IDS)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
 
     def read_id(self, x: int, y_gl: int) -> int:
         """Part index + 1 at GL pixel (x, y_gl) (origin bottom-left); 0 = background or ground."""
