@@ -1,6 +1,6 @@
 #version 330 core
-// Lit ground with the tree's shadow (shadow map, 4 bilinear PCF taps), fading into the sky at its rim
-// (the sky image drawn this frame, read at the same pixel).
+// Lit ground with the tree's shadow (shadow map, 4 bilinear PCF taps; SHADOW = 0 leaves the lookups out),
+// fading into the sky at its rim: alpha is 1 - fade and the sky already in the colour buffer shows through.
 in vec3 v_world;
 in vec3 v_light;
 uniform vec3 u_center;
@@ -9,16 +9,19 @@ uniform vec3 u_color;
 uniform vec3 u_light_dir;
 uniform vec3 u_light_color;
 uniform float u_ambient;
-uniform int u_shadow;
 uniform float u_shadow_strength;
 uniform sampler2DShadow u_shadow_map;
-uniform sampler2D u_sky_image;
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out int o_id;
 
+#ifndef SHADOW
+#define SHADOW 1
+#endif
+
 float lit_fraction() {
+#if SHADOW
     vec3 q = v_light;
-    if (u_shadow == 0 || q.x <= 0.0 || q.x >= 1.0 || q.y <= 0.0 || q.y >= 1.0) return 1.0;
+    if (q.x <= 0.0 || q.x >= 1.0 || q.y <= 0.0 || q.y >= 1.0) return 1.0;
     q.z = min(q.z, 0.9999) - 0.002;
     vec2 texel = 1.0 / vec2(textureSize(u_shadow_map, 0));
     float sum = texture(u_shadow_map, vec3(q.xy + vec2(-1.0, -1.0) * texel, q.z));
@@ -26,14 +29,15 @@ float lit_fraction() {
     sum += texture(u_shadow_map, vec3(q.xy + vec2(-1.0, 1.0) * texel, q.z));
     sum += texture(u_shadow_map, vec3(q.xy + vec2(1.0, 1.0) * texel, q.z));
     return sum * 0.25;
+#else
+    return 1.0;
+#endif
 }
 
 void main() {
     float diffuse = max(normalize(u_light_dir).z, 0.0);
     float light = u_ambient + 0.9 * diffuse * (1.0 - u_shadow_strength * (1.0 - lit_fraction()));
-    vec3 color = u_color * light * u_light_color;
     float fade = smoothstep(0.55, 1.0, length(v_world.xy - u_center.xy) / u_half);
-    color = mix(color, texelFetch(u_sky_image, ivec2(gl_FragCoord.xy), 0).rgb, fade);
-    o_color = vec4(color, 1.0);
+    o_color = vec4(u_color * light * u_light_color, 1.0 - fade);
     o_id = 0;
 }

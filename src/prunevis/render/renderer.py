@@ -29,7 +29,7 @@ from .state import ViewState, part_table
 from .targets import SceneTarget, ShadowTarget, SkyTarget
 from .textures import bark_texture, sky_cube_faces
 
-PASSES = ("background", "shadow", "ground", "tree", "composite")
+PASSES = ("background", "shadow", "tree", "composite")
 _ONES3, _ONES4 = np.ones(3), np.ones(4)
 _GROUND = np.array(colors.GROUND)
 UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS, UNIT_SKY_IMAGE = range(7)
@@ -253,7 +253,8 @@ class TreeRenderer:
         rot = view.copy()
         rot[:3, 3] = 0.0
         inverse = np.linalg.inv(proj @ rot)
-        key = np.round(inverse[2:], 7).tobytes()  # rows giving each ray's z and w (the rest turns about z)
+        # rows giving each ray's z and w (the rest turns about z); + 0.0 makes a rounded -0.0 plain 0.0
+        key = (np.round(inverse[2:], 7) + 0.0).tobytes()
         if key != self._sky_image.key:
             self._sky_image.bind()
             GL.glDisable(GL.GL_DEPTH_TEST)
@@ -278,18 +279,7 @@ class TreeRenderer:
                                 ("u_eye", eye), ("u_ambient", self.ambient), ("u_tint", _ONES4)):
                 prog.set(name, value)
             self._mesh.draw()
-        center, half = self._ground()
-        prog = self._program("ground").use()
-        for name, value in (("u_view_proj", view_proj), ("u_center", center), ("u_half", half),
-                            ("u_color", _GROUND), ("u_light_dir", light),
-                            ("u_light_color", _ONES3), ("u_ambient", self.ambient),
-                            ("u_shadow", int(state.shadow and self._mesh is not None)),
-                            ("u_shadow_strength", self.shadow_strength), ("u_light_view_proj", light_vp)):
-            prog.set(name, value)
-        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SHADOW)
-        GL.glBindTexture(GL.GL_TEXTURE_2D, self._shadow.depth if self._shadow else 0)
-        GL.glBindVertexArray(self._empty_vao)
-        GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
+        self._draw_ground(view_proj, light_vp, state.shadow and self._mesh is not None)
         if overlay and self._overlay is not None:
             GL.glDepthMask(GL.GL_FALSE)
             GL.glEnable(GL.GL_BLEND)
@@ -301,6 +291,53 @@ class TreeRenderer:
             GL.glColorMaski(1, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
             GL.glDisable(GL.GL_BLEND)
             GL.glDepthMask(GL.GL_TRUE)
+
+    def _shadow_rect(self, square: np.ndarray) -> np.ndarray | None:
+        """(x0, y0, x1, y1) metres of ground (inside ``square``, same form) the tree's shadow can fall on:
+        the tree's box and its projection along the light onto the ground; None when that misses the square."""
+        lo, hi = self._bounds()
+        z = self._tree.ground_z if self._tree is not None else float(lo[2])
+        d = self.light_direction
+        corners = np.array([[x, y, c] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for c in (lo[2], hi[2])])
+        if d[2] > 1e-3:
+            shadow = corners[:, :2] - d[None, :2] * ((corners[:, 2] - z) / d[2])[:, None]
+            corners = np.concatenate([corners[:, :2], shadow])
+        else:
+            return square
+        margin = 0.02 * float(np.linalg.norm(hi - lo))
+        rect = np.concatenate([corners.min(axis=0) - margin, corners.max(axis=0) + margin])
+        rect = np.concatenate([np.maximum(rect[:2], square[:2]), np.minimum(rect[2:], square[2:])])
+        return rect if (rect[2:] > rect[:2]).all() else None
+
+    def _draw_ground(self, view_proj: np.ndarray, light_vp: np.ndarray, shadow: bool) -> None:
+        """The ground square, its rim blended into the sky already in the colour buffer. With ``shadow``, the
+        part the shadow can fall on is drawn first with the shadow lookups and marked in the stencil; the rest
+        of the square is drawn without them (each pixel shaded once)."""
+        center, half = self._ground()
+        square = np.concatenate([center[:2] - half, center[:2] + half])
+        rect = self._shadow_rect(square) if shadow else None
+        GL.glEnable(GL.GL_BLEND)
+        GL.glBlendFuncSeparate(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE)
+        GL.glBindVertexArray(self._empty_vao)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SHADOW)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self._shadow.depth if self._shadow else 0)
+        if rect is not None:
+            GL.glEnable(GL.GL_STENCIL_TEST)
+            GL.glStencilFunc(GL.GL_ALWAYS, 1, 0xFF)
+            GL.glStencilOp(GL.GL_KEEP, GL.GL_KEEP, GL.GL_REPLACE)
+        for variant, area in (((1, rect),) if rect is not None else ()) + ((0, square),):
+            prog = self._program("ground", SHADOW=variant).use()
+            for name, value in (("u_view_proj", view_proj), ("u_center", center), ("u_half", half),
+                                ("u_rect", area), ("u_color", _GROUND), ("u_light_dir", self.light_direction),
+                                ("u_light_color", _ONES3), ("u_ambient", self.ambient),
+                                ("u_shadow_strength", self.shadow_strength), ("u_light_view_proj", light_vp)):
+                prog.set(name, value)
+            GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
+            if rect is not None:  # the rest of the square: where the shadow pass did not draw
+                GL.glStencilFunc(GL.GL_NOTEQUAL, 1, 0xFF)
+                GL.glStencilOp(GL.GL_KEEP, GL.GL_KEEP, GL.GL_KEEP)
+        GL.glDisable(GL.GL_STENCIL_TEST)
+        GL.glDisable(GL.GL_BLEND)
 
     def _outline_rect(self, view_proj: np.ndarray, width: int, height: int) -> tuple[float, float, float, float]:
         """GL pixel rectangle holding every visible outlined part (the edge search runs only there)."""
