@@ -1,7 +1,8 @@
 """Golden values: TreeViz tree4 (real data, read in place) and a synthetic tree with known ground truth.
 
 Every expected number is computed here independently of the engine: from the raw files (branch radii are
-line 3 of BranchCircles/layersN/paralayer_0.txt) or with plain numpy on the tree's stored geometry.
+line 3 of BranchCircles/layersN/paralayer_0.txt) or with plain numpy on the tree's stored geometry (the
+union: where the branch axis meets the trunk centre line, segment by segment).
 """
 
 from __future__ import annotations
@@ -26,6 +27,27 @@ def _load(path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PrunevisWarning)
         return load_tree(path)
+
+
+def _axis_meets_centreline(centers, c0, n):
+    """Union worked out on its own: for each centre-line segment a + t e solve the 2x2 normal equations of
+    |c0 + s n - a - t e|^2 for (s, t), clamp t to [0, 1] (s free: the axis is a line), and keep the nearest
+    segment (the lower where two are as near). Returns (u (3,), segment direction (3,), sin of the angle
+    between the axis and that segment)."""
+    n = n / np.linalg.norm(n)
+    found = []
+    for a, b in zip(centers[:-1], centers[1:]):
+        e = b - a
+        w = c0 - a
+        lhs = np.array([[n @ n, -(n @ e)], [n @ e, -(e @ e)]])
+        s, t = np.linalg.solve(lhs, [-(n @ w), -(e @ w)])
+        t = min(max(t, 0.0), 1.0)
+        s = n @ (a + t * e - c0)
+        gap = c0 + s * n - (a + t * e)
+        found.append((gap @ gap, a + t * e, e))
+    best = min(g for g, _, _ in found)
+    _, u, e = next(f for f in found if f[0] <= best + 1e-14)
+    return u, e / np.linalg.norm(e), float(np.linalg.norm(np.cross(n, e / np.linalg.norm(e))))
 
 
 def test_tree4_golden(tree4):
@@ -58,6 +80,16 @@ def test_tree4_golden(tree4):
     for i, b in m.branches.items():
         d_union = float(np.interp(b.union_point[2], trunk.centers[order, 2], 2 * trunk.radii[order]))
         assert b.ratio == pytest.approx(2 * TREE4_FIRST_RADII_M[i] / d_union, rel=1e-9)
+    # union: where each branch's cylinder axis (through its first circle centre) meets the trunk centre line
+    for br in tree.branches:
+        u, e, sin = _axis_meets_centreline(trunk.centers[order], br.circles.centers[0], br.cylinder.axis)
+        assert sin > math.sin(math.radians(10))  # no axis runs along the trunk: no nearest-point fallback
+        b = m.branches[br.id]
+        np.testing.assert_allclose(b.union_point, u, atol=1e-9)
+        assert b.union_height == pytest.approx(u[2] - tree.ground_z, abs=1e-9)
+        n = br.cylinder.axis if br.cylinder.axis @ (br.far_end - u) > 0 else -br.cylinder.axis
+        up = e if e[2] > 0 else -e
+        assert b.angle == pytest.approx(math.acos(np.clip(up @ n / np.linalg.norm(n), -1, 1)), abs=1e-9)
 
 
 def test_synthetic_tree_matches_its_ground_truth():
@@ -74,6 +106,12 @@ def test_synthetic_tree_matches_its_ground_truth():
             assert b.union_height == pytest.approx(t.union_height, abs=1e-9)
         if t.angle is not None:
             assert b.angle == pytest.approx(t.angle, abs=1e-9)
+    # the generator grows each branch straight from a point of the trunk centre line: the union is that point,
+    # so the branch's axis passes through it
+    for br in tree.branches:
+        n = br.cylinder.axis
+        w = m.branches[br.id].union_point - br.circles.centers[0]
+        assert np.linalg.norm(w - (w @ n) * n) < 1e-9
     # the generator spans 30-120 degrees: the engine sees branches on both sides of horizontal
     degrees = np.degrees(m.arrays.angle)
     assert degrees.min() < 60 and degrees.max() > 90

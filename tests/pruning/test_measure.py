@@ -41,8 +41,8 @@ def test_simple_tree_by_hand():
         assert b.diameter == pytest.approx(0.008 + 0.004 * i)
         assert b.lcsa == pytest.approx(math.pi * b.diameter**2 / 4)
         assert b.angle == pytest.approx(expected_angle)
-        z = 0.4 + 0.2 * i + 0.055 * 0.3 / math.sqrt(1.09)
-        assert b.union_height == pytest.approx(z)
+        z = 0.4 + 0.2 * i  # each branch axis was drawn through the trunk axis at this height
+        assert b.union_height == pytest.approx(z, abs=1e-12)
         np.testing.assert_allclose(b.union_point, [0, 0, z], atol=1e-12)
         assert b.ratio == pytest.approx(b.diameter / (2 * (0.03 - 0.01 * z)))
     assert ltr(m) == pytest.approx(sum(b.lcsa for b in m.branches.values()) / m.tcsa)
@@ -70,6 +70,9 @@ def test_direction_is_oriented_away_from_trunk_and_trunk_direction_follows_centr
     # a leaning trunk (dx/dz = 1, i.e. 45 deg): a horizontal branch along +x makes 45 deg with it
     lean = _tree_with([_branch(2, [1.0 + 0.05, 0, 1.0], [1, 0, 0], 0.01)], tilt=(1.0, 0.0))
     assert measure_tree(lean).branches[2].angle == pytest.approx(math.pi / 4)
+    # its axis (the line z = 1) meets the leaning centreline x = z at (1, 0, 1), not at the point nearest
+    # the first circle, (1.025, 0, 1.025)
+    np.testing.assert_allclose(measure_tree(lean).branches[2].union_point, [1.0, 0, 1.0], atol=1e-12)
     # the same branch on the other side, along -x, makes 135 deg
     other = _tree_with([_branch(3, [1.0 - 0.05, 0, 1.0], [-1, 0, 0], 0.01)], tilt=(1.0, 0.0))
     assert measure_tree(other).branches[3].angle == pytest.approx(3 * math.pi / 4)
@@ -81,8 +84,50 @@ def test_branch_without_cylinder_uses_first_circles():
     assert b.angle == pytest.approx(math.pi / 4)
 
 
+def _trunk_radius(z: float) -> float:
+    return 0.05 - 0.01 * z  # the default trunk of _tree_with: 0.05 at z = 0 to 0.03 at z = 2
+
+
+@pytest.mark.parametrize("angle_deg", [30.0, 60.0, 90.0, 120.0])
+def test_union_is_where_the_branch_axis_meets_the_trunk(angle_deg):
+    junction = 1.0
+    a = math.radians(angle_deg)
+    d = np.array([math.sin(a), 0.0, math.cos(a)])
+    start = np.array([0.0, 0.0, junction]) + (_trunk_radius(junction) / math.sin(a) + 0.025) * d
+    b = measure_tree(_tree_with([_branch(1, start, d, 0.01)])).branches[1]
+    assert b.union_height == pytest.approx(junction, abs=1e-12)
+    np.testing.assert_allclose(b.union_point, [0, 0, junction], atol=1e-12)
+    assert b.angle == pytest.approx(a, abs=1e-12)
+    assert b.ratio == pytest.approx(0.02 / (2 * _trunk_radius(junction)), rel=1e-12)
+    # the first circle's own height is off by (r / sin a + 2.5 cm) cos a: 5.6 cm at 30 deg, -3.1 cm at 120
+    assert abs(start[2] - junction) == pytest.approx(abs((0.04 / math.sin(a) + 0.025) * math.cos(a)))
+
+
+def test_union_of_an_axis_passing_beside_the_trunk_is_its_closest_approach():
+    d = np.array([1.0, 0.0, 1.0]) / math.sqrt(2)
+    start = np.array([0.0, 0.01, 1.2]) + 0.08 * d  # the axis passes 1 cm from the centreline, at z = 1.2
+    b = measure_tree(_tree_with([_branch(1, start, d, 0.01)])).branches[1]
+    np.testing.assert_allclose(b.union_point, [0, 0, 1.2], atol=1e-12)
+    assert b.angle == pytest.approx(math.pi / 4)
+
+
+def test_union_falls_back_to_the_nearest_point_for_axes_along_the_trunk_or_without_direction():
+    start = np.array([0.06, 0.0, 1.0])
+    steep = _branch(1, start, [math.sin(math.radians(5)), 0, math.cos(math.radians(5))], 0.01)
+    fifteen = _branch(2, start + [0, 0, 0.3], [math.sin(math.radians(15)), 0, math.cos(math.radians(15))], 0.01)
+    lone = Branch(3, StackedCircles(np.array([[0.06, 0.0, 0.5]]), np.array([0.01])), None)
+    m = measure_tree(_tree_with([steep, fifteen, lone]))
+    np.testing.assert_allclose(m.branches[1].union_point, [0, 0, 1.0], atol=1e-12)  # 5 deg < 10: nearest point
+    # 15 deg: the axis, followed back 6 cm / sin 15 deg, meets the centreline 6 cm / tan 15 deg lower
+    assert m.branches[2].union_height == pytest.approx(1.3 - 0.06 / math.tan(math.radians(15)), abs=1e-12)
+    np.testing.assert_allclose(m.branches[3].union_point, [0, 0, 0.5], atol=1e-12)
+    assert m.branches[3].angle == pytest.approx(math.pi / 2)  # N = far end - u
+
+
 def test_batch_equals_single_tree_measures():
-    trees = [simple_tree(3), simple_tree(5, 0.04), _tree_with([_branch(9, [0.1, 0, 1.3], [1, 0, 0.2], 0.01)])]
+    along_and_beside = [_branch(1, [0.06, 0, 1.0], [0.05, 0, 1], 0.01), _branch(2, [0.05, 0.02, 0.6], [1, 0, 1], 0.01)]
+    trees = [simple_tree(3), simple_tree(5, 0.04), _tree_with([_branch(9, [0.1, 0, 1.3], [1, 0, 0.2], 0.01)]),
+             _tree_with(along_and_beside, tilt=(0.1, 0.0))]
     bm = measure_batch(stack_trees(trees))
     for i, tree in enumerate(trees):
         single = measure_tree(tree)
@@ -90,6 +135,7 @@ def test_batch_equals_single_tree_measures():
         assert bm.valid[i].sum() == n
         np.testing.assert_allclose(bm.angle[i, :n], single.arrays.angle)
         np.testing.assert_allclose(bm.ratio[i, :n], single.arrays.ratio)
+        np.testing.assert_allclose(bm.union_point[i, :n], single.arrays.union_point)
         assert bm.tcsa[i] == pytest.approx(single.tcsa)
 
 

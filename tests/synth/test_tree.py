@@ -105,15 +105,21 @@ def test_truth_angle_and_union_match_the_definition(seed):
     c = tree.trunk.circles.centers
     for b in tree.branches:
         bt = tree.truth.branches[b.id]
-        # u: the centre-line point nearest the first circle (segment by segment); d: that segment, up
-        p = b.circles.centers[0]
-        best = None
+        # u: where the branch axis (the line through the first circle along the cylinder axis) comes closest to
+        # the centre line, segment by segment: 2x2 normal equations for (s, t), t clamped; d: that segment, up
+        p, axis = b.circles.centers[0], b.cylinder.axis
+        found = []
         for a, e in zip(c[:-1], c[1:]):
-            t = np.clip((p - a) @ (e - a) / ((e - a) @ (e - a)), 0.0, 1.0)
-            q = a + t * (e - a)
-            if best is None or np.linalg.norm(q - p) < best[0] - 1e-15:
-                best = (np.linalg.norm(q - p), q, (e - a) / np.linalg.norm(e - a))
-        _, u, d = best
+            seg = e - a
+            s, t = np.linalg.solve([[axis @ axis, -(axis @ seg)], [axis @ seg, -(seg @ seg)]],
+                                   [-(axis @ (p - a)), -(seg @ (p - a))])
+            t = np.clip(t, 0.0, 1.0)
+            s = axis @ (a + t * seg - p) / (axis @ axis)
+            found.append((np.linalg.norm(p + s * axis - a - t * seg), a + t * seg, seg / np.linalg.norm(seg)))
+        nearest = min(f[0] for f in found)
+        gap, u, d = next(f for f in found if f[0] ** 2 <= nearest**2 + 1e-14)  # ties: the lower segment
+        assert gap < 1e-7  # grown straight from a centre-line point: the axis meets the centre line there
+        assert np.linalg.norm(np.cross(axis, d)) > np.sin(np.radians(10))  # far from the nearest-point fallback
         assert bt.union_height == pytest.approx(u[2], abs=1e-7)
         n = b.cylinder.axis if b.cylinder.axis @ (b.mesh.vertices.mean(0) - u) > 0 else -b.cylinder.axis
         expected = np.arccos(np.clip(d @ n, -1, 1))

@@ -5,10 +5,14 @@ Definitions (metres and radians; see docs/pruning.md):
 - trunk diameter 30 cm above ``ground_z``: linear interpolation of 2 r between trunk circles by height (+z);
   TCSA = pi D^2 / 4, TC = pi D.
 - trunk centreline: the polyline through the trunk circle centres, ordered by height.
-- union point u: the point of the centreline nearest the branch's first circle centre; union height
-  = u_z - ground_z; trunk direction d: the tangent of the centreline segment holding u, pointing up.
 - branch direction N: the cylinder axis, or (no cylinder) the direction from the first to the second circle
   centre, oriented so that N . (c - u) > 0 with c = ``Branch.far_end``; angle = arccos(d.N / (|d| |N|)).
+- union point u: where the branch axis meets the trunk, i.e. the point of the centreline closest to the
+  branch axis line (through the first circle centre along N): closest approach of that line to each
+  centreline segment (clamped to the segment), the nearest segment winning (near-ties: the lower). Where
+  the branch has no direction or its axis makes less than 10 deg with that segment, u is the centreline
+  point nearest the first circle centre. Union height = u_z - ground_z; trunk direction d: the tangent of
+  the centreline segment holding u, pointing up.
 - branch diameter: 2 r of the first circle; LCSA = pi d^2 / 4; ratio = branch diameter over the trunk
   diameter at the union (interpolated along the same centreline segment).
 
@@ -29,6 +33,8 @@ from ..model.tree import Branch, Tree
 
 TRUNK_HEIGHT_M = 0.30  # TCSA is taken 30 cm above the ground
 _EPS = 1e-12
+PARALLEL_LIMIT_RAD = np.radians(10.0)  # a branch axis closer than this to the trunk: nearest-point union
+_TIE_M2 = 1e-14  # squared distances (m^2) this close count as a tie: the lower segment wins
 
 
 @dataclass(frozen=True)
@@ -243,37 +249,63 @@ def interpolate_by_height(z: np.ndarray, values: np.ndarray, height: np.ndarray)
     return out[:, 0] if squeeze else out
 
 
-def _nearest_on_polyline(points: np.ndarray, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Nearest points of per-tree polylines.
+def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(length > _EPS, length, 1.0), length[..., 0]
 
-    points : (T, B, 3); vertices : (T, m, 3), m >= 2. Returns (nearest (T, B, 3), segment index (T, B),
-    parameter t in [0, 1] along that segment (T, B)). Works on (T, B, segments) arrays only.
+
+def _first_min(dist2: np.ndarray) -> np.ndarray:
+    """(T, B) index of the smallest of (T, B, s) squared distances; near-ties (``_TIE_M2``) go to the lowest."""
+    best = dist2.min(axis=2, keepdims=True)
+    return np.argmax(dist2 <= best + _TIE_M2, axis=2)
+
+
+def _closest_on_polyline(points: np.ndarray, directions: np.ndarray, vertices: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Union points on per-tree polylines: closest approach to the lines through ``points`` along ``directions``.
+
+    points : (T, B, 3) m, first circle centres; directions : (T, B, 3) branch directions (any length, either
+    sign; zero: none); vertices : (T, m, 3), m >= 2, the centre lines. For each line and each segment the
+    closest pair is found with the segment parameter clamped to [0, 1]; the segment with the smallest
+    distance wins (near-ties: the lower). Where a branch has no direction, or its line makes less than
+    ``PARALLEL_LIMIT_RAD`` with the winning segment, the point of the polyline nearest ``points`` is taken
+    instead. Returns (union (T, B, 3), segment index (T, B), parameter t in [0, 1] along it (T, B)).
+    Works on (T, B, segments) arrays only.
     """
     origin = vertices[:, :1]  # work relative to each polyline's start, for precision
-    points = points - origin
+    p = points - origin
     a = vertices[:, :-1] - origin  # (T, s, 3)
     seg = vertices[:, 1:] - vertices[:, :-1]
     seg_len2 = np.einsum("tsk,tsk->ts", seg, seg)[:, None, :]
     a_seg = np.einsum("tsk,tsk->ts", a, seg)[:, None, :]
     a_a = np.einsum("tsk,tsk->ts", a, a)[:, None, :]
-    p_seg = np.einsum("tbk,tsk->tbs", points, seg)
-    p_a = np.einsum("tbk,tsk->tbs", points, a)
-    p_p = np.einsum("tbk,tbk->tb", points, points)[:, :, None]
+    p_seg = np.einsum("tbk,tsk->tbs", p, seg)
+    p_a = np.einsum("tbk,tsk->tbs", p, a)
+    p_p = np.einsum("tbk,tbk->tb", p, p)[:, :, None]
     dot = p_seg - a_seg  # (p - a) . seg
     long = seg_len2 > _EPS * _EPS
-    t = np.clip(np.where(long, dot / np.where(long, seg_len2, 1.0), 0.0), 0.0, 1.0)
+    safe_len2 = np.where(long, seg_len2, 1.0)
     rel2 = p_p - 2.0 * p_a + a_a  # |p - a|^2
-    dist2 = rel2 - 2.0 * t * dot + t * t * seg_len2  # |p - a - t seg|^2
-    k = np.argmin(dist2, axis=2)  # first minimum: the lower segment wins ties
-    t_k = np.take_along_axis(t, k[:, :, None], axis=2)[:, :, 0]
+    # nearest point to p (the fallback)
+    t_pt = np.clip(np.where(long, dot / safe_len2, 0.0), 0.0, 1.0)
+    k_pt = _first_min(rel2 - 2.0 * t_pt * dot + t_pt * t_pt * seg_len2)  # |p - a - t seg|^2
+    # closest approach to the line p + s n: minimise |P(p - a - t seg)|^2 over t, P the projection across n
+    n, n_len = _unit(directions)
+    n_seg = np.einsum("tbk,tsk->tbs", n, seg)
+    n_w = np.einsum("tbk,tbk->tb", n, p)[:, :, None] - np.einsum("tbk,tsk->tbs", n, a)  # n . (p - a)
+    cross2 = seg_len2 - n_seg * n_seg  # |n x seg|^2
+    skew = cross2 > 1e-12 * seg_len2
+    w_s = dot - n_w * n_seg  # P(p - a) . P(seg)
+    t_ln = np.where(skew, np.clip(w_s / np.where(skew, cross2, 1.0), 0.0, 1.0), t_pt)
+    k_ln = _first_min(rel2 - n_w * n_w - 2.0 * t_ln * w_s + t_ln * t_ln * np.where(skew, cross2, 0.0))
+    sin2 = np.take_along_axis(cross2 / safe_len2, k_ln[:, :, None], axis=2)[:, :, 0]
+    use_line = (n_len > _EPS) & (sin2 >= np.sin(PARALLEL_LIMIT_RAD) ** 2)
+    k = np.where(use_line, k_ln, k_pt)
+    t = np.where(use_line, np.take_along_axis(t_ln, k[:, :, None], axis=2)[:, :, 0],
+                 np.take_along_axis(t_pt, k[:, :, None], axis=2)[:, :, 0])
     a_k = np.take_along_axis(a, k[:, :, None], axis=1)
     seg_k = np.take_along_axis(seg, k[:, :, None], axis=1)
-    return a_k + t_k[..., None] * seg_k + origin, k, t_k
-
-
-def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    length = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(length > _EPS, length, 1.0), length[..., 0]
+    return a_k + t[..., None] * seg_k + origin, k, t
 
 
 def measure_batch(batch: TreeBatch) -> BatchMeasures:
@@ -287,7 +319,7 @@ def measure_batch(batch: TreeBatch) -> BatchMeasures:
     tc = np.pi * d30
     first = batch.first_centers
     if m >= 2:
-        union, k, t = _nearest_on_polyline(first, tc_centers)
+        union, k, t = _closest_on_polyline(first, batch.directions, tc_centers)
         seg = tc_centers[:, 1:] - tc_centers[:, :-1]  # (T, s, 3)
         d_raw = np.take_along_axis(seg, k[:, :, None], axis=1)  # (T, B, 3)
         d_lo = np.take_along_axis(trunk_d, k, axis=1)

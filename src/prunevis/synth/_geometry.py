@@ -46,22 +46,52 @@ def trunk_axis_at(trunk: StackedCircles, height: float) -> tuple[np.ndarray, np.
     return point, direction, float(np.interp(h, z, radii))
 
 
-def union_on_centreline(trunk: StackedCircles, first_center: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The union as the engine defines it: u (3,), the point of the trunk centre line (the polyline of
-    the circle centres, ordered by height) nearest the branch's first circle centre (3,), and d (3,),
-    the unit direction of the centre-line segment holding u, pointing up (ties go to the lower segment).
+PARALLEL_LIMIT_RAD = np.radians(10.0)  # the engine's: an axis this close to the trunk gives a nearest-point union
+TIE_M2 = 1e-14  # the engine's: squared distances (m^2) this close are a tie, the lower segment wins
+
+
+def union_on_centreline(trunk: StackedCircles, first_center: np.ndarray,
+                        direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The union as the engine defines it, where the branch axis meets the trunk centre line.
+
+    trunk : the trunk circles (centre line: the polyline of their centres, ordered by height);
+    first_center : (3,) m, the branch's first circle centre; direction : (3,) the branch axis N (either sign,
+    any length) or None. u (3,) is the centre-line point closest to the line through ``first_center`` along
+    ``direction``: for each segment the closest approach with the segment parameter clamped to [0, 1], the
+    segment nearest the line winning (squared distances within ``TIE_M2`` of the smallest: the lowest).
+    Without a direction, or where the line makes less than ``PARALLEL_LIMIT_RAD`` with the winning segment,
+    u is the centre-line point nearest ``first_center`` instead. Returns u and d (3,), the unit direction of
+    the segment holding u, pointing up.
     """
     order = np.argsort(trunk.centers[:, 2], kind="stable")
     vertices = trunk.centers[order]
     if len(vertices) < 2:
         return vertices[0].copy(), np.array([0.0, 0.0, 1.0])
+    p = np.asarray(first_center, dtype=np.float64).reshape(3)
     a, seg = vertices[:-1], np.diff(vertices, axis=0)
     len2 = np.einsum("ij,ij->i", seg, seg)
-    t = np.clip(np.einsum("ij,ij->i", np.asarray(first_center) - a, seg) / np.maximum(len2, 1e-24), 0.0, 1.0)
-    closest = a + t[:, None] * seg
-    k = int(np.argmin(np.linalg.norm(closest - first_center, axis=1)))
+    w = p - a  # (s, 3)
+
+    def pick(gap: np.ndarray) -> int:
+        dist2 = np.einsum("ij,ij->i", gap, gap)
+        return int(np.flatnonzero(dist2 <= dist2.min() + TIE_M2)[0])
+
+    t_point = np.clip(np.einsum("ij,ij->i", w, seg) / np.maximum(len2, 1e-24), 0.0, 1.0)
+    k, t = pick(w - t_point[:, None] * seg), t_point
+    n = None if direction is None else np.asarray(direction, dtype=np.float64).reshape(3)
+    if n is not None and float(np.linalg.norm(n)) > 1e-12:
+        n = n / np.linalg.norm(n)
+        w_perp = w - np.outer(w @ n, n)  # components across the line
+        s_perp = seg - np.outer(seg @ n, n)
+        cross2 = np.einsum("ij,ij->i", s_perp, s_perp)
+        skew = cross2 > 1e-12 * len2
+        t_line = np.where(skew, np.clip(np.einsum("ij,ij->i", w_perp, s_perp) / np.where(skew, cross2, 1.0),
+                                        0.0, 1.0), t_point)
+        k_line = pick(w_perp - t_line[:, None] * s_perp)
+        if cross2[k_line] >= np.sin(PARALLEL_LIMIT_RAD) ** 2 * len2[k_line]:
+            k, t = k_line, t_line
     d = seg[k] / np.linalg.norm(seg[k])
-    return closest[k], (-d if d[2] < 0 else d)
+    return a[k] + t[k] * seg[k], (-d if d[2] < 0 else d)
 
 
 def trunk_diameter_at(trunk: StackedCircles, height_above_ground: float, ground_z: float = 0.0) -> float:

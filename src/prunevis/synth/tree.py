@@ -179,18 +179,32 @@ def generate_tree(seed: int, n_branches: int | None = None, height_m: float | No
     return Tree(tree.name, tree.trunk, tree.branches, tree.ground_z, tree.source, truth=truth_of(tree))
 
 
+def _axis_of(branch: Branch) -> np.ndarray | None:
+    """(3,) the branch direction the engine uses: the cylinder axis, else the first non-zero step between
+    circle centres, else the first circle normal; None when there is none."""
+    if branch.cylinder is not None:
+        return np.asarray(branch.cylinder.axis, dtype=np.float64)
+    steps = branch.circles.centers[1:] - branch.circles.centers[0]
+    good = np.flatnonzero(np.linalg.norm(steps, axis=1) > 1e-12)
+    if len(good):
+        return steps[good[0]]
+    return None if branch.circles.normals is None else np.asarray(branch.circles.normals[0], dtype=np.float64)
+
+
 def truth_of(tree: Tree) -> GroundTruth:
     """Ground truth recomputed from a tree's stored geometry, each figure as the engine defines it
     (``prunevis.pruning.measure``).
 
-    Per branch: diameter = 2 r of the first circle; union point u = the trunk centre-line point nearest
-    the first circle's centre (``union_on_centreline``); union height = u_z - ground_z; angle from
-    ``branch_to_trunk_angle`` with d the direction of the centre-line segment holding u, N the cylinder
-    axis and c the far end (mesh centroid). Trunk diameter interpolated 30 cm above the ground.
+    Per branch: diameter = 2 r of the first circle; union point u = where the branch axis (the line through
+    the first circle centre along the cylinder axis) meets the trunk centre line, i.e. the centre-line point
+    closest to that line (``union_on_centreline``; the point nearest the first circle centre where the axis
+    is within 10 deg of the trunk); union height = u_z - ground_z; angle from ``branch_to_trunk_angle``
+    with d the direction of the centre-line segment holding u, N the cylinder axis and c the far end (mesh
+    centroid). Trunk diameter interpolated 30 cm above the ground.
     """
     out = {}
     for b in tree.branches:
-        union, trunk_dir = union_on_centreline(tree.trunk.circles, b.circles.centers[0])
+        union, trunk_dir = union_on_centreline(tree.trunk.circles, b.circles.centers[0], _axis_of(b))
         if b.cylinder is None:
             out[b.id] = BranchTruth(b.diameter, float(union[2] - tree.ground_z))
             continue
