@@ -127,7 +127,8 @@ def test_union_falls_back_to_the_nearest_point_for_axes_along_the_trunk_or_witho
 def test_batch_equals_single_tree_measures():
     along_and_beside = [_branch(1, [0.06, 0, 1.0], [0.05, 0, 1], 0.01), _branch(2, [0.05, 0.02, 0.6], [1, 0, 1], 0.01)]
     trees = [simple_tree(3), simple_tree(5, 0.04), _tree_with([_branch(9, [0.1, 0, 1.3], [1, 0, 0.2], 0.01)]),
-             _tree_with(along_and_beside, tilt=(0.1, 0.0))]
+             _tree_with(along_and_beside, tilt=(0.1, 0.0)),
+             Tree("above", simple_tree().trunk, (_branch(5, [0.05, 0, 1.7], [1, 0, 0.5], 0.01),))]  # padded trunk
     bm = measure_batch(stack_trees(trees))
     for i, tree in enumerate(trees):
         single = measure_tree(tree)
@@ -137,6 +138,10 @@ def test_batch_equals_single_tree_measures():
         np.testing.assert_allclose(bm.ratio[i, :n], single.arrays.ratio)
         np.testing.assert_allclose(bm.union_point[i, :n], single.arrays.union_point)
         assert bm.tcsa[i] == pytest.approx(single.tcsa)
+    # above the trunk's top the axis comes closest to the top circle: the last real segment holds u, never the
+    # zero-length padding after it
+    assert bm.union_height[4, 0] == pytest.approx(1.5, abs=1e-12)
+    assert bm.angle[4, 0] == pytest.approx(math.acos(0.5 / math.sqrt(1.25)), abs=1e-12)
 
 
 def test_tree_without_branches_and_unknown_cut():
