@@ -1,15 +1,10 @@
 #version 330 core
 // Lit ground with the tree's shadow (shadow map, 4 bilinear PCF taps; SHADOW = 0 leaves the lookups out),
 // fading into the sky at its rim: alpha is 1 - fade and the sky already in the colour buffer shows through.
-in vec3 v_world;
+in vec2 v_rim;
 in vec3 v_light;
-uniform vec3 u_center;
-uniform float u_half;
-uniform vec3 u_color;
-uniform vec3 u_light_dir;
-uniform vec3 u_light_color;
-uniform float u_ambient;
-uniform float u_shadow_strength;
+uniform vec3 u_lit;     // ground colour in full light
+uniform vec3 u_shaded;  // ground colour in full shadow
 uniform sampler2DShadow u_shadow_map;
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out int o_id;
@@ -35,9 +30,12 @@ float lit_fraction() {
 }
 
 void main() {
-    float diffuse = max(normalize(u_light_dir).z, 0.0);
-    float light = u_ambient + 0.9 * diffuse * (1.0 - u_shadow_strength * (1.0 - lit_fraction()));
-    float fade = smoothstep(0.55, 1.0, length(v_world.xy - u_center.xy) / u_half);
-    o_color = vec4(u_color * light * u_light_color, 1.0 - fade);
+    float fade = smoothstep(0.55, 1.0, length(v_rim));
+#if SHADOW
+    vec3 color = mix(u_shaded, u_lit, lit_fraction());
+#else
+    vec3 color = u_lit;
+#endif
+    o_color = vec4(color, 1.0 - fade);
     o_id = 0;
 }

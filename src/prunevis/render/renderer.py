@@ -135,6 +135,7 @@ class TreeRenderer:
         self._shadow_key: bytes | None = None  # the shadow map depends on geometry, visibility and light only
         self._ids_key: bytes | None = None  # what the part-ID buffer holds (see _frame_key)
         self._uploads = 0  # counts mesh uploads, so a key never matches another tree's frame
+        self.redraws = {"shadow": 0, "sky": 0}  # how often the kept images were drawn again (tests, benchmarks)
 
     # -- data -----------------------------------------------------------------------------------
     def set_tree(self, tree: Tree | None) -> None:
@@ -237,6 +238,7 @@ class TreeRenderer:
         if key == self._shadow_key:
             return
         self._shadow_key = key
+        self.redraws["shadow"] += 1
         self._shadow.bind()
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
@@ -253,8 +255,13 @@ class TreeRenderer:
         rot = view.copy()
         rot[:3, 3] = 0.0
         inverse = np.linalg.inv(proj @ rot)
-        # rows giving each ray's z and w (the rest turns about z); + 0.0 makes a rounded -0.0 plain 0.0
-        key = (np.round(inverse[2:], 7) + 0.0).tobytes()
+        # the ray of NDC (x, y) is x c0 + y c1 + c2 up to scale; what survives a turn about z and a change of
+        # scale (near/far follow the distance): the columns' heights and their Gram matrix, over |c2|
+        cols = np.column_stack([inverse[:3, 0], inverse[:3, 1], inverse[:3, 2] + inverse[:3, 3]])
+        scale = max(float(np.linalg.norm(cols[:, 2])), 1e-30)
+        invariant = np.concatenate([cols[2] / scale, (cols.T @ cols).ravel() / scale**2, [self._scene.width,
+                                                                                         self._scene.height]])
+        key = (np.round(invariant, 7) + 0.0).tobytes()  # + 0.0: a rounded -0.0 becomes plain 0.0
         if key != self._sky_image.key:
             self._sky_image.bind()
             GL.glDisable(GL.GL_DEPTH_TEST)
@@ -263,6 +270,7 @@ class TreeRenderer:
             GL.glBindVertexArray(self._empty_vao)
             GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
             self._sky_image.key = key
+            self.redraws["sky"] += 1
         self._scene.copy_color_from(self._sky_image.fbo)
         self._scene.bind()
 
@@ -325,12 +333,14 @@ class TreeRenderer:
             GL.glEnable(GL.GL_STENCIL_TEST)
             GL.glStencilFunc(GL.GL_ALWAYS, 1, 0xFF)
             GL.glStencilOp(GL.GL_KEEP, GL.GL_KEEP, GL.GL_REPLACE)
+        diffuse = 0.9 * max(float(self.light_direction[2]), 0.0)  # the ground is flat: one light level
+        lit = _GROUND * (self.ambient + diffuse)
+        shaded = _GROUND * (self.ambient + diffuse * (1.0 - self.shadow_strength))
         for variant, area in (((1, rect),) if rect is not None else ()) + ((0, square),):
             prog = self._program("ground", SHADOW=variant).use()
             for name, value in (("u_view_proj", view_proj), ("u_center", center), ("u_half", half),
-                                ("u_rect", area), ("u_color", _GROUND), ("u_light_dir", self.light_direction),
-                                ("u_light_color", _ONES3), ("u_ambient", self.ambient),
-                                ("u_shadow_strength", self.shadow_strength), ("u_light_view_proj", light_vp)):
+                                ("u_rect", area), ("u_lit", lit), ("u_shaded", shaded),
+                                ("u_light_view_proj", light_vp)):
                 prog.set(name, value)
             GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
             if rect is not None:  # the rest of the square: where the shadow pass did not draw
