@@ -52,7 +52,8 @@ class ReconConfig:
     ``cluster_spacing_factor`` x the point spacing when that is larger; the point spacing is the
     30th percentile of nearest-neighbour distances); a piece with at
     least ``min_branch_points`` points that comes within ``attach_distance_m`` of the trunk surface is
-    a primary branch.
+    a primary branch. Pieces that do not reach the trunk (a branch cut by a gap in the data) join the
+    branch piece they come within ``bridge_m`` of.
 
     Branches (recon/cylinders.py): a RANSAC cylinder (``cylinder_iterations`` hypotheses, inliers
     within ``cylinder_inlier_m``) on the first ``cylinder_length_m`` of the branch gives its growing
@@ -94,6 +95,7 @@ class ReconConfig:
     cluster_spacing_factor: float = 3.5
     min_branch_points: int = 30
     attach_distance_m: float = 0.04
+    bridge_m: float = 0.03
     cylinder_iterations: int = 300
     cylinder_inlier_m: float = 0.003
     cylinder_length_m: float = 0.15

@@ -72,7 +72,7 @@ def skeleton(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.rand
              camera: np.ndarray | None = None) -> Skeleton:
     """The skeleton of one levelled view (points (n, 3), metres, +z up); ``camera`` (3,) is the
     viewpoint in the same frame (branch axes are corrected for seeing only their near half)."""
-    seg = segment_tree(points, ground_z, cfg.replace(trunk_layer_m=2 * cfg.trunk_layer_m), rng)
+    seg = segment_tree(points, ground_z, cfg.replace(trunk_layer_m=2 * cfg.trunk_layer_m, bridge_m=0.0), rng)
     nodes, dirs, lengths, samples = [], [], [], [seg.trunk.centers]
     for pts, attach in zip(seg.branch_points, seg.attach):
         centred = pts - pts.mean(axis=0)

@@ -156,9 +156,10 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     branches = []
     branch_cfg = noise_scaled(cfg, cfg.noise_inlier_factor * seg.noise).replace(
         branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
-    for pts, attach in zip(seg.branch_points, seg.attach):
+    for k, (pts, attach) in enumerate(zip(seg.branch_points, seg.attach)):
         trunk_r = float(np.interp(attach[2], seg.trunk.centers[:, 2], seg.trunk.radii))
-        b = model_branch(len(branches), pts, attach, branch_cfg, rng, max_radius=max(trunk_r, 0.005))
+        piece_rng = np.random.default_rng([cfg.seed, k])  # a branch's RANSAC draws do not shift the others'
+        b = model_branch(len(branches), pts, attach, branch_cfg, piece_rng, max_radius=max(trunk_r, 0.005))
         if b is not None:
             inter[f"branch_{b.id}"] = pts
             branches.append(b)

@@ -196,6 +196,42 @@ def split_at_unions(points: np.ndarray, dist: np.ndarray, eps: float,
     return [(points[part == g], dist[part == g]) for g in range(len(groups)) if np.any(part == g)]
 
 
+def join_fragments(attached: list[tuple[np.ndarray, np.ndarray]], loose: list[np.ndarray],
+                   bridge_m: float, rounds: int = 3) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Give each loose fragment (k, 3) (a stretch of branch cut off by a gap in the data: occlusion,
+    a thin stretch the fusion lost) to the attached piece (points (k, 3), trunk distances (k,)) it
+    comes within ``bridge_m`` metres of, nearest first; ``rounds`` passes, so chains of fragments
+    follow. Fragments that join nothing are dropped. Returns the attached pieces, grown."""
+    from scipy.spatial import cKDTree
+
+    if not attached or not loose or bridge_m <= 0:
+        return attached
+    parts = [[pts] for pts, _ in attached]
+    dists = [[d] for _, d in attached]
+    frontier = [pts for pts, _ in attached]
+    for _ in range(rounds):
+        if not loose or not frontier:
+            break
+        owner = np.repeat(np.arange(len(frontier)), [len(f) for f in frontier])
+        tree = cKDTree(np.concatenate(frontier))
+        frontier_next: list[np.ndarray] = [np.zeros((0, 3))] * len(attached)
+        still = []
+        for frag in loose:
+            gap, idx = tree.query(frag, distance_upper_bound=bridge_m)
+            if not np.isfinite(gap).any():
+                still.append(frag)
+                continue
+            j = int(owner[idx[int(np.argmin(gap))]])
+            parts[j].append(frag)
+            dists[j].append(np.full(len(frag), np.inf))
+            frontier_next[j] = np.concatenate([frontier_next[j], frag])
+        loose = still
+        frontier = frontier_next
+        if not any(len(f) for f in frontier):
+            break
+    return [(np.concatenate(p), np.concatenate(d)) for p, d in zip(parts, dists)]
+
+
 def segment_tree(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.random.Generator,
                  trunk: LayeredCircles | None = None) -> Segmentation:
     """Trunk circles, trunk mask (n,) and primary-branch point sets of a levelled cloud (n, 3)."""
@@ -213,17 +249,26 @@ def segment_tree(points: np.ndarray, ground_z: float, cfg: ReconConfig, rng: np.
     spacing = point_spacing(rest)
     eps = max(cfg.cluster_eps_m, cfg.cluster_spacing_factor * spacing)
     labels = connected_pieces(rest, eps)
-    pieces: list[tuple[float, np.ndarray, np.ndarray]] = []
+    attached: list[tuple[np.ndarray, np.ndarray]] = []
+    loose: list[np.ndarray] = []
     if len(rest):
         order = np.argsort(labels, kind="stable")
         bounds = np.flatnonzero(np.diff(labels[order])) + 1
         for group in np.split(order, bounds):
-            if len(group) < cfg.min_branch_points:
+            if dist[rest_idx[group]].min() > cfg.attach_distance_m:
+                loose.append(rest[group])
                 continue
             for pts, d in split_at_unions(rest[group], dist[rest_idx[group]], eps, cfg):
-                k = int(np.argmin(d))
-                if len(pts) >= cfg.min_branch_points and d[k] <= cfg.attach_distance_m:
-                    pieces.append((float(pts[k, 2]), pts, pts[k]))
+                if d.min() <= cfg.attach_distance_m:
+                    attached.append((pts, d))
+                else:
+                    loose.append(pts)
+    attached = join_fragments(attached, loose, cfg.bridge_m)
+    pieces: list[tuple[float, np.ndarray, np.ndarray]] = []
+    for pts, d in attached:
+        k = int(np.argmin(d))
+        if len(pts) >= cfg.min_branch_points:
+            pieces.append((float(pts[k, 2]), pts, pts[k]))
     pieces.sort(key=lambda p: p[0])
     attach = np.array([p[2] for p in pieces]).reshape(-1, 3)
     return Segmentation(trunk, trunk_mask, [p[1] for p in pieces], attach, spacing, noise)
