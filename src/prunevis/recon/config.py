@@ -57,7 +57,8 @@ class ReconConfig:
 
     Branches (recon/cylinders.py): a RANSAC cylinder (``cylinder_iterations`` hypotheses, inliers
     within ``cylinder_inlier_m``) on the first ``cylinder_length_m`` of the branch gives its growing
-    direction; layers of ``branch_layer_m`` along it (or ``branch_spacing_factor`` x the point
+    direction; one RANSAC circle on all points of its first ``branch_start_m`` (seen along that
+    direction) starts the stack; layers of ``branch_layer_m`` along it (or ``branch_spacing_factor`` x the point
     spacing when that is larger); radii are smoothed with a running median of
     ``radius_median`` circles.
     """
@@ -99,6 +100,7 @@ class ReconConfig:
     cylinder_iterations: int = 300
     cylinder_inlier_m: float = 0.003
     cylinder_length_m: float = 0.15
+    branch_start_m: float = 0.04
     branch_layer_m: float = 0.01
     branch_spacing_factor: float = 2.5
     radius_median: int = 5

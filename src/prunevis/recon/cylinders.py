@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.tree import Branch, Cylinder, StackedCircles
-from .circles import layered_circles
+from .circles import layered_circles, ransac_circle
 from .config import ReconConfig
 from .depth import _rotation_between
 
@@ -114,6 +114,11 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
     basal = local[(local[:, 2] >= 0) & (local[:, 2] < 3 * cfg.branch_layer_m)]
     start_c = np.median(basal[:, :2], axis=0) if len(basal) else np.zeros(2)
     start_r = fit.radius if fit is not None and fit.radius < max_radius else min(0.01, 0.5 * max_radius)
+    base = local[(local[:, 2] >= 0) & (local[:, 2] < cfg.branch_start_m)]
+    # all basal points in one circle fit: front and back arcs together, several layers' worth of points
+    circle = ransac_circle(base[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m, (0.002, max_radius))
+    if circle is not None and circle.inliers >= 10:
+        start_c, start_r = circle.center, circle.radius
     stack = layered_circles(local, cfg, rng, cfg.branch_layer_m, 0.0, start_c, start_r, max_radius=max_radius)
     if len(stack.radii) < 2:
         return None
