@@ -29,8 +29,9 @@ from .state import ViewState, part_table
 from .targets import SceneTarget, ShadowTarget, SkyTarget
 from .textures import bark_texture, sky_cube_faces
 
-PASSES = ("background", "shadow", "tree", "composite")
+PASSES = ("background", "shadow", "tree")
 _ONES3, _ONES4 = np.ones(3), np.ones(4)
+_ZERO1 = np.zeros(1, np.int32)
 _GROUND = np.array(colors.GROUND)
 UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS, UNIT_SKY_IMAGE = range(7)
 
@@ -361,37 +362,56 @@ class TreeRenderer:
         return screen_rect(g.part_lo[wanted], g.part_hi[wanted], view_proj, width, height)
 
     def _draw_composite(self, framebuffer: int, width: int, height: int, view_proj: np.ndarray) -> None:
-        """Scene to ``framebuffer``: a blit where it can take one (not multisampled), then the contour
-        pass only inside the outlined parts' screen box; else one full-screen copy-and-contour pass."""
+        """Contours into the scene's colour, then the scene to ``framebuffer`` (a blit where it can take one,
+        i.e. not multisampled, else a copy pass). Contours are two passes inside the outlined parts' screen
+        box: the first marks, in the stencil, the pixels with another part within reach (ID taps only); the
+        second works out the colour on those pixels only (the stencil test skips the rest before shading)."""
         assert self._scene is not None
+        scene = self._scene
+        rect = self._outline_rect(view_proj, width, height)
+        x0, y0 = max(int(rect[0]), 0), max(int(rect[1]), 0)
+        x1, y1 = min(int(math.ceil(rect[2])) + 1, width), min(int(math.ceil(rect[3])) + 1, height)
+        GL.glDisable(GL.GL_DEPTH_TEST)
+        GL.glBindVertexArray(self._empty_vao)
+        if x1 > x0 and y1 > y0:
+            radius = int(np.clip(self.outline_px or (3 if min(width, height) >= 1000 else 2), 1, 3))
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, scene.outline_fbo)
+            GL.glViewport(0, 0, width, height)
+            GL.glEnable(GL.GL_SCISSOR_TEST)
+            GL.glScissor(x0, y0, x1 - x0, y1 - y0)
+            GL.glClearBufferiv(GL.GL_STENCIL, 0, _ZERO1)
+            GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_IDS)
+            GL.glBindTexture(GL.GL_TEXTURE_2D, scene.ids)
+            GL.glEnable(GL.GL_STENCIL_TEST)
+            GL.glStencilFunc(GL.GL_ALWAYS, 1, 0xFF)
+            GL.glStencilOp(GL.GL_KEEP, GL.GL_KEEP, GL.GL_REPLACE)
+            GL.glColorMask(GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE)
+            self._program("composite", PASS=0, RADIUS=radius).use()
+            GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+            GL.glColorMask(GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
+            GL.glStencilFunc(GL.GL_EQUAL, 1, 0xFF)
+            GL.glStencilOp(GL.GL_KEEP, GL.GL_KEEP, GL.GL_KEEP)
+            GL.glEnable(GL.GL_BLEND)  # alpha 0 where no outlined part is in reach: the scene stays
+            GL.glBlendFuncSeparate(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE)
+            self._program("composite", PASS=1, RADIUS=radius).use()
+            GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+            GL.glDisable(GL.GL_BLEND)
+            GL.glDisable(GL.GL_STENCIL_TEST)
+            GL.glDisable(GL.GL_SCISSOR_TEST)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, framebuffer)
         blit = self._single_sampled.get((framebuffer, width, height))
         if blit is None:  # asked once per target: a state query stalls the pipeline
             blit = self._single_sampled[(framebuffer, width, height)] = int(GL.glGetIntegerv(GL.GL_SAMPLE_BUFFERS)) == 0
-        rect = self._outline_rect(view_proj, width, height)
         if blit:
-            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self._scene.fbo)
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, scene.fbo)
             GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, framebuffer)
-            x0, y0 = max(int(rect[0]), 0), max(int(rect[1]), 0)
-            x1, y1 = min(int(math.ceil(rect[2])) + 1, width), min(int(math.ceil(rect[3])) + 1, height)
-            if x1 <= x0 or y1 <= y0:
-                return
-            GL.glEnable(GL.GL_SCISSOR_TEST)
-            GL.glScissor(x0, y0, x1 - x0, y1 - y0)
-        GL.glViewport(0, 0, width, height)
-        GL.glDisable(GL.GL_DEPTH_TEST)
-        radius = self.outline_px or (3 if min(width, height) >= 1000 else 2)
-        prog = self._program("composite", RADIUS=int(np.clip(radius, 1, 3))).use()
-        prog.set("u_rect", np.array(rect))
-        prog.set("u_copy", int(not blit))
-        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_COLOR)
-        GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.color)
-        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_IDS)
-        GL.glBindTexture(GL.GL_TEXTURE_2D, self._scene.ids)
-        GL.glBindVertexArray(self._empty_vao)
-        GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
-        GL.glDisable(GL.GL_SCISSOR_TEST)
+        else:
+            GL.glViewport(0, 0, width, height)
+            GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_COLOR)
+            GL.glBindTexture(GL.GL_TEXTURE_2D, scene.color)
+            self._program("composite", PASS=2, RADIUS=1).use()
+            GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
         GL.glEnable(GL.GL_DEPTH_TEST)
 
     # -- public ---------------------------------------------------------------------------------

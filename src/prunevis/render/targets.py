@@ -48,7 +48,8 @@ class SkyTarget:
 
 
 class SceneTarget:
-    """Colour (RGBA8 texture), part ID (R32I texture) and depth of ``width`` x ``height`` pixels."""
+    """Colour (RGBA8 texture), part ID (R32I texture) and depth-stencil of ``width`` x ``height`` pixels;
+    ``outline_fbo`` has the same colour and depth-stencil without the IDs."""
 
     def __init__(self, width: int, height: int) -> None:
         self.width, self.height = width, height
@@ -70,6 +71,14 @@ class SceneTarget:
                                      self.depth)
         GL.glDrawBuffers(2, _COLOR_AND_IDS)
         _check("scene")
+        # the same colour and depth-stencil without the IDs: the contour passes draw here while reading IDs
+        self.outline_fbo = int(GL.glGenFramebuffers(1))
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.outline_fbo)
+        GL.glFramebufferTexture2D(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_TEXTURE_2D, self.color, 0)
+        GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_STENCIL_ATTACHMENT, GL.GL_RENDERBUFFER,
+                                     self.depth)
+        GL.glDrawBuffer(GL.GL_COLOR_ATTACHMENT0)
+        _check("outline")
 
     def bind(self) -> None:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
@@ -111,7 +120,7 @@ class SceneTarget:
         return np.frombuffer(data, dtype=np.int32).reshape(self.height, self.width)[::-1].copy()
 
     def release(self) -> None:
-        GL.glDeleteFramebuffers(1, [self.fbo])
+        GL.glDeleteFramebuffers(2, [self.fbo, self.outline_fbo])
         GL.glDeleteTextures(2, [self.color, self.ids])
         GL.glDeleteRenderbuffers(1, [self.depth])
 
