@@ -146,3 +146,24 @@ def screen_rect(lo: np.ndarray, hi: np.ndarray, view_proj: np.ndarray, width: in
     x = (ndc[:, 0] + 1.0) * 0.5 * width
     y = (ndc[:, 1] + 1.0) * 0.5 * height
     return (float(x.min() - margin), float(y.min() - margin), float(x.max() + margin), float(y.max() + margin))
+
+
+def part_screen_boxes(lo: np.ndarray, hi: np.ndarray, view_proj: np.ndarray, width: int, height: int,
+                      margin: float = 2.0) -> np.ndarray:
+    """(p, 4) GL pixel rectangles (x0, y0, x1, y1), origin bottom-left, one per box ``lo``/``hi`` (p, 3)
+    projected by ``view_proj``, grown by ``margin`` pixels: the whole view for a box reaching behind the eye,
+    an empty one (NaN) for a part without vertices."""
+    lo, hi = np.asarray(lo, np.float64).reshape(-1, 3), np.asarray(hi, np.float64).reshape(-1, 3)
+    pick = np.array([[i >> k & 1 for k in range(3)] for i in range(8)], dtype=bool)
+    corners = np.where(pick[None], hi[:, None, :], lo[:, None, :])  # (p, 8, 3)
+    clip = np.concatenate([corners, np.ones(corners.shape[:2] + (1,))], axis=2) @ np.asarray(view_proj).T
+    w = clip[..., 3]
+    behind = (w <= 1e-6).any(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = (clip[..., 0] / w + 1.0) * 0.5 * width
+        y = (clip[..., 1] / w + 1.0) * 0.5 * height
+    boxes = np.column_stack([x.min(axis=1) - margin, y.min(axis=1) - margin,
+                             x.max(axis=1) + margin, y.max(axis=1) + margin])
+    boxes[behind] = (0.0, 0.0, float(width), float(height))
+    boxes[~np.isfinite(lo).all(axis=1) | ~np.isfinite(hi).all(axis=1)] = np.nan
+    return boxes

@@ -13,7 +13,6 @@ along world z), the part table and the draw runs (when the view state changes).
 
 from __future__ import annotations
 
-import ctypes
 import math
 from dataclasses import replace
 
@@ -22,9 +21,11 @@ from OpenGL import GL
 
 from ..model import Tree
 from . import colors
-from .camera import OrbitCamera, _lookat
-from .geometry import TRIPLANAR_SCALE, VERTEX_DTYPE, TreeGeometry, build_geometry, screen_rect, visible_runs
-from .gl import Program, cube_map, texture_2d, update_texture_rgba32f
+from .camera import OrbitCamera
+from .geometry import TRIPLANAR_SCALE, TreeGeometry, build_geometry, part_screen_boxes, screen_rect
+from .gl import Program, cube_map, texture_2d
+from .gpu_mesh import GpuMesh
+from .lightspace import light_view_proj, shadow_rect
 from .state import ViewState, part_table
 from .targets import SceneTarget, ShadowTarget, SkyTarget
 from .textures import bark_texture, sky_cube_faces
@@ -34,75 +35,6 @@ _ONES3, _ONES4 = np.ones(3), np.ones(4)
 _ZERO1 = np.zeros(1, np.int32)
 _GROUND = np.array(colors.GROUND)
 UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS, UNIT_SKY_IMAGE = range(7)
-
-
-def ortho(half: float, near: float, far: float) -> np.ndarray:
-    """4x4 orthographic projection of a square of half-size ``half`` (metres), depth near..far."""
-    m = np.eye(4)
-    m[0, 0] = m[1, 1] = 1.0 / half
-    m[2, 2] = -2.0 / (far - near)
-    m[2, 3] = -(far + near) / (far - near)
-    return m
-
-
-def light_view_proj(bounds: tuple[np.ndarray, np.ndarray], light_dir: np.ndarray) -> np.ndarray:
-    """4x4 light-space matrix: an orthographic box round the bounding sphere, looking along -light_dir."""
-    lo, hi = bounds
-    center = (lo + hi) / 2.0
-    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-3)
-    d = np.asarray(light_dir, np.float64) / np.linalg.norm(light_dir)
-    up = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
-    view = _lookat(center + d * 2.0 * radius, center, up)
-    return ortho(radius, 0.5 * radius, 6.0 * radius) @ view
-
-
-class _GpuMesh:
-    """Vertex array, vertex and index buffers, and the part table texture of one TreeGeometry."""
-
-    def __init__(self, geometry: TreeGeometry) -> None:
-        self.geometry = geometry
-        self.count = len(geometry.indices)
-        self.vao = int(GL.glGenVertexArrays(1))
-        self.vbo, self.ibo = (int(b) for b in GL.glGenBuffers(2))
-        GL.glBindVertexArray(self.vao)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.vbo)
-        GL.glBufferData(GL.GL_ARRAY_BUFFER, geometry.vertices.nbytes, geometry.vertices, GL.GL_STATIC_DRAW)
-        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.ibo)
-        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, geometry.indices.nbytes, geometry.indices, GL.GL_STATIC_DRAW)
-        stride = VERTEX_DTYPE.itemsize
-        for loc, name, size in ((0, "position", 3), (1, "normal", 3), (2, "uv", 2)):
-            GL.glEnableVertexAttribArray(loc)
-            GL.glVertexAttribPointer(loc, size, GL.GL_FLOAT, GL.GL_FALSE, stride,
-                                     ctypes.c_void_p(VERTEX_DTYPE.fields[name][1]))
-        GL.glEnableVertexAttribArray(4)
-        GL.glVertexAttribIPointer(4, 1, GL.GL_INT, stride, ctypes.c_void_p(VERTEX_DTYPE.fields["part"][1]))
-        GL.glBindVertexArray(0)
-        self.parts = texture_2d(np.zeros((2, max(len(geometry.part_ids), 1), 4), np.float32), mipmap=False,
-                                repeat=False)
-        self._table_key: bytes | None = None
-        self.table = np.zeros((2, len(geometry.part_ids), 4), np.float32)
-        self.runs: list[tuple[int, int]] = [(0, self.count)] if self.count else []
-
-    def set_table(self, table: np.ndarray) -> None:
-        """Upload the (2, p, 4) part table when it changed, and work out the runs of visible parts."""
-        key = table.tobytes()
-        if key != self._table_key:
-            update_texture_rgba32f(self.parts, table)
-            self._table_key = key
-            self.table = table
-            first, count = visible_runs(self.geometry.index_ranges, table[0, :, 0] > 0.5)
-            self.runs = [(int(f) * 4, int(n)) for f, n in zip(first, count)]  # byte offset, index count
-
-    def draw(self) -> None:
-        """Draw the visible parts (the program in use decides what is written)."""
-        GL.glBindVertexArray(self.vao)
-        for offset, count in self.runs:
-            GL.glDrawElements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(offset))
-
-    def release(self) -> None:
-        GL.glDeleteVertexArrays(1, [self.vao])
-        GL.glDeleteBuffers(2, [self.vbo, self.ibo])
-        GL.glDeleteTextures(1, [self.parts])
 
 
 class TreeRenderer:
@@ -125,8 +57,8 @@ class TreeRenderer:
         self._diameters = np.zeros(0)
         self._dirty = False
         self._programs: dict[str, Program] = {}
-        self._mesh: _GpuMesh | None = None
-        self._overlay: _GpuMesh | None = None
+        self._mesh: GpuMesh | None = None
+        self._overlay: GpuMesh | None = None
         self._empty_vao = 0
         self._bark = self._sky = 0
         self._scene: SceneTarget | None = None
@@ -186,7 +118,7 @@ class TreeRenderer:
         if self._dirty:
             if self._mesh is not None:
                 self._mesh.release()
-            self._mesh = _GpuMesh(self._geometry) if self._geometry is not None else None
+            self._mesh = GpuMesh(self._geometry) if self._geometry is not None else None
             self._uploads += 1
             self._shadow_key = self._ids_key = None
             self._dirty = False
@@ -194,7 +126,7 @@ class TreeRenderer:
             if self._overlay is not None:
                 self._overlay.release()
             self._overlay_tree = state.overlay
-            self._overlay = (_GpuMesh(build_geometry(state.overlay, self.sides, self.triplanar_scale))
+            self._overlay = (GpuMesh(build_geometry(state.overlay, self.sides, self.triplanar_scale))
                              if state.overlay else None)
             if self._overlay is not None:
                 table = np.zeros((2, len(self._overlay.geometry.part_ids), 4), np.float32)
@@ -276,8 +208,9 @@ class TreeRenderer:
         self._scene.bind()
 
     def _draw_scene(self, camera: OrbitCamera, view_proj: np.ndarray, state: ViewState, light_vp: np.ndarray,
-                    overlay: bool = True) -> None:
-        """Tree, then the ground where the tree does not hide it, then the overlay ghost."""
+                    overlay: bool = True, only: np.ndarray | None = None) -> None:
+        """Tree (its visible parts, or the parts of the (p,) bool mask ``only``), then the ground where the
+        tree does not hide it, then the overlay ghost."""
         eye = camera.eye()
         light = self.light_direction
         GL.glEnable(GL.GL_DEPTH_TEST)
@@ -287,7 +220,7 @@ class TreeRenderer:
             for name, value in (("u_view_proj", view_proj), ("u_light_dir", light), ("u_light_color", _ONES3),
                                 ("u_eye", eye), ("u_ambient", self.ambient), ("u_tint", _ONES4)):
                 prog.set(name, value)
-            self._mesh.draw()
+            self._mesh.draw(only)
         self._draw_ground(view_proj, light_vp, state.shadow and self._mesh is not None)
         if overlay and self._overlay is not None:
             GL.glDepthMask(GL.GL_FALSE)
@@ -302,21 +235,10 @@ class TreeRenderer:
             GL.glDepthMask(GL.GL_TRUE)
 
     def _shadow_rect(self, square: np.ndarray) -> np.ndarray | None:
-        """(x0, y0, x1, y1) metres of ground (inside ``square``, same form) the tree's shadow can fall on:
-        the tree's box and its projection along the light onto the ground; None when that misses the square."""
+        """(x0, y0, x1, y1) metres of ground inside ``square`` the tree's shadow can fall on (see shadow_rect)."""
         lo, hi = self._bounds()
         z = self._tree.ground_z if self._tree is not None else float(lo[2])
-        d = self.light_direction
-        corners = np.array([[x, y, c] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for c in (lo[2], hi[2])])
-        if d[2] > 1e-3:
-            shadow = corners[:, :2] - d[None, :2] * ((corners[:, 2] - z) / d[2])[:, None]
-            corners = np.concatenate([corners[:, :2], shadow])
-        else:
-            return square
-        margin = 0.02 * float(np.linalg.norm(hi - lo))
-        rect = np.concatenate([corners.min(axis=0) - margin, corners.max(axis=0) + margin])
-        rect = np.concatenate([np.maximum(rect[:2], square[:2]), np.minimum(rect[2:], square[2:])])
-        return rect if (rect[2:] > rect[:2]).all() else None
+        return shadow_rect(lo, hi, z, self.light_direction, square)
 
     def _draw_ground(self, view_proj: np.ndarray, light_vp: np.ndarray, shadow: bool) -> None:
         """The ground square, its rim blended into the sky already in the colour buffer. With ``shadow``, the
@@ -444,7 +366,8 @@ class TreeRenderer:
         """Branch id drawn at pixel (x, y) (origin top-left), None for trunk, ground or sky.
 
         Reads one pixel of the part-ID buffer: the last frame's when it was drawn with this camera, size
-        and visibility (hover between redraws), else after drawing ground and tree with a one-pixel scissor.
+        and visibility (hover between redraws), else after drawing ground and tree with a one-pixel scissor
+        (only the visible parts whose screen box holds the pixel).
         """
         state = state or ViewState()
         width, height = max(int(width), 1), max(int(height), 1)
@@ -460,7 +383,12 @@ class TreeRenderer:
             GL.glEnable(GL.GL_SCISSOR_TEST)
             GL.glScissor(px, py, 1, 1)
             self._scene.clear()
-            self._draw_scene(camera, view_proj, replace(state, shadow=False), np.eye(4), overlay=False)
+            g = self._geometry
+            boxes = part_screen_boxes(g.part_lo, g.part_hi, view_proj, width, height)
+            with np.errstate(invalid="ignore"):
+                under = (boxes[:, 0] <= px + 1) & (boxes[:, 2] >= px) & (boxes[:, 1] <= py + 1) & (boxes[:, 3] >= py)
+            only = under & (self._mesh.table[0, :, 0] > 0.5) if self._mesh is not None else None
+            self._draw_scene(camera, view_proj, replace(state, shadow=False), np.eye(4), overlay=False, only=only)
             GL.glDisable(GL.GL_SCISSOR_TEST)
             self._ids_key = None
         part = self._scene.read_id(px, py) - 1
