@@ -103,6 +103,20 @@ def branch_direction(points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
     return axis, fit
 
 
+def refined_axis(centres: np.ndarray, axis: np.ndarray, length_m: float, max_turn_deg: float = 25.0) -> np.ndarray:
+    """The growing direction (3,) through the circle centres (m, 3) of the first ``length_m`` metres
+    (a least-squares line; the centres of circles fitted to both arcs are unbiased, unlike the one-sided
+    surface normals the cylinder came from); ``axis`` itself when fewer than four centres or when the
+    line turns more than ``max_turn_deg`` from it."""
+    near = centres[np.linalg.norm(centres - centres[0], axis=1) <= length_m]
+    if len(near) < 4:
+        return axis
+    line = principal_axis(near)
+    if float(line @ axis) < 0:
+        line = -line
+    return line if float(line @ axis) >= np.cos(np.radians(max_turn_deg)) else axis
+
+
 def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
                  rng: np.random.Generator, max_radius: float = 0.08) -> Branch | None:
     """Stacked circles of one primary branch (points (n, 3), union point ``attach`` (3,)), or None when
@@ -123,6 +137,7 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
     if len(stack.radii) < 2:
         return None
     centres = stack.centers @ rot + attach
+    axis = refined_axis(centres, axis, cfg.cylinder_length_m)
     normals = np.tile(axis, (len(centres), 1))
     circles = StackedCircles(centres, stack.radii, normals)
     height = float(min(cfg.cylinder_length_m, np.linalg.norm(centres[-1] - centres[0])))
