@@ -2,7 +2,8 @@
 
 Every expected number is computed here independently of the engine: from the raw files (branch radii are
 line 3 of BranchCircles/layersN/paralayer_0.txt) or with plain numpy on the tree's stored geometry (the
-union: where the branch axis meets the trunk centre line, segment by segment).
+union: where the branch axis meets the trunk centre line, segment by segment; the trunk direction: the
+least-squares line of the trunk circle centres within 10 cm of the union's height).
 """
 
 from __future__ import annotations
@@ -50,6 +51,15 @@ def _axis_meets_centreline(centers, c0, n):
     return u, e / np.linalg.norm(e), float(np.linalg.norm(np.cross(n, e / np.linalg.norm(e))))
 
 
+def _trunk_direction(centers, height):
+    """Trunk direction worked out on its own: the first right-singular vector of the centred circle centres
+    within 10 cm in height (at least the 3 nearest in height), pointing up."""
+    dz = np.abs(centers[:, 2] - height)
+    near = centers[dz <= max(0.10, sorted(dz)[2])]
+    d = np.linalg.svd(near - near.mean(axis=0))[2][0]
+    return d if d[2] > 0 else -d
+
+
 def test_tree4_golden(tree4):
     raw = [float((tree4 / "BranchCircles" / f"layers{i}" / "paralayer_0.txt").read_text().split()[2])
            for i in range(12)]
@@ -88,7 +98,7 @@ def test_tree4_golden(tree4):
         np.testing.assert_allclose(b.union_point, u, atol=1e-9)
         assert b.union_height == pytest.approx(u[2] - tree.ground_z, abs=1e-9)
         n = br.cylinder.axis if br.cylinder.axis @ (br.far_end - u) > 0 else -br.cylinder.axis
-        up = e if e[2] > 0 else -e
+        up = _trunk_direction(trunk.centers[order], u[2])
         assert b.angle == pytest.approx(math.acos(np.clip(up @ n / np.linalg.norm(n), -1, 1)), abs=1e-9)
 
 

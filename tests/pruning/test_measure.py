@@ -150,3 +150,71 @@ def test_tree_without_branches_and_unknown_cut():
     assert ltr(m) == 0.0
     with pytest.raises(PruningError, match="unknown branch"):
         ltr(measure_tree(simple_tree()), [42])
+
+
+def _zigzag_trunk(spacing=0.03, wobble=0.012, n=60):
+    """A vertical trunk whose circle centres alternate +-wobble in x: every segment leans atan(2 wobble /
+    spacing) (39 deg here) one way or the other, the trunk as a whole stays vertical."""
+    z = np.arange(n) * spacing
+    x = np.where(np.arange(n) % 2 == 0, wobble, -wobble)
+    return Trunk(StackedCircles(np.column_stack([x, np.zeros(n), z]), np.full(n, 0.03)))
+
+
+def test_trunk_direction_is_the_least_squares_line_of_the_window_not_one_noisy_segment():
+    trunk = _zigzag_trunk()
+    # horizontal branches along +x at many heights: the angle to a vertical trunk is 90 deg wherever u falls
+    branches = [_branch(i, [0.06, 0.0, 0.3 + 0.0137 * i], [1, 0, 0], 0.01) for i in range(60)]
+    m = measure_tree(Tree("zigzag", trunk, branches))
+    z = trunk.circles.centers[:, 2]
+    for b in m.branches.values():
+        dz = np.abs(z - b.union_point[2])
+        inside = dz <= 0.10
+        assert inside.sum() >= 6  # circles 3 cm apart: 6 or 7 in the +-10 cm window
+        near = trunk.circles.centers[inside]
+        ref = np.linalg.svd(near - near.mean(0))[2][0]
+        np.testing.assert_allclose(m.arrays.trunk_direction[m.ids.index(b.id)], ref * np.sign(ref[2]), atol=1e-12)
+    # the window averages the zigzag out: within 5 deg of 90 (an odd count leaves one side heavier: 4.1 deg),
+    # where the tangent of the segment holding u
+    # would give 51 or 129 deg
+    angles = np.degrees(m.arrays.angle)
+    assert np.abs(angles - 90.0).max() < 5.0
+    seg = np.diff(trunk.circles.centers, axis=0)
+    k = np.minimum(np.searchsorted(z, m.arrays.union_point[:, 2]) - 1, len(seg) - 1).clip(0)
+    tangent = seg[k] / np.linalg.norm(seg[k], axis=1, keepdims=True)
+    assert np.abs(np.degrees(np.arccos(np.abs(tangent[:, 0]))) - 90.0).min() > 35.0
+
+
+def test_trunk_direction_widens_to_the_three_nearest_circles_and_ignores_padding():
+    # circles 30 cm apart: no other circle within 10 cm, so d comes from the 3 nearest in height
+    z = np.array([0.0, 0.3, 0.6, 0.9, 1.2])
+    x = np.array([0.0, 0.0, 0.03, 0.06, 0.06])  # straight below 0.3, then 0.3 -> 0.9 leaning 5.7 deg, then straight
+    trunk = Trunk(StackedCircles(np.column_stack([x, np.zeros(5), z]), np.full(5, 0.03)))
+    br = _branch(1, [0.09, 0.0, 0.62], [1, 0, 0], 0.01)  # u on the segment 0.6 -> 0.9, near the circle at 0.6
+    tree = Tree("sparse", trunk, (br,))
+    d = measure_tree(tree).arrays.trunk_direction[0]
+    near = trunk.circles.centers[1:4]  # z 0.3, 0.6, 0.9: the 3 nearest to u_z ~ 0.6
+    ref = np.linalg.svd(near - near.mean(0))[2][0]
+    np.testing.assert_allclose(d, ref * np.sign(ref[2]), atol=1e-12)
+    assert d[2] > 0
+    # stacked with a taller trunk, this one is padded by repeats of its top circle: the padding stays out of
+    # the window, so the batch gives the same direction as the tree alone
+    tall = _tree_with([_branch(2, [0.1, 0, 1.3], [1, 0, 0.2], 0.01)])
+    top = Tree("top", trunk, (_branch(3, [0.09, 0.0, 1.15], [1, 0, 0], 0.01),))
+    bm = measure_batch(stack_trees([tall, tree, top]))
+    np.testing.assert_allclose(bm.trunk_direction[1, 0], d, atol=1e-12)
+    near_top = trunk.circles.centers[2:]  # z 0.6, 0.9, 1.2: never the repeated top circle counted again
+    ref_top = np.linalg.svd(near_top - near_top.mean(0))[2][0]
+    np.testing.assert_allclose(bm.trunk_direction[2, 0], ref_top * np.sign(ref_top[2]), atol=1e-12)
+    np.testing.assert_allclose(bm.trunk_direction[2, 0], measure_tree(top).arrays.trunk_direction[0], atol=1e-12)
+
+
+def test_trunk_direction_of_tiny_trunks():
+    two = Trunk(StackedCircles(np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 1.0]]), np.array([0.03, 0.03])))
+    d = measure_tree(Tree("two", two, (_branch(1, [0.1, 0, 0.5], [1, 0, 0], 0.01),))).arrays.trunk_direction[0]
+    np.testing.assert_allclose(d, np.array([0.1, 0.0, 1.0]) / math.sqrt(1.01), atol=1e-12)  # both circles
+    one = Trunk(StackedCircles(np.array([[0.0, 0.0, 0.2]]), np.array([0.03])))
+    d1 = measure_tree(Tree("one", one, (_branch(1, [0.1, 0, 0.5], [1, 0, 0], 0.01),))).arrays.trunk_direction[0]
+    np.testing.assert_allclose(d1, [0.0, 0.0, 1.0])
+    same = Trunk(StackedCircles(np.array([[0.0, 0.0, 0.2]] * 3), np.full(3, 0.03)))
+    d3 = measure_tree(Tree("same", same, (_branch(1, [0.1, 0, 0.5], [1, 0, 0], 0.01),))).arrays.trunk_direction[0]
+    np.testing.assert_allclose(d3, [0.0, 0.0, 1.0])  # coincident centres: no direction, vertical

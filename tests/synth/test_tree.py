@@ -106,7 +106,8 @@ def test_truth_angle_and_union_match_the_definition(seed):
     for b in tree.branches:
         bt = tree.truth.branches[b.id]
         # u: where the branch axis (the line through the first circle along the cylinder axis) comes closest to
-        # the centre line, segment by segment: 2x2 normal equations for (s, t), t clamped; d: that segment, up
+        # the centre line, segment by segment: 2x2 normal equations for (s, t), t clamped; d: the least-squares
+        # line (first right-singular vector) of the centres within 10 cm of u's height (at least 3), up
         p, axis = b.circles.centers[0], b.cylinder.axis
         found = []
         for a, e in zip(c[:-1], c[1:]):
@@ -121,6 +122,11 @@ def test_truth_angle_and_union_match_the_definition(seed):
         assert gap < 1e-7  # grown straight from a centre-line point: the axis meets the centre line there
         assert np.linalg.norm(np.cross(axis, d)) > np.sin(np.radians(10))  # far from the nearest-point fallback
         assert bt.union_height == pytest.approx(u[2], abs=1e-7)
+        dz = np.abs(c[:, 2] - u[2])
+        near = c[dz <= max(0.10, np.sort(dz)[2])]
+        assert len(near) >= 3  # circles about every 5 cm: the 10 cm window holds 3 to 5 of them
+        d = np.linalg.svd(near - near.mean(axis=0))[2][0]
+        d = d if d[2] > 0 else -d
         n = b.cylinder.axis if b.cylinder.axis @ (b.mesh.vertices.mean(0) - u) > 0 else -b.cylinder.axis
         expected = np.arccos(np.clip(d @ n, -1, 1))
         assert bt.angle == pytest.approx(expected, abs=1e-7)

@@ -48,6 +48,26 @@ def trunk_axis_at(trunk: StackedCircles, height: float) -> tuple[np.ndarray, np.
 
 PARALLEL_LIMIT_RAD = np.radians(10.0)  # the engine's: an axis this close to the trunk gives a nearest-point union
 TIE_M2 = 1e-14  # the engine's: squared distances (m^2) this close are a tie, the lower segment wins
+TRUNK_DIRECTION_WINDOW_M = 0.10  # the engine's: d from the trunk circle centres within this height of u
+TRUNK_DIRECTION_MIN_CIRCLES = 3  # ... or from the 3 nearest in height where fewer lie inside
+
+
+def trunk_direction_near(trunk: StackedCircles, height: float) -> np.ndarray:
+    """The trunk direction d at ``height`` (m, the circles' z) as the engine defines it: the principal
+    direction (SVD of the centred points: the least-squares line) of the circle centres whose height lies
+    within h of ``height``, h the larger of ``TRUNK_DIRECTION_WINDOW_M`` and the height distance of the 3rd
+    nearest circle (all circles when there are fewer than 3); unit (3,), pointing up; +z when those centres
+    coincide."""
+    centers = np.asarray(trunk.centers, dtype=np.float64)
+    dz = np.abs(centers[:, 2] - float(height))
+    k = TRUNK_DIRECTION_MIN_CIRCLES
+    reach = max(TRUNK_DIRECTION_WINDOW_M, float(np.sort(dz)[k - 1])) if len(dz) >= k else np.inf
+    near = centers[dz <= reach]
+    spread = near - near.mean(axis=0)
+    if float(np.einsum("ij,ij->", spread, spread)) / len(near) <= 1e-20:
+        return np.array([0.0, 0.0, 1.0])
+    d = np.linalg.svd(spread, full_matrices=False)[2][0]
+    return -d if d[2] < 0 else d
 
 
 def union_on_centreline(trunk: StackedCircles, first_center: np.ndarray,
@@ -60,8 +80,8 @@ def union_on_centreline(trunk: StackedCircles, first_center: np.ndarray,
     ``direction``: for each segment the closest approach with the segment parameter clamped to [0, 1], the
     segment nearest the line winning (squared distances within ``TIE_M2`` of the smallest: the lowest).
     Without a direction, or where the line makes less than ``PARALLEL_LIMIT_RAD`` with the winning segment,
-    u is the centre-line point nearest ``first_center`` instead. Returns u and d (3,), the unit direction of
-    the segment holding u, pointing up.
+    u is the centre-line point nearest ``first_center`` instead. Returns u and d (3,), the trunk direction
+    at u (``trunk_direction_near`` at u's height), pointing up.
     """
     order = np.argsort(trunk.centers[:, 2], kind="stable")
     vertices = trunk.centers[order]
@@ -90,8 +110,8 @@ def union_on_centreline(trunk: StackedCircles, first_center: np.ndarray,
         k_line = pick(w_perp - t_line[:, None] * s_perp)
         if cross2[k_line] >= np.sin(PARALLEL_LIMIT_RAD) ** 2 * len2[k_line]:
             k, t = k_line, t_line
-    d = seg[k] / np.linalg.norm(seg[k])
-    return a[k] + t[k] * seg[k], (-d if d[2] < 0 else d)
+    union = a[k] + t[k] * seg[k]
+    return union, trunk_direction_near(trunk, float(union[2]))
 
 
 def trunk_diameter_at(trunk: StackedCircles, height_above_ground: float, ground_z: float = 0.0) -> float:

@@ -199,7 +199,8 @@ def truth_of(tree: Tree) -> GroundTruth:
     the first circle centre along the cylinder axis) meets the trunk centre line, i.e. the centre-line point
     closest to that line (``union_on_centreline``; the point nearest the first circle centre where the axis
     is within 10 deg of the trunk); union height = u_z - ground_z; angle from ``branch_to_trunk_angle``
-    with d the direction of the centre-line segment holding u, N the cylinder axis and c the far end (mesh
+    with d the trunk direction at u (principal direction of the trunk circle centres within 10 cm of u's
+    height, at least the 3 nearest; ``trunk_direction_near``), N the cylinder axis and c the far end (mesh
     centroid). Trunk diameter interpolated 30 cm above the ground.
     """
     out = {}
