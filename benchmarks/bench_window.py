@@ -86,23 +86,31 @@ def in_process_figures() -> tuple[float, float, float, float]:
     window.show()
     view = window.view
 
-    def spin_until(cond) -> None:  # noqa: ANN001
+    def spin_until(cond, timeout_s: float = 30.0) -> None:  # noqa: ANN001
+        deadline = time.perf_counter() + timeout_s
         while not cond():
             QCoreApplication.processEvents()
+            if time.perf_counter() > deadline:
+                raise RuntimeError("bench window: the window stopped drawing")
+
+    paint_ms: list[float] = []
 
     def rotate_fps(frames: int = 40) -> float:
+        """Frames per second while turning: each step asks for a repaint as a drag does (update()) and
+        waits until the frame is drawn; the time spent in paintGL goes to ``paint_ms``."""
+        paint_ms.clear()
         view.camera.reset()
-        view.repaint()
-        for _ in range(5):  # let pending updates (the tree just shown) draw before timing
-            QCoreApplication.processEvents()
         drawn = view.frame_count
+        view.update()
+        spin_until(lambda: view.frame_count > drawn)
         start = time.perf_counter()
         for _ in range(frames):
+            drawn = view.frame_count
             view.camera.orbit(3.0, 0.0)
-            view.repaint()
-        elapsed = time.perf_counter() - start
-        assert view.frame_count - drawn >= frames, "a repaint did not draw"
-        return (view.frame_count - drawn) / elapsed
+            view.update()
+            spin_until(lambda d=drawn: view.frame_count > d)
+            paint_ms.append(view.last_frame_ms)
+        return frames / (time.perf_counter() - start)
 
     def load(path: Path) -> None:
         before = window.tree
@@ -115,6 +123,8 @@ def in_process_figures() -> tuple[float, float, float, float]:
     fps_sample = rotate_fps()
     load(TREE4)
     fps_tree = rotate_fps()
+    paint_tree = statistics.median(paint_ms)
+    size = view.pixel_size()
     view.camera.reset()
     view.repaint()
     w, h = view.pixel_size()
@@ -142,6 +152,8 @@ def in_process_figures() -> tuple[float, float, float, float]:
         spin_until(lambda f=frames: view.frame_count > f and window.manual.session.current is not None)
         clicks.append(time.perf_counter() - start)
     window.close()
+    say(f"(tree4 view {size[0]}x{size[1]} px: {paint_tree:.1f} ms of each frame in paintGL, the rest is Qt's "
+        f"compositing and the X server)")
     return fps_tree, fps_sample, statistics.median(clicks), statistics.median(repaints)
 
 
