@@ -102,3 +102,61 @@ def test_plan_for_another_tree_is_refused():
 def test_schema_is_published():
     schema = plan_schema()
     assert "cuts" in schema["required"]
+
+
+def _one_branch_tree(start, direction):
+    """simple_tree's vertical trunk (radius 0.03 -> 0.015 over z 0..1.5) with one straight branch."""
+    from prunevis.model import Branch, Cylinder, StackedCircles
+
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    circles = StackedCircles(np.asarray(start, float) + np.linspace(0, 0.4, 5)[:, None] * d, np.full(5, 0.01))
+    return Tree("one", simple_tree().trunk, (Branch(0, circles, Cylinder(np.asarray(start, float), d, 0.01, 0.2)),))
+
+
+def test_an_axis_that_never_leaves_the_trunk_surface_is_cut_at_the_first_circle():
+    # the axis runs along +x 6 cm beside the centre line (trunk radius 1.8 cm there): it never meets the trunk
+    beside = _one_branch_tree([0.0, 0.06, 1.2], [1, 0, 0])
+    # a vertical shoot standing 6 cm off the trunk: its axis runs along the trunk
+    along = _one_branch_tree([0.06, 0.0, 1.0], [0, 0, 1])
+    for tree in (beside, along):
+        first = tree.branch(0).circles.centers[0]
+        for distance in (None, 0.0, 0.05):
+            cut = make_plan(tree, [0], cut_distance_m=distance).cuts[0]
+            np.testing.assert_allclose(cut["cut_point_m"], first, atol=1e-6)
+    # a branch that does leave it is cut that far beyond the surface, not beyond the first circle
+    through = _one_branch_tree([0.0431, 0.0, 1.0], [1, 0, 0])  # surface at x = 0.02, first circle 2.31 cm out
+    cut = make_plan(through, [0], cut_distance_m=0.05).cuts[0]
+    np.testing.assert_allclose(cut["cut_point_m"], [0.07, 0.0, 1.0], atol=1e-6)
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 1.0, 3.0, 4.9])
+@pytest.mark.parametrize("tilt_azimuth_deg", [0.0, 90.0, 180.0, 270.0])
+def test_approach_of_a_steep_branch_is_radial_and_does_not_swing(tilt_deg, tilt_azimuth_deg):
+    # near-vertical shoots 6 cm out on +y, leaning a little in any direction: the tool comes in along -y
+    t, a = np.radians(tilt_deg), np.radians(tilt_azimuth_deg)
+    tree = _one_branch_tree([0.0, 0.06, 1.0], [np.sin(t) * np.cos(a), np.sin(t) * np.sin(a), np.cos(t)])
+    approach = np.array(make_plan(tree, [0]).cuts[0]["approach"])
+    np.testing.assert_allclose(approach, [0.0, -1.0, 0.0], atol=1e-6)
+
+
+def test_approach_follows_the_branch_axis_and_falls_back_to_minus_x():
+    # 30 deg above horizontal toward azimuth 60 deg, from a point on the far side: still along the axis
+    a = np.radians(60.0)
+    n = np.array([np.cos(a) * np.cos(np.radians(30)), np.sin(a) * np.cos(np.radians(30)), np.sin(np.radians(30))])
+    tree = _one_branch_tree(np.array([0.0, 0.0, 1.0]) + 0.05 * n, n)
+    approach = np.array(make_plan(tree, [0]).cuts[0]["approach"])
+    np.testing.assert_allclose(approach, [-np.cos(a), -np.sin(a), 0.0], atol=1e-6)
+    # straight up from 2 mm off the centre line: no horizontal axis, no radial direction worth the name
+    up = _one_branch_tree([0.0, 0.002, 1.0], [0, 0, 1])
+    np.testing.assert_allclose(make_plan(up, [0]).cuts[0]["approach"], [-1.0, 0.0, 0.0], atol=1e-9)
+
+
+@pytest.mark.parametrize("offset", [(0.0005, 0.0), (-0.0005, 0.0), (0.0, 0.0005), (0.0003, -0.0004)])
+def test_approach_of_a_cut_point_almost_above_the_union_follows_the_axis(offset):
+    # 8 deg from vertical, leaning toward +x, its first circle within 0.5 mm of the centre line: the union is
+    # the nearest centre-line point, right below the cut point; the approach still comes from the axis
+    t = np.radians(8.0)
+    tree = _one_branch_tree([offset[0], offset[1], 1.0], [np.sin(t), 0.0, np.cos(t)])
+    cut = make_plan(tree, [0]).cuts[0]
+    assert np.hypot(*(np.array(cut["cut_point_m"][:2]))) < 1e-3
+    np.testing.assert_allclose(cut["approach"], [-1.0, 0.0, 0.0], atol=1e-6)

@@ -63,42 +63,56 @@ class Plan:
         return {**self.extra, **out}
 
 
+APPROACH_MIN_HORIZONTAL = math.sin(math.radians(5.0))  # axes steeper than 85 deg from horizontal: no approach
+APPROACH_MIN_OFFSET_M = 0.005  # a cut point this close (m) to the trunk axis gives no radial direction either
+
+
+def _horizontal_unit(v: np.ndarray, minimum: float) -> tuple[np.ndarray, np.ndarray]:
+    """(k, 3) unit horizontal parts of ``v`` (k, 3), and (k,) True where that part is at least ``minimum``."""
+    h = v * np.array([1.0, 1.0, 0.0])
+    length = np.linalg.norm(h, axis=1)
+    ok = length >= minimum
+    return h / np.where(ok, length, 1.0)[:, None], ok
+
+
 def cut_geometry(arrays: BranchArrays, index: np.ndarray, cut_distance_m: float | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cut points (k, 3) m, cut normals (k, 3) and approach directions (k, 3) of branches ``index``.
+    """Cut points (k, 3) m, cut normals (k, 3) and approach directions (k, 3) of branches ``index`` (k,).
 
-    The cut point lies on the branch axis (through the first circle centre along N): at the first circle when
-    ``cut_distance_m`` is None, else ``cut_distance_m`` beyond where the axis leaves the trunk surface (trunk
-    radius at the union, about the trunk direction; the first circle when the axis never meets the trunk).
-    The approach is horizontal, from outside the canopy toward the cut point (radially inward); for a point
-    straight above the trunk it is the branch axis' horizontal part reversed, else -x.
+    Cut point, on the branch axis (the line through the first circle centre along the branch direction N):
+    with ``cut_distance_m`` None, the first circle centre; otherwise ``cut_distance_m`` metres along N beyond
+    where the axis leaves the trunk surface (the trunk as the cylinder about the trunk direction d through
+    the union u, of the trunk radius at u). Where the axis never leaves that cylinder's surface (it passes
+    beside the trunk, or runs along it), there is no such point and the cut falls back to the first circle
+    centre, as with None. Cut normal: N (pointing away from the trunk).
+    Approach (unit, horizontal): the tool moves in along the branch, -(horizontal part of N), while N is more
+    than 5 deg from vertical; for a steeper branch, radially inward, -(horizontal direction from the trunk
+    axis to the cut point), while the cut point is at least 5 mm off that axis; else -x. Each choice is
+    well conditioned, so the approach does not swing with small changes of a cut point above the union.
     """
     c0 = arrays.first_center[index]
     n = arrays.direction[index]
     u = arrays.union_point[index]
     d = arrays.trunk_direction[index]
     radius = arrays.trunk_diameter_at_union[index] / 2.0
+
+    def across(v: np.ndarray) -> np.ndarray:  # the part of v (k, 3) perpendicular to the trunk direction
+        return v - np.einsum("kj,kj->k", v, d)[:, None] * d
+
     s = np.zeros(len(index))
     if cut_distance_m is not None:
-        def perp(v: np.ndarray) -> np.ndarray:
-            return v - np.einsum("kj,kj->k", v, d)[:, None] * d
-
-        w0, pn = perp(c0 - u), perp(n)
+        w0, pn = across(c0 - u), across(n)
         a = np.einsum("kj,kj->k", pn, pn)
         b = 2.0 * np.einsum("kj,kj->k", w0, pn)
         c = np.einsum("kj,kj->k", w0, w0) - radius**2
         disc = b * b - 4.0 * a * c
-        ok = (a > 1e-12) & (disc >= 0.0)
-        s_surface = np.where(ok, (-b + np.sqrt(np.where(ok, disc, 0.0))) / (2.0 * np.where(ok, a, 1.0)), 0.0)
-        s = s_surface + float(cut_distance_m)
+        meets = (a > 1e-12) & (disc >= 0.0)
+        s_surface = (-b + np.sqrt(np.where(meets, disc, 0.0))) / (2.0 * np.where(meets, a, 1.0))
+        s = np.where(meets, s_surface + float(cut_distance_m), 0.0)
     point = c0 + s[:, None] * n
-    horizontal = (point - u) * np.array([1.0, 1.0, 0.0])
-    fallback = n * np.array([1.0, 1.0, 0.0])
-    length = np.linalg.norm(horizontal, axis=1)
-    fb_length = np.linalg.norm(fallback, axis=1)
-    out = np.where((length > 1e-9)[:, None], horizontal / np.maximum(length, 1e-12)[:, None],
-                   np.where((fb_length > 1e-9)[:, None], fallback / np.maximum(fb_length, 1e-12)[:, None],
-                            np.array([1.0, 0.0, 0.0])))
+    along, along_ok = _horizontal_unit(n, APPROACH_MIN_HORIZONTAL)
+    radial, radial_ok = _horizontal_unit(across(point - u), APPROACH_MIN_OFFSET_M)
+    out = np.where(along_ok[:, None], along, np.where(radial_ok[:, None], radial, np.array([1.0, 0.0, 0.0])))
     return point, n.copy(), -out
 
 
