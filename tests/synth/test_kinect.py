@@ -71,6 +71,9 @@ def test_fusion_drops_flying_pixels_but_keeps_thin_branches() -> None:
     assert out[5, 13] == 0.0 and out[20, 30] == 0.0
     assert np.all(out[:, 10:13] == 1.0)  # every pixel of the branch, edges included, is kept
     assert np.count_nonzero(out) == np.count_nonzero(depth) - 1
+    far = np.zeros((5, 5))
+    far[2, 1:4] = [3.0, 3.025, 3.05]  # a slanted branch 3 m away: steps of 2.5 cm are noise, not flying
+    assert np.count_nonzero(drop_unsupported(far)) == 3
 
 
 def test_fusion_writes_one_cloud_per_side(tmp_path) -> None:

@@ -4,8 +4,9 @@ Open3D's tensor ``VoxelBlockGrid`` (hashed voxel blocks, CPU, tsdf + weight, no 
 voxels, 16 mm truncation, depth beyond the tree (camera distance + 1 m) ignored so the room walls stay
 out; surface points need the weight of 15 % of the frames (``MIN_WEIGHT_FRACTION``). Each frame is
 first cleaned as Kinect v2 drivers do before fusion (libfreenect2's edge-aware filter): a pixel with
-fewer than ``SUPPORT_MIN`` of its 8 neighbours within ``SUPPORT_M`` in depth is a flying pixel and is
-dropped, so mixed returns at the silhouettes do not carve the thin branches out of the volume.
+fewer than ``SUPPORT_MIN`` of its 8 neighbours within max(``SUPPORT_M``, ``SUPPORT_REL`` x depth) in
+depth is a flying pixel and is dropped (a fixed 1 cm dropped most pixels of the far, thin branches),
+so mixed returns at the silhouettes do not carve the thin branches out of the volume.
 (The legacy ScalableTSDFVolume of the open3d-cpu 0.20 wheel extracts no points, so it is not used.)
 Frames use the true poses (KinectFusion's own tracking is not simulated).
 """
@@ -21,14 +22,21 @@ SWEEP_DEG = 20.0
 VOXEL_M = 0.004
 TRUNC_M = 0.016
 SUPPORT_M = 0.01
-SUPPORT_MIN = 2
+SUPPORT_MIN = 1
+SUPPORT_REL = 0.01
 MIN_WEIGHT_FRACTION = 0.15  # share of the frames that must see a surface point
 
 
-def drop_unsupported(depth: np.ndarray, tolerance_m: float = SUPPORT_M, min_support: int = SUPPORT_MIN) -> np.ndarray:
+def drop_unsupported(depth: np.ndarray, tolerance_m: float | None = None, min_support: int | None = None,
+                     relative: float | None = None) -> np.ndarray:
     """Copy of a depth image (h, w) metres (0 = none) without its flying pixels: pixels that have fewer
-    than ``min_support`` of their 8 neighbours within ``tolerance_m`` metres in depth."""
+    than ``min_support`` of their 8 neighbours within max(``tolerance_m``, ``relative`` x depth) in depth
+    (the tolerance grows with depth, as the noise and a pixel's footprint do)."""
+    tolerance_m = SUPPORT_M if tolerance_m is None else tolerance_m
+    min_support = SUPPORT_MIN if min_support is None else min_support
+    relative = SUPPORT_REL if relative is None else relative
     valid = depth > 0
+    tol = np.maximum(tolerance_m, relative * depth)
     pad = np.pad(np.where(valid, depth, np.nan), 1, constant_values=np.nan)
     h, w = depth.shape
     support = np.zeros(depth.shape, np.int32)
@@ -36,7 +44,7 @@ def drop_unsupported(depth: np.ndarray, tolerance_m: float = SUPPORT_M, min_supp
         for dy in (-1, 0, 1):
             for dx in (-1, 0, 1):
                 if dy or dx:
-                    support += np.abs(pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] - depth) <= tolerance_m
+                    support += np.abs(pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] - depth) <= tol
     return np.where(valid & (support >= min_support), depth, 0.0)
 
 
