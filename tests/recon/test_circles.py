@@ -37,6 +37,8 @@ def test_too_few_points_give_no_circle() -> None:
 def test_running_median_removes_a_spike() -> None:
     r = np.array([1.0, 1.0, 5.0, 1.0, 1.0])
     assert np.allclose(running_median(r, 3), 1.0)
+    first = np.array([4.0, 2.0, 2.1, 1.9, 2.0, 2.0])  # an outlier at the end is not repeated into the window
+    assert abs(running_median(first, 5)[0] - 2.1) < 1e-12
 
 
 def test_layered_circles_ignore_a_branch_beside_the_trunk() -> None:

@@ -111,9 +111,9 @@ def running_median(values: np.ndarray, width: int) -> np.ndarray:
     if width <= 1 or len(values) < 3:
         return values.copy()
     half = width // 2
-    pad = np.pad(values, half, mode="edge")
+    pad = np.pad(np.asarray(values, dtype=np.float64), half, constant_values=np.nan)
     windows = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
-    return np.median(windows, axis=1)
+    return np.nanmedian(windows, axis=1)  # at the ends a shorter window: an end value is not repeated
 
 
 def _predict(centers: list[np.ndarray], z: float, span: int = 6) -> np.ndarray:
