@@ -128,7 +128,7 @@ def _predict(centers: list[np.ndarray], z: float, span: int = 6) -> np.ndarray:
 
 def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
                     z_start: float, start_center: np.ndarray, start_radius: float,
-                    max_radius: float = 0.3) -> LayeredCircles:
+                    max_radius: float = 0.3, trusted_start: bool = False) -> LayeredCircles:
     """Stack circles up +z through ``points`` (n, 3) from ``z_start`` in layers of ``layer_m``.
 
     The first window is centred on ``start_center`` (2,) with radius scaled from ``start_radius``; each
@@ -136,7 +136,9 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
     radius the median of the last three). A circle whose radius jumps by more than ``cfg.radius_jump``
     from that median, or whose centre is more than ``cfg.centre_jump`` radii from the prediction, is
     rejected; ``cfg.max_missed_layers`` rejections in a
-    row, or running out of points, end the stack.
+    row, or running out of points, end the stack. With ``trusted_start`` (the start circle was fitted
+    to the structure's own points) the first circle is held to it as the later ones are to their
+    predictions. No circle is narrower than the inlier distance (a clump of noise fits any tiny circle).
     """
     order = np.argsort(points[:, 2], kind="stable")
     pts = points[order]
@@ -155,10 +157,12 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
         pred = _predict(centers, z0 - 0.5 * layer_m) if centers else ref_c
         window_r = cfg.window_radius_factor * ref_r + cfg.window_margin_m
         win = slab[np.linalg.norm(slab - pred, axis=1) < window_r]
-        lo_r = ref_r * (1 - cfg.radius_jump) if centers else 0.001
-        hi_r = ref_r * (1 + cfg.radius_jump) if centers else max_radius
-        prior = (pred, ref_r, cfg.prior_weight) if centers and cfg.prior_weight > 0 else None
-        circle = ransac_circle(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (max(lo_r, 0.001), hi_r), prior)
+        held = bool(centers) or trusted_start
+        lo_r = ref_r * (1 - cfg.radius_jump) if held else 0.001
+        hi_r = min(ref_r * (1 + cfg.radius_jump), max_radius) if held else max_radius
+        prior = (pred, ref_r, cfg.prior_weight) if held and cfg.prior_weight > 0 else None
+        lo_r = max(lo_r, 0.001, min(cfg.circle_inlier_m, 0.5 * hi_r))
+        circle = ransac_circle(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (lo_r, hi_r), prior)
         good = circle is not None and circle.inliers >= max(5, 0.3 * len(win))
         if good and np.linalg.norm(circle.center - pred) > cfg.centre_jump * ref_r + 0.5 * cfg.window_margin_m:
             good = False

@@ -131,9 +131,11 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
     base = local[(local[:, 2] >= 0) & (local[:, 2] < cfg.branch_start_m)]
     # all basal points in one circle fit: front and back arcs together, several layers' worth of points
     circle = ransac_circle(base[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m, (0.002, max_radius))
-    if circle is not None and circle.inliers >= 10:
+    trusted = circle is not None and circle.inliers >= 10
+    if trusted:
         start_c, start_r = circle.center, circle.radius
-    stack = layered_circles(local, cfg, rng, cfg.branch_layer_m, 0.0, start_c, start_r, max_radius=max_radius)
+    stack = layered_circles(local, cfg, rng, cfg.branch_layer_m, 0.0, start_c, start_r, max_radius=max_radius,
+                            trusted_start=trusted)
     if len(stack.radii) < 2:
         return None
     centres = stack.centers @ rot + attach
