@@ -12,12 +12,14 @@ case was found; each is listed with its seed so it can be replayed and turned in
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import random
 import re
 import resource
 import shutil
 import signal
+import subprocess
 import sys
 import tempfile
 import time
@@ -32,6 +34,7 @@ from prunevis.errors import PrunevisError
 
 REAL = Path(__file__).resolve().parents[2].parent / "shared" / "real"
 TIME_LIMIT_S = 10.0
+CONFIRM_START_S = 20.0  # a fresh interpreter imports numpy, Open3D, ... first
 MEMORY_LIMIT_BYTES = 8 * 1024**3
 
 
@@ -117,6 +120,38 @@ def apply_structural(kind: str, path: Path) -> None:
 
 
 # ------------------------------------------------------------------------------------------------ targets
+
+def read_target(name: str, root: Path) -> object:
+    """Call the reader of target ``name`` on its working copy ``root`` (also used by --confirm)."""
+    from prunevis.model import load_tree
+
+    if name in ("canonical", "treeviz"):
+        return load_tree(root)
+    if name == "plan":
+        from prunevis.pruning.plan import read_plan
+
+        return read_plan(root / "plan.json")
+    if name == "obj":
+        from prunevis.model.obj import read_obj
+
+        return read_obj(root / "tree.obj")
+    if name == "qsm":
+        return load_tree(root / "tree_qsm.txt")
+    if name == "capture":
+        from prunevis.recon.capture import read_capture
+
+        return read_capture(root)
+    if name == "rgbd":
+        from prunevis.stereo.camera import read_camera, read_color, read_depth_mm
+
+        return (read_camera(root / "intrinsics.json"), read_color(root / "color.png"),
+                read_depth_mm(root / "depth_mm.png"))
+    if name.startswith("cloud."):
+        from prunevis.recon.clouds import read_cloud
+
+        return read_cloud(root / (("layer" if name == "cloud.pcd" else "points") + name[5:]))
+    raise ValueError(f"unknown target {name!r}")
+
 
 def _files(root: Path, limit_bytes: int = 8 * 1024**2) -> list[Path]:
     return sorted(p for p in root.rglob("*") if p.is_file() and p.stat().st_size <= limit_bytes)
@@ -258,6 +293,19 @@ def _in_child(target: Target) -> tuple[str, str]:
     return outcome, detail
 
 
+def _confirm(target: Target) -> tuple[str, str]:
+    """Run the reader in a fresh interpreter (no fork) with the same bounds; its outcome is the case's."""
+    command = [sys.executable, "-m", "tests.fuzz.campaign", "--confirm", target.name, str(target.root)]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=TIME_LIMIT_S + CONFIRM_START_S,
+                              cwd=Path(__file__).resolve().parents[2])
+    except subprocess.TimeoutExpired:
+        return "hang", f"over {TIME_LIMIT_S:.0f} s, also in a fresh process"
+    last = (done.stdout.strip().splitlines() or ["crash\tno outcome printed: " + done.stderr[-300:]])[-1]
+    outcome, _, detail = last.partition("\t")
+    return outcome, detail
+
+
 def run_case(target: Target, rng: random.Random) -> tuple[str, str, str]:
     """One mutation of one file of ``target``; returns (mutation, outcome, detail). The file is restored."""
     path = rng.choice(target.files)
@@ -270,6 +318,8 @@ def run_case(target: Target, rng: random.Random) -> tuple[str, str, str]:
         else:
             path.write_bytes(MUTATORS[mutation](original, rng))
         outcome, detail = _in_child(target)
+        if outcome == "hang":  # a forked child can deadlock on locks its parent's threads held: confirm afresh
+            outcome, detail = _confirm(target)
     finally:
         if path.is_symlink() or path.is_file():
             path.unlink()
@@ -315,8 +365,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=10_000)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--confirm", nargs=2, metavar=("READER", "ROOT"), help=argparse.SUPPRESS)
     parser.add_argument("--only", help="one reader (canonical, plan, treeviz, obj, qsm, capture, cloud.pcd, ...)")
     args = parser.parse_args(argv)
+    if args.confirm:
+        name, root = args.confirm
+        resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
+        print("\t".join(_call(Target(name, Path(root), [], functools.partial(read_target, name)))))
+        return 0
     counts, findings, seconds = campaign(args.cases, args.seed, args.only)
     print(table(counts))
     print(f"\n{sum(counts.values())} cases in {seconds:.1f} s, {len(findings)} findings")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from prunevis.errors import PrunevisError
@@ -100,3 +101,14 @@ def test_capture_intrinsics_in_the_wrong_encoding(tmp_path: Path) -> None:
     (view / "intrinsics.json").write_bytes('{"width": 8, "name": "caméra"}'.encode("cp1252"))
     with pytest.raises(PrunevisError, match="intrinsics.json:1: not valid UTF-8"):
         read_capture(tmp_path)
+
+
+def test_a_cylinder_axis_near_the_float_limit_reads_as_a_direction(tmp_path: Path) -> None:
+    from prunevis.model import load_tree, write_tree_dir
+    from tests.conftest import simple_tree
+
+    target = write_tree_dir(simple_tree(2), tmp_path / "t")
+    (target / "branches" / "1" / "cylinder.txt").write_text("base 0 0 0.5\naxis 1e308 1e308 0\nradius 0.01\n"
+                                                            "height 0.2\n")
+    axis = load_tree(target).branch(1).cylinder.axis
+    np.testing.assert_allclose(axis, [2**-0.5, 2**-0.5, 0.0])

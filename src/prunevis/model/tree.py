@@ -78,9 +78,11 @@ class Cylinder:
     def __post_init__(self) -> None:
         base = np.asarray(self.base, dtype=np.float64).reshape(3)
         axis = np.asarray(self.axis, dtype=np.float64).reshape(3)
+        scale = float(np.max(np.abs(axis)))  # scale first: components near 1e308 must not overflow the norm
+        if not np.isfinite(scale) or scale == 0.0:
+            raise ValueError("cylinder axis has zero length or is not finite")
+        axis = axis / scale
         norm = float(np.linalg.norm(axis))
-        if not np.isfinite(norm) or norm < 1e-12:
-            raise ValueError("cylinder axis has zero length")
         object.__setattr__(self, "base", base)
         object.__setattr__(self, "axis", axis / norm)
         object.__setattr__(self, "radius", float(self.radius))

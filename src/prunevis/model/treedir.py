@@ -69,7 +69,7 @@ def _cylinder(path: Path) -> Cylinder:
     radius, height = float(keys["radius"][0]), float(keys["height"][0])
     _require(radius > 0, path, f"cylinder radius must be positive, found {radius:g}")
     _require(height > 0, path, f"cylinder height must be positive, found {height:g}")
-    _require(float(np.linalg.norm(keys["axis"])) > 1e-12, path, "cylinder axis has zero length")
+    _require(float(np.max(np.abs(keys["axis"]))) > 1e-12, path, "cylinder axis has zero length")
     return Cylinder(keys["base"], keys["axis"], radius, height)
 
 

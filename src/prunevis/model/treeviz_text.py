@@ -66,7 +66,7 @@ def read_cylinder(path: Path) -> np.ndarray:
     for value, line in zip(values, lines):
         if not math.isfinite(value):
             raise TreeFormatError(path, f"cylinder value is {value} (not finite)", line)
-    if float(np.linalg.norm(values[3:6])) < 1e-9:
+    if float(np.max(np.abs(values[3:6]))) < 1e-9:  # max, not norm: components near 1e308 must not overflow
         raise TreeFormatError(path, "cylinder axis (lines 4-6) has zero length", lines[3])
     if values[6] <= 0:
         raise TreeFormatError(path, f"cylinder radius must be positive, found {values[6]:g}", lines[6])
