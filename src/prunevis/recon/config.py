@@ -96,7 +96,7 @@ class ReconConfig:
     cluster_spacing_factor: float = 3.5
     min_branch_points: int = 30
     attach_distance_m: float = 0.04
-    bridge_m: float = 0.03
+    bridge_m: float = 0.07
     cylinder_iterations: int = 300
     cylinder_inlier_m: float = 0.003
     cylinder_length_m: float = 0.15
