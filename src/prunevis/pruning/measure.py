@@ -14,7 +14,8 @@ Definitions (metres and radians; see docs/pruning.md):
   point nearest the first circle centre. Union height = u_z - ground_z.
 - trunk direction d: the principal direction (least-squares line) of the trunk circle centres within
   ``TRUNK_DIRECTION_WINDOW_M`` in height of u, widened to the 3 nearest in height where fewer lie inside
-  (all circles when the trunk has fewer), pointing up (+z); vertical where those centres coincide.
+  (all circles when the trunk has fewer), pointing up (+z); vertical where those centres coincide
+  (``pruning/trunk_direction.py``).
 - branch diameter: 2 r of the first circle; LCSA = pi d^2 / 4; ratio = branch diameter over the trunk
   diameter at the union (interpolated along the same centreline segment).
 
@@ -32,14 +33,14 @@ import numpy as np
 
 from ..errors import PruningError
 from ..model.tree import Branch, Tree
+from .trunk_direction import TRUNK_DIRECTION_MIN_CIRCLES as TRUNK_DIRECTION_MIN_CIRCLES
+from .trunk_direction import TRUNK_DIRECTION_WINDOW_M as TRUNK_DIRECTION_WINDOW_M
+from .trunk_direction import trunk_directions
 
 TRUNK_HEIGHT_M = 0.30  # TCSA is taken 30 cm above the ground
 _EPS = 1e-12
 PARALLEL_LIMIT_RAD = np.radians(10.0)  # a branch axis closer than this to the trunk: nearest-point union
 _TIE_M2 = 1e-14  # squared distances (m^2) this close count as a tie: the lower segment wins
-TRUNK_DIRECTION_WINDOW_M = 0.10  # d: principal direction of the trunk circle centres within +-10 cm of u_z
-TRUNK_DIRECTION_MIN_CIRCLES = 3  # ... or of the 3 nearest in height where fewer fall inside
-_VAR_EPS_M2 = 1e-20  # window centres spread less than this (m^2): no direction, take +z
 
 
 @dataclass(frozen=True)
@@ -316,79 +317,6 @@ def _closest_on_polyline(points: np.ndarray, directions: np.ndarray, vertices: n
     return a_k + t[..., None] * seg_k + origin, k, t
 
 
-def _principal_axis(a00: np.ndarray, a01: np.ndarray, a02: np.ndarray, a11: np.ndarray, a12: np.ndarray,
-                    a22: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Unit eigenvector (x, y, z components, each the inputs' shape) of the largest eigenvalue of the
-    symmetric 3x3 matrices with entries a00 .. a22, in closed form: the trigonometric eigenvalue lambda, the
-    longest cross product of two rows of A - lambda I, two power steps to polish. Zero where A is a multiple
-    of the identity (no principal direction). Sign arbitrary."""
-    q = (a00 + a11 + a22) / 3.0
-    d0, d1, d2 = a00 - q, a11 - q, a22 - q
-    p = np.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
-    inv = 1.0 / np.where(p > 0.0, p, 1.0)
-    det = (d0 * (d1 * d2 - a12 * a12) - a01 * (a01 * d2 - a12 * a02) + a02 * (a01 * a12 - d1 * a02)) * inv**3
-    lam = q + 2.0 * p * np.cos(np.arccos(np.clip(det / 2.0, -1.0, 1.0)) / 3.0)
-    m00, m11, m22 = a00 - lam, a11 - lam, a22 - lam
-    cands = ((a01 * a12 - a02 * m11, a02 * a01 - m00 * a12, m00 * m11 - a01 * a01),  # row 0 x row 1
-             (a01 * m22 - a02 * a12, a02 * a02 - m00 * m22, m00 * a12 - a01 * a02),  # row 0 x row 2
-             (m11 * m22 - a12 * a12, a12 * a02 - a01 * m22, a01 * a12 - m11 * a02))  # row 1 x row 2
-    x, y, z = cands[0]
-    best = x * x + y * y + z * z
-    for cx, cy, cz in cands[1:]:
-        length2 = cx * cx + cy * cy + cz * cz
-        longer = length2 > best
-        x, y, z, best = np.where(longer, cx, x), np.where(longer, cy, y), np.where(longer, cz, z), \
-            np.maximum(best, length2)
-    for _ in range(3):  # normalise, A v, A v (power steps), normalise
-        length = np.sqrt(x * x + y * y + z * z)
-        scale = np.where(length > 0.0, 1.0 / np.where(length > 0.0, length, 1.0), 0.0)
-        x, y, z = x * scale, y * scale, z * scale
-        if _ < 2:
-            x, y, z = a00 * x + a01 * y + a02 * z, a01 * x + a11 * y + a12 * z, a02 * x + a12 * y + a22 * z
-    isotropic = ~(p > 0.0)
-    return np.where(isotropic, 0.0, x), np.where(isotropic, 0.0, y), np.where(isotropic, 0.0, z)
-
-
-_FAR_M = 1e300  # a finite "every circle" reach: padding (at +inf) stays out
-
-
-def _trunk_directions(centers: np.ndarray, count: np.ndarray, union_z: np.ndarray) -> np.ndarray:
-    """(T, B, 3) unit trunk direction d at each union, pointing up (+z).
-
-    centers : (T, m, 3) m, trunk circle centres ordered by height, the first ``count`` (T,) of each row real;
-    union_z : (T, B) m, the union heights. d is the principal direction (largest-variance axis, i.e. the
-    least-squares line) of the real centres whose height lies within h of union_z, with h the larger of
-    ``TRUNK_DIRECTION_WINDOW_M`` and the height distance of the 3rd nearest circle (so at least 3 circles;
-    every circle where the trunk has fewer); +z where those centres coincide. The 3 nearest of sorted
-    heights are 3 consecutive circles, so the 3rd nearest distance is the smallest over consecutive triples
-    of the farther end's. Works on (T, B, m) arrays: a 0/1 window mask and one matrix product for the
-    count, first and second moments of the centres in the window.
-    """
-    n_trees, m, _ = centers.shape
-    real = np.arange(m)[None, :] < count[:, None]  # (T, m)
-    z = np.where(real, centers[:, :, 2], np.inf)  # padding never in a window
-    dz = z[:, None, :] - union_z[:, :, None]  # (T, B, m); the big arrays are reused in place
-    np.abs(dz, out=dz)
-    k = TRUNK_DIRECTION_MIN_CIRCLES
-    third = np.maximum(dz[..., :m - k + 1], dz[..., k - 1:]).min(axis=2) if m >= k else np.inf
-    reach = np.maximum(TRUNK_DIRECTION_WINDOW_M, np.minimum(third, _FAR_M))
-    window = np.less_equal(dz, np.broadcast_to(reach, union_z.shape)[..., None], out=dz)  # 0/1 floats
-    origin = np.einsum("tm,tmk->tk", real.astype(np.float64), centers) / np.maximum(count, 1)[:, None]
-    c = centers - origin[:, None, :]  # per-tree origin: smaller second moments, less cancellation
-    x, y, zc = c[..., 0], c[..., 1], c[..., 2]
-    moments = np.stack([np.ones_like(x), x, y, zc, x * x, x * y, x * zc, y * y, y * zc, zc * zc], axis=2)
-    s = np.matmul(window, moments)  # (T, B, 10): count, sums, sums of products
-    inv_n = 1.0 / np.maximum(s[..., 0], 1.0)
-    mx, my, mz = s[..., 1] * inv_n, s[..., 2] * inv_n, s[..., 3] * inv_n
-    cxx, cxy, cxz = s[..., 4] * inv_n - mx * mx, s[..., 5] * inv_n - mx * my, s[..., 6] * inv_n - mx * mz
-    cyy, cyz, czz = s[..., 7] * inv_n - my * my, s[..., 8] * inv_n - my * mz, s[..., 9] * inv_n - mz * mz
-    vx, vy, vz = _principal_axis(cxx, cxy, cxz, cyy, cyz, czz)
-    spread = (cxx + cyy + czz > _VAR_EPS_M2) & (vx * vx + vy * vy + vz * vz > 0.0)
-    sign = np.where(vz < 0.0, -1.0, 1.0)
-    return np.stack([np.where(spread, sign * vx, 0.0), np.where(spread, sign * vy, 0.0),
-                     np.where(spread, sign * vz, 1.0)], axis=2)
-
-
 def measure_batch(batch: TreeBatch) -> BatchMeasures:
     """Measure every tree of ``batch`` at once (no Python loop over trees or branches)."""
     tc_centers, tc_radii = batch.trunk_centers, batch.trunk_radii
@@ -408,7 +336,7 @@ def measure_batch(batch: TreeBatch) -> BatchMeasures:
         union = np.broadcast_to(tc_centers[:, :1, :], first.shape).copy()
         trunk_d_union = np.broadcast_to(trunk_d[:, :1], first.shape[:2]).copy()
     count = np.full(n_trees, m, dtype=np.int64) if batch.trunk_count is None else np.asarray(batch.trunk_count)
-    d_unit = _trunk_directions(tc_centers, count, union[..., 2])
+    d_unit = trunk_directions(tc_centers, count, union[..., 2])
     outward = batch.far_ends - union
     n_raw = np.where((np.linalg.norm(batch.directions, axis=-1) > _EPS)[..., None], batch.directions, outward)
     n_unit, n_len = _unit(n_raw)
