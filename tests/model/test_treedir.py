@@ -18,7 +18,7 @@ def test_write_then_read_gives_back_the_same_tree(tmp_path: Path) -> None:
     write_tree_dir(tree, tmp_path / "t")
     back = load_tree(tmp_path / "t")
     assert back.branch_ids == tree.branch_ids
-    np.testing.assert_allclose(back.trunk.circles.centers, tree.trunk.circles.centers, atol=1e-6)
+    np.testing.assert_array_equal(back.trunk.circles.centers, tree.trunk.circles.centers)  # exact: lossless
     for a, b in zip(tree.branches, back.branches):
         np.testing.assert_allclose(a.circles.radii, b.circles.radii, rtol=1e-6)
         np.testing.assert_allclose(a.cylinder.axis, b.cylinder.axis, atol=1e-6)

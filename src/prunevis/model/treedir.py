@@ -145,15 +145,20 @@ def _read_truth(path: Path) -> GroundTruth:
                        branches, s2t)
 
 
+def _exact(value: float) -> str:
+    """The shortest text that reads back as exactly ``value`` (write then read gives the same tree)."""
+    return repr(float(value))
+
+
 def _circles_text(c: StackedCircles) -> str:
     rows = np.column_stack([c.centers, c.radii])
-    return "# x y z r (metres)\n" + "\n".join("%.7g %.7g %.7g %.7g" % tuple(r) for r in rows) + "\n"
+    return "# x y z r (metres)\n" + "\n".join(" ".join(map(_exact, r)) for r in rows) + "\n"
 
 
 def _cylinder_text(c: Cylinder) -> str:
     b, a = c.base, c.axis
-    return (f"base {b[0]:.7g} {b[1]:.7g} {b[2]:.7g}\naxis {a[0]:.7g} {a[1]:.7g} {a[2]:.7g}\n"
-            f"radius {c.radius:.7g}\nheight {c.height:.7g}\n")
+    return (f"base {' '.join(map(_exact, b))}\naxis {' '.join(map(_exact, a))}\n"
+            f"radius {_exact(c.radius)}\nheight {_exact(c.height)}\n")
 
 
 def _truth_json(t: GroundTruth) -> dict[str, Any]:
