@@ -51,6 +51,56 @@ def engine(batch: TreeBatch) -> tuple[np.ndarray, np.ndarray]:
     return picked, batch_ltr_algorithm(bm, TARGET)
 
 
+def _dot(a: list, b: list) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _union(tc: list, p: list, n: list) -> tuple[int, float, list]:
+    """Union point: the trunk centre-line point closest to the branch axis line (nearest-point rule for axes
+    within 10 deg of the winning segment), as prunevis.pruning.measure defines it; (segment, t, point)."""
+    ln = math.sqrt(_dot(n, n))
+    nu = [x / ln for x in n]
+    best_pt = best_ln = None
+    for k in range(len(tc) - 1):
+        a, b = tc[k], tc[k + 1]
+        e = [b[i] - a[i] for i in range(3)]
+        w = [p[i] - a[i] for i in range(3)]
+        ee = _dot(e, e)
+        t = 0.0 if ee == 0 else max(0.0, min(1.0, _dot(w, e) / ee))
+        dist = sum((w[i] - t * e[i]) ** 2 for i in range(3))
+        if best_pt is None or dist < best_pt[0] - 1e-14:
+            best_pt = (dist, k, t)
+        wp = [w[i] - _dot(w, nu) * nu[i] for i in range(3)]
+        sp = [e[i] - _dot(e, nu) * nu[i] for i in range(3)]
+        cross2 = _dot(sp, sp)
+        tl = max(0.0, min(1.0, _dot(wp, sp) / cross2)) if cross2 > 1e-12 * ee else t
+        dist_l = sum((wp[i] - tl * sp[i]) ** 2 for i in range(3))
+        if best_ln is None or dist_l < best_ln[0] - 1e-14:
+            best_ln = (dist_l, k, tl, cross2 / ee if ee else 0.0)
+    _, k, t = best_pt
+    if best_ln[3] >= math.sin(math.radians(10.0)) ** 2:
+        _, k, t, _ = best_ln
+    a, b = tc[k], tc[k + 1]
+    return k, t, [a[i] + t * (b[i] - a[i]) for i in range(3)]
+
+
+def _trunk_direction(tc: list, uz: float) -> list:
+    """Principal axis of the trunk centres within 10 cm of the union's height (at least the 3 nearest), up."""
+    near = sorted(range(len(tc)), key=lambda i: (abs(tc[i][2] - uz), i))
+    chosen = [i for i in near if abs(tc[i][2] - uz) <= 0.10]
+    pts = [tc[i] for i in (chosen if len(chosen) >= 3 else near[:3])]
+    mean = [sum(q[i] for q in pts) / len(pts) for i in range(3)]
+    cov = [[sum((q[i] - mean[i]) * (q[j] - mean[j]) for q in pts) for j in range(3)] for i in range(3)]
+    v = [0.0, 0.0, 1.0]
+    for _ in range(200):  # power iteration: the largest-variance axis
+        w = [_dot(cov[i], v) for i in range(3)]
+        lw = math.sqrt(_dot(w, w))
+        if lw == 0:
+            return [0.0, 0.0, 1.0]
+        v = [x / lw for x in w]
+    return v if v[2] >= 0 else [-x for x in v]
+
+
 def _python_tree(tc: list, tr: list, first: list, dirs: list, far: list, diam: list) -> tuple[list, list]:
     """One tree, plain Python: the same definitions as prunevis.pruning.measure."""
     zs = [c[2] for c in tc]
@@ -65,21 +115,8 @@ def _python_tree(tc: list, tr: list, first: list, dirs: list, far: list, diam: l
     tcsa = math.pi * d30 * d30 / 4
     picked, lcsa = [], []
     for p, n, c, bd in zip(first, dirs, far, diam):
-        best = None
-        for k in range(len(tc) - 1):
-            a, b = tc[k], tc[k + 1]
-            e = [b[i] - a[i] for i in range(3)]
-            ee = sum(x * x for x in e)
-            t = 0.0 if ee == 0 else max(0.0, min(1.0, sum((p[i] - a[i]) * e[i] for i in range(3)) / ee))
-            q = [a[i] + t * e[i] for i in range(3)]
-            dist = sum((p[i] - q[i]) ** 2 for i in range(3))
-            if best is None or dist < best[0]:
-                best = (dist, k, t, q, e)
-        _, k, t, u, e = best
-        le = math.sqrt(sum(x * x for x in e))
-        dv = [x / le for x in e]
-        if dv[2] < 0:
-            dv = [-x for x in dv]
+        k, t, u = _union(tc, p, n)
+        dv = _trunk_direction(tc, u[2])
         ln = math.sqrt(sum(x * x for x in n))
         nv = [x / ln for x in n]
         if sum(nv[i] * (c[i] - u[i]) for i in range(3)) < 0:
