@@ -50,3 +50,13 @@ def simple_tree(n_branches: int = 4, trunk_radius: float = 0.03) -> Tree:
 @pytest.fixture
 def small_tree() -> Tree:
     return simple_tree()
+
+
+def skip_unless_ci(reason: str) -> None:
+    """Skip for a missing system capability (headless GL) on a developer's machine; fail in CI, where
+    scripts/setup installs it, so a broken install can never pass as skipped tests."""
+    import os
+
+    if os.environ.get("CI"):
+        pytest.fail(f"{reason} (CI must have it: scripts/setup installs Mesa EGL and OSMesa)")
+    pytest.skip(reason)

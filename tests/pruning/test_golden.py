@@ -103,7 +103,7 @@ def test_tree4_golden(tree4):
 
 
 def test_synthetic_tree_matches_its_ground_truth():
-    synth = pytest.importorskip("prunevis.synth.tree")
+    import prunevis.synth.tree as synth
     tree = synth.generate_tree(7)
     truth = tree.truth
     m = measure_tree(tree)

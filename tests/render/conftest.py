@@ -6,6 +6,7 @@ import pytest
 
 from prunevis.errors import PrunevisError
 from prunevis.render.headless import prepare_platform
+from tests.conftest import skip_unless_ci
 
 try:
     BACKEND = prepare_platform("auto")
@@ -19,7 +20,8 @@ SIZE = (320, 200)
 @pytest.fixture(scope="module")
 def gl_context():
     if BACKEND is None:
-        pytest.skip(f"headless GL unavailable in this process: {REASON} (run tests/render with PYOPENGL_PLATFORM=egl)")
+        skip_unless_ci(f"headless GL unavailable in this process: {REASON} (run tests/render with "
+                       "PYOPENGL_PLATFORM=egl)")
     from prunevis.render.headless import HeadlessContext
 
     ctx = HeadlessContext(SIZE, BACKEND)

@@ -26,7 +26,7 @@ from prunevis.synth.photos import (
     read_labels,
     write_turntable_photos,
 )
-from tests.conftest import simple_tree
+from tests.conftest import simple_tree, skip_unless_ci
 
 N = 8
 SIZE = (124, 300)
@@ -37,7 +37,7 @@ def _render_or_skip(*args, **kwargs):
         return write_turntable_photos(*args, **kwargs)
     except PrunevisError as exc:
         if "no headless OpenGL" in str(exc):
-            pytest.skip(f"headless rendering unavailable: {exc}")
+            skip_unless_ci(f"headless rendering unavailable: {exc}")
         raise
 
 
@@ -173,7 +173,7 @@ def test_synth_cli_writes_photos_and_keeps_the_capture(tmp_path, capsys) -> None
     code = main(["synth", str(out), "--seed", "5", "--branches", "10", "--height", "1.4", "--no-shoots",
                  "--sides", "8", "--views", "front", "--photos", "4"])
     if code != 0 and "no headless OpenGL" in capsys.readouterr().err:
-        pytest.skip("headless rendering unavailable")
+        skip_unless_ci("headless rendering unavailable")
     assert code == 0
     tree = load_tree(out)
     assert [p.azimuth_deg for p in tree.photos] == [-90.0, 0.0, 90.0, -180.0]

@@ -133,7 +133,7 @@ def test_truth_angle_and_union_match_the_definition(seed):
 
 
 def test_truth_equals_the_pruning_engine():
-    measure = pytest.importorskip("prunevis.pruning.measure")
+    import prunevis.pruning.measure as measure
     for seed in (0, 7):
         tree = generate_tree(seed, sides=5)
         m = measure.measure_tree(tree)
