@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from prunevis.errors import PrunevisError, TreeFormatError
+from prunevis.model.cloud_header import ply_bytes
 from prunevis.recon.capture import find_capture, read_capture
 from prunevis.recon.clouds import read_cloud, to_metres_z_up, up_rotation
 from prunevis.recon.depth import depth_to_points
-from prunevis.recon.writer import ply_bytes
 
 PTS = np.array([[0.0, 1.0, 2.0], [3.0, -4.0, 5.5], [0.25, 0.5, 0.75]])
 

@@ -1,4 +1,4 @@
-"""Sanity of PLY and PCD headers before a library allocates what they declare.
+"""PLY and PCD headers: their sanity before a library allocates what they declare, and a point-cloud PLY writer.
 
 A header may declare 10^12 vertices in a 1 kB file; Open3D would try to allocate them. The declared
 payload is checked against the file's size first (binary: exact byte counts; ASCII: at least two bytes
@@ -8,6 +8,8 @@ per value), so a lying header is a one-line error and nothing large is allocated
 from __future__ import annotations
 
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import TreeFormatError
 
@@ -91,3 +93,11 @@ def check_pcd(path: Path) -> None:
     else:  # binary_compressed: the declared size is checked by the decompressor against a stored length
         return
     _check(path, points * per_point, path.stat().st_size - header_size, f"{points} points")
+
+
+def ply_bytes(points: np.ndarray) -> bytes:
+    """Binary little-endian PLY of (n, 3) points (float32, metres)."""
+    pts = np.ascontiguousarray(points, dtype="<f4").reshape(-1, 3)
+    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(pts)}\n"
+              "property float x\nproperty float y\nproperty float z\nend_header\n").encode()
+    return header + pts.tobytes()

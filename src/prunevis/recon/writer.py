@@ -2,27 +2,14 @@
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 
-import numpy as np
-
+from ..model.cloud_header import ply_bytes
 from ..model.treedir import write_tree_dir
 from .pipeline import ReconResult
 
 PROVENANCE = "reconstruction.json"
-
-
-def ply_bytes(points: np.ndarray) -> bytes:
-    """Binary little-endian PLY of (n, 3) points (float32, metres)."""
-    pts = np.ascontiguousarray(points, dtype="<f4").reshape(-1, 3)
-    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(pts)}\n"
-              "property float x\nproperty float y\nproperty float z\nend_header\n").encode()
-    buf = io.BytesIO()
-    buf.write(header)
-    buf.write(pts.tobytes())
-    return buf.getvalue()
 
 
 def write_reconstruction(result: ReconResult, out: Path, save_intermediate: bool = False, sides: int = 16) -> Path:

@@ -13,10 +13,11 @@ Frames use the true poses (KinectFusion's own tracking is not simulated).
 
 from __future__ import annotations
 
-import io
 from typing import Any
 
 import numpy as np
+
+from ..model.cloud_header import ply_bytes
 
 SWEEP_DEG = 20.0
 VOXEL_M = 0.004
@@ -46,17 +47,6 @@ def drop_unsupported(depth: np.ndarray, tolerance_m: float | None = None, min_su
                 if dy or dx:
                     support += np.abs(pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] - depth) <= tol
     return np.where(valid & (support >= min_support), depth, 0.0)
-
-
-def ply_bytes(points: np.ndarray) -> bytes:
-    """Binary little-endian PLY of (n, 3) points (float32, metres)."""
-    pts = np.ascontiguousarray(points, dtype="<f4")
-    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(pts)}\n"
-              "property float x\nproperty float y\nproperty float z\nend_header\n").encode()
-    buf = io.BytesIO()
-    buf.write(header)
-    buf.write(pts.tobytes())
-    return buf.getvalue()
 
 
 def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: str, seed: list[int],
