@@ -17,6 +17,7 @@ from PySide6.QtCore import QObject, Qt, QThread, Signal
 from PySide6.QtWidgets import QLabel, QMessageBox, QProgressDialog
 
 from ..errors import PrunevisError
+from .widgets import busy_dialog
 
 
 def read_truth(path: Path) -> Any:
@@ -126,13 +127,8 @@ class CompareController(QObject):
                             Qt.ConnectionType.QueuedConnection)
         thread.failed.connect(lambda message: self._finish(thread, None, message), Qt.ConnectionType.QueuedConnection)
         self.thread = thread
-        progress = QProgressDialog(f"Comparing with {Path(path).name} ...", "", 0, 0, self.window)
-        progress.setWindowTitle("Compare with Ground Truth")
-        progress.setCancelButton(None)
-        progress.setWindowModality(Qt.WindowModality.WindowModal)
-        progress.setMinimumDuration(self.delay_ms)
-        progress.setValue(0)
-        self.progress = progress
+        self.progress = busy_dialog(f"Comparing with {Path(path).name} ...", "Compare with Ground Truth",
+                                    self.window, self.delay_ms)
         self.window.statusBar().showMessage(f"Comparing with {path} ...")
         thread.start()
         return True

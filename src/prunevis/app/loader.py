@@ -10,6 +10,7 @@ from PySide6.QtCore import QObject, Qt, QThread, Signal
 from PySide6.QtWidgets import QProgressDialog, QWidget
 
 from ..errors import PrunevisError
+from .widgets import busy_dialog
 
 
 class LoadThread(QThread):
@@ -71,13 +72,7 @@ class TreeLoader(QObject):
                               Qt.ConnectionType.QueuedConnection)
         thread.failed.connect(lambda msg: self._done(thread, None, msg), Qt.ConnectionType.QueuedConnection)
         self.thread = thread
-        progress = QProgressDialog(f"Loading {Path(path).name} ...", "", 0, 0, self.parent_widget)
-        progress.setWindowTitle("Opening tree")
-        progress.setCancelButton(None)
-        progress.setWindowModality(Qt.WindowModality.WindowModal)
-        progress.setMinimumDuration(self.delay_ms)
-        progress.setValue(0)
-        self.progress = progress
+        self.progress = busy_dialog(f"Loading {Path(path).name} ...", "Opening tree", self.parent_widget, self.delay_ms)
         thread.start()
         return True
 

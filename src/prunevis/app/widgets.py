@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from PySide6.QtCore import QSignalBlocker
+from PySide6.QtCore import QSignalBlocker, Qt
 from PySide6.QtGui import QAction
-from PySide6.QtWidgets import QCheckBox, QPushButton, QWidget
+from PySide6.QtWidgets import QCheckBox, QProgressDialog, QPushButton, QWidget
 
 
 def action_button(action: QAction, parent: QWidget | None = None) -> QPushButton:
@@ -29,3 +29,14 @@ def action_checkbox(action: QAction, parent: QWidget | None = None) -> QCheckBox
     box.toggled.connect(action.setChecked)
     action.toggled.connect(from_action)
     return box
+
+
+def busy_dialog(text: str, title: str, parent: QWidget | None, delay_ms: int) -> QProgressDialog:
+    """A window-modal "working..." dialog with no cancel button, shown only after ``delay_ms``."""
+    progress = QProgressDialog(text, "", 0, 0, parent)
+    progress.setWindowTitle(title)
+    progress.setCancelButton(None)
+    progress.setWindowModality(Qt.WindowModality.WindowModal)
+    progress.setMinimumDuration(delay_ms)
+    progress.setValue(0)
+    return progress
