@@ -144,6 +144,22 @@ def test_batch_equals_single_tree_measures():
     assert bm.angle[4, 0] == pytest.approx(math.acos(0.5 / math.sqrt(1.25)), abs=1e-12)
 
 
+def test_batches_larger_than_one_block_measure_like_single_trees(monkeypatch):
+    """The union search runs over blocks of trees; block edges must not change any tree's result."""
+    import prunevis.pruning.measure as measure
+
+    monkeypatch.setattr(measure, "_BLOCK_SLOTS", 4)  # 2 trees of 2 branch slots per block
+    rng = np.random.default_rng(3)
+    trees = [_tree_with([_branch(j, [0.05, 0, h], rng.normal(size=3) + [0, 0, 0.5], 0.01)
+                         for j, h in enumerate(rng.uniform(0.3, 1.8, 2))], tilt=tuple(rng.normal(0, 0.1, 2)))
+             for _ in range(7)]
+    bm = measure_batch(stack_trees(trees))
+    for i, tree in enumerate(trees):
+        single = measure_tree(tree)
+        np.testing.assert_array_equal(bm.union_point[i], single.arrays.union_point)
+        np.testing.assert_array_equal(bm.ratio[i], single.arrays.ratio)
+
+
 def test_tree_without_branches_and_unknown_cut():
     tree = Tree("bare", simple_tree().trunk, ())
     m = measure_tree(tree)

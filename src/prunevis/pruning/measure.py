@@ -40,6 +40,7 @@ from .trunk_direction import trunk_directions
 TRUNK_HEIGHT_M = 0.30  # TCSA is taken 30 cm above the ground
 _EPS = 1e-12
 PARALLEL_LIMIT_RAD = np.radians(10.0)  # a branch axis closer than this to the trunk: nearest-point union
+_BLOCK_SLOTS = 20_000  # branch slots per block of trees in the union search (arrays that stay in cache)
 _TIE_M2 = 1e-14  # squared distances (m^2) this close count as a tie: the lower segment wins
 
 
@@ -264,13 +265,55 @@ def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _first_min(dist2: np.ndarray) -> np.ndarray:
-    """(T, B) index of the smallest of (T, B, s) squared distances; near-ties (``_TIE_M2``) go to the lowest."""
-    best = dist2.min(axis=2, keepdims=True)
-    return np.argmax(dist2 <= best + _TIE_M2, axis=2)
+    """(T, B) index of the smallest of (s, T, B) squared distances; near-ties (``_TIE_M2``) go to the lowest."""
+    best = dist2.min(axis=0)
+    best += _TIE_M2
+    return np.argmax(dist2 <= best, axis=0)
+
+
+def _dot3(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> np.ndarray:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _segment_terms(p: tuple[np.ndarray, ...], n: tuple[np.ndarray, ...], a: np.ndarray, e: np.ndarray
+                   ) -> tuple[np.ndarray, ...]:
+    """Closest-approach terms of segments (start a, step e : (T, 3) one per tree, or (T, B, 3) one per branch)
+    to the points p and the lines p + s n (components, (T, B) each), with w = p - a:
+    (|w|^2, w.e, |e|^2, t of the nearest point, n.w, |n x e|^2 (0 where parallel), P(w).P(e), t of the line)."""
+    lift = (lambda v, i: v[:, i, None]) if a.ndim == 2 else (lambda v, i: v[..., i])
+    w = tuple(p[i] - lift(a, i) for i in range(3))
+    e3 = tuple(lift(e, i) for i in range(3))
+    ee = _dot3(e3, e3)
+    long = ee > _EPS * _EPS
+    we = _dot3(w, e3)
+    t_pt = np.clip(np.where(long, we / np.where(long, ee, 1.0), 0.0), 0.0, 1.0)
+    nw = _dot3(n, w)
+    ne = _dot3(n, e3)
+    cross2 = ee - ne * ne  # |n x e|^2
+    skew = cross2 > 1e-12 * ee
+    ws = we - nw * ne  # P(w) . P(e), P the projection across n
+    t_ln = np.where(skew, np.clip(ws / np.where(skew, cross2, 1.0), 0.0, 1.0), t_pt)
+    return _dot3(w, w), we, ee, t_pt, nw, np.where(skew, cross2, 0.0), ws, t_ln
 
 
 def _closest_on_polyline(points: np.ndarray, directions: np.ndarray, vertices: np.ndarray
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_closest_on_trees`` over blocks of about ``_BLOCK_SLOTS`` branch slots, whose arrays stay in cache."""
+    n_trees, n_branches = points.shape[:2]
+    step = max(1, _BLOCK_SLOTS // max(n_branches, 1))
+    if n_trees <= step:
+        return _closest_on_trees(points, directions, vertices)
+    union = np.empty(points.shape)
+    seg = np.empty((n_trees, n_branches), dtype=np.int64)
+    t = np.empty((n_trees, n_branches))
+    for lo in range(0, n_trees, step):
+        block = slice(lo, lo + step)
+        union[block], seg[block], t[block] = _closest_on_trees(points[block], directions[block], vertices[block])
+    return union, seg, t
+
+
+def _closest_on_trees(points: np.ndarray, directions: np.ndarray, vertices: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Union points on per-tree polylines: closest approach to the lines through ``points`` along ``directions``.
 
     points : (T, B, 3) m, first circle centres; directions : (T, B, 3) branch directions (any length, either
@@ -279,42 +322,36 @@ def _closest_on_polyline(points: np.ndarray, directions: np.ndarray, vertices: n
     distance wins (near-ties: the lower). Where a branch has no direction, or its line makes less than
     ``PARALLEL_LIMIT_RAD`` with the winning segment, the point of the polyline nearest ``points`` is taken
     instead. Returns (union (T, B, 3), segment index (T, B), parameter t in [0, 1] along it (T, B)).
-    Works on (T, B, segments) arrays only.
+    Loops over the segments with (T, B) arrays, then gathers the winners.
     """
     origin = vertices[:, :1]  # work relative to each polyline's start, for precision
-    p = points - origin
-    a = vertices[:, :-1] - origin  # (T, s, 3)
-    seg = vertices[:, 1:] - vertices[:, :-1]
-    seg_len2 = np.einsum("tsk,tsk->ts", seg, seg)[:, None, :]
-    a_seg = np.einsum("tsk,tsk->ts", a, seg)[:, None, :]
-    a_a = np.einsum("tsk,tsk->ts", a, a)[:, None, :]
-    p_seg = np.einsum("tbk,tsk->tbs", p, seg)
-    p_a = np.einsum("tbk,tsk->tbs", p, a)
-    p_p = np.einsum("tbk,tbk->tb", p, p)[:, :, None]
-    dot = p_seg - a_seg  # (p - a) . seg
-    long = seg_len2 > _EPS * _EPS
-    safe_len2 = np.where(long, seg_len2, 1.0)
-    rel2 = p_p - 2.0 * p_a + a_a  # |p - a|^2
-    # nearest point to p (the fallback)
-    t_pt = np.clip(np.where(long, dot / safe_len2, 0.0), 0.0, 1.0)
-    k_pt = _first_min(rel2 - 2.0 * t_pt * dot + t_pt * t_pt * seg_len2)  # |p - a - t seg|^2
-    # closest approach to the line p + s n: minimise |P(p - a - t seg)|^2 over t, P the projection across n
-    n, n_len = _unit(directions)
-    n_seg = np.einsum("tbk,tsk->tbs", n, seg)
-    n_w = np.einsum("tbk,tbk->tb", n, p)[:, :, None] - np.einsum("tbk,tsk->tbs", n, a)  # n . (p - a)
-    cross2 = seg_len2 - n_seg * n_seg  # |n x seg|^2
-    skew = cross2 > 1e-12 * seg_len2
-    w_s = dot - n_w * n_seg  # P(p - a) . P(seg)
-    t_ln = np.where(skew, np.clip(w_s / np.where(skew, cross2, 1.0), 0.0, 1.0), t_pt)
-    k_ln = _first_min(rel2 - n_w * n_w - 2.0 * t_ln * w_s + t_ln * t_ln * np.where(skew, cross2, 0.0))
-    sin2 = np.take_along_axis(cross2 / safe_len2, k_ln[:, :, None], axis=2)[:, :, 0]
+    rel = vertices - origin
+    p = tuple(np.ascontiguousarray(points[..., i] - origin[:, :, i]) for i in range(3))
+    n_full, n_len = _unit(directions)
+    n = tuple(np.ascontiguousarray(n_full[..., i]) for i in range(3))
+    starts, steps = rel[:, :-1], rel[:, 1:] - rel[:, :-1]
+    n_seg = steps.shape[1]
+    d_pt = np.empty((n_seg, *n_len.shape))
+    d_ln = np.empty_like(d_pt)
+    for j in range(n_seg):
+        ww, we, ee, t_pt, nw, cross2, ws, t_ln = _segment_terms(p, n, starts[:, j], steps[:, j])
+        d_pt[j] = ww - 2.0 * t_pt * we + t_pt * t_pt * ee  # |w - t e|^2
+        d_ln[j] = ww - nw * nw - 2.0 * t_ln * ws + t_ln * t_ln * cross2  # |P(w - t e)|^2
+    k_pt, k_ln = _first_min(d_pt), _first_min(d_ln)
+
+    def at(k: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+        a = np.take_along_axis(starts, k[..., None], axis=1)  # (T, B, 3): each branch's own segment
+        e = np.take_along_axis(steps, k[..., None], axis=1)
+        return a, e, _segment_terms(p, n, a, e)
+
+    _, _, ln_terms = at(k_ln)
+    ee, cross2 = ln_terms[2], ln_terms[5]
+    sin2 = np.where(ee > _EPS * _EPS, cross2 / np.where(ee > _EPS * _EPS, ee, 1.0), 0.0)
     use_line = (n_len > _EPS) & (sin2 >= np.sin(PARALLEL_LIMIT_RAD) ** 2)
     k = np.where(use_line, k_ln, k_pt)
-    t = np.where(use_line, np.take_along_axis(t_ln, k[:, :, None], axis=2)[:, :, 0],
-                 np.take_along_axis(t_pt, k[:, :, None], axis=2)[:, :, 0])
-    a_k = np.take_along_axis(a, k[:, :, None], axis=1)
-    seg_k = np.take_along_axis(seg, k[:, :, None], axis=1)
-    return a_k + t[..., None] * seg_k + origin, k, t
+    a_k, e_k, terms = at(k)
+    t = np.where(use_line, terms[7], terms[3])
+    return a_k + t[..., None] * e_k + origin, k, t
 
 
 def measure_batch(batch: TreeBatch) -> BatchMeasures:
