@@ -1,9 +1,11 @@
 """Accuracy benchmark: seeded synthetic trees, synth -> reconstruct -> evaluate, at three noise levels.
 
-    scripts/bench accuracy                      # 20 trees x (default, hard, harder), fused captures
+    scripts/bench accuracy                      # 20 trees x (default, hard, harder, default:tsdf), fused
     python benchmarks/bench_accuracy.py --trees 3 --levels default --fusion 4 --out bench-out/quick
 
-Each tree: ``prunevis synth OUT --seed N --views front,back --fusion F --noise LEVEL`` then
+A level is a noise level, optionally with the fusion method after a colon (``default:tsdf``; without one,
+``--fusion-method``, points by default). Each tree: ``prunevis synth OUT --seed N --views front,back
+--fusion F --fusion-method M --noise LEVEL`` then
 ``prunevis reconstruct OUT --out RECON``, evaluated against OUT's ground truth (prunevis.evaluate). The
 figures are pooled over all trees of a level (every true branch of every tree counts once); LTR errors are
 per tree. The default level is checked against the targets of the issue and is the baseline the harder
@@ -27,7 +29,7 @@ import numpy as np
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "real"
-LEVELS = ("default", "hard", "harder")
+LEVELS = ("default", "hard", "harder", "default:tsdf")  # the last: KinectFusion-style TSDF, for comparison
 # (key, label, target, "min" | "max"): the issue's targets for the default noise level, branches >= 1 cm
 TARGETS = (
     ("within_5mm_fraction", "within 5 mm", 0.95, "min"),
@@ -66,15 +68,18 @@ def prunevis(*args: str, timeout: float = 1800.0) -> tuple[bool, str, float]:
     return proc.returncode == 0, tail, time.perf_counter() - t0
 
 
-def one_tree(seed: int, level: str, fusion: int, work: Path) -> dict:
-    """synth -> reconstruct -> evaluate one tree; returns {"seed", "ok", "error"|"evaluation", "seconds"}."""
+def one_tree(seed: int, level: str, fusion: int, work: Path, method: str = "points") -> dict:
+    """synth -> reconstruct -> evaluate one tree; returns {"seed", "ok", "error"|"evaluation", "seconds"}.
+    ``level`` is a noise level, optionally ``NOISE:METHOD`` (METHOD overrides ``method``)."""
     from prunevis.errors import PrunevisError
     from prunevis.evaluate.metrics import evaluate
     from prunevis.model import load_tree
 
-    truth_dir, recon_dir = work / f"{level}-{seed:03d}" / "truth", work / f"{level}-{seed:03d}" / "recon"
+    noise, _, own = level.partition(":")
+    tag = level.replace(":", "-")
+    truth_dir, recon_dir = work / f"{tag}-{seed:03d}" / "truth", work / f"{tag}-{seed:03d}" / "recon"
     ok, tail, t_synth = prunevis("synth", str(truth_dir), "--seed", str(seed), "--views", "front,back",
-                                 "--fusion", str(fusion), "--noise", level)
+                                 "--fusion", str(fusion), "--fusion-method", own or method, "--noise", noise)
     if not ok:
         return {"seed": seed, "ok": False, "error": f"synth: {tail}", "seconds": t_synth}
     ok, tail, t_recon = prunevis("reconstruct", str(truth_dir), "--out", str(recon_dir))
@@ -196,7 +201,8 @@ def write_report(out: Path, levels: dict[str, dict], runs: dict[str, list[dict]]
 
     lines = ["# Accuracy benchmark", "",
              f"{args.trees} seeded synthetic trees (seeds {args.seed0}..{args.seed0 + args.trees - 1}), two Kinect "
-             f"views (front, back), {args.fusion} fused frames per view; figures pooled over the trees of a level "
+             f"views (front, back), {args.fusion} fused frames per view ({args.fusion_method} fusion where a level "
+             "names no method); figures pooled over the trees of a level "
              "(a tree whose reconstruction failed counts all its branches as missed; one that could not be generated "
              "is left out and counted), branches of 1 cm or more where the figure says so. Anchor: Akbar, Elfiky "
              "and Kak (WACV 2016) report 89.4% of primary-branch diameters within 5 mm on real trees.", ""]
@@ -229,6 +235,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed0", type=int, default=1, help="first seed (default 1)")
     parser.add_argument("--levels", default=",".join(LEVELS), help="noise levels, comma-separated")
     parser.add_argument("--fusion", type=int, default=8, help="depth frames fused per view (default 8)")
+    parser.add_argument("--fusion-method", choices=("points", "tsdf"), default="points",
+                        help="fusion of levels that name none (default points)")
     parser.add_argument("--out", default=str(ROOT / "bench-out" / "accuracy"))
     parser.add_argument("--no-real", action="store_true", help="skip the real captures")
     args = parser.parse_args(argv)
@@ -239,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     for level in [v.strip() for v in args.levels.split(",") if v.strip()]:
         runs[level] = []
         for seed in range(args.seed0, args.seed0 + args.trees):
-            r = one_tree(seed, level, args.fusion, out / "trees")
+            r = one_tree(seed, level, args.fusion, out / "trees", args.fusion_method)
             runs[level].append(r)
             status = "ok" if r["ok"] else "FAILED " + r["error"].splitlines()[-1]
             say(f"{level:>8} seed {seed:3d}: {status} ({r['seconds']:.0f} s)")

@@ -1,4 +1,4 @@
-"""The simulated Kinect v2: capture layout, depth range, noise model, TSDF fusion."""
+"""The simulated Kinect v2: capture layout, depth range, noise model, point and TSDF fusion."""
 
 from __future__ import annotations
 
@@ -88,8 +88,39 @@ def test_fusion_writes_one_cloud_per_side(tmp_path) -> None:
     assert near_trunk.sum() > 500 and not (cap / "front" / "depth.png").exists()
 
 
+def _fused_world(tree, tmp_path, method: str) -> tuple[np.ndarray, dict]:
+    from prunevis.recon.clouds import read_cloud
+
+    cap = write_capture(tree, tmp_path / method, ["front"], fusion=4, seed=1, fusion_method=method)
+    pose = np.array(json.loads((cap / "front" / "pose.json").read_text())["camera_to_world"])
+    meta = json.loads((cap / "capture.json").read_text())
+    return read_cloud(cap / "front" / "cloud.ply") @ pose[:3, :3].T + pose[:3, 3], meta
+
+
+@pytest.mark.parametrize("method, trunk_mm, branch_bias_mm", [("points", 1.2, 0.6), ("tsdf", 2.0, 2.5)])
+def test_fused_clouds_lie_on_the_true_surfaces(tmp_path, method, trunk_mm, branch_bias_mm) -> None:
+    """Fused points against the exact trunk (r = 3 cm - 1 cm/m z) and a 2 cm branch: point fusion keeps
+    each return's own ray, so the thin branch keeps its width; the TSDF's silhouettes follow the pixel grid."""
+    tree = simple_tree()
+    world, meta = _fused_world(tree, tmp_path, method)
+    assert meta["fusion"] == 4 and meta["fusion_method"] == method
+    z = world[:, 2]
+    res = np.hypot(world[:, 0], world[:, 1]) - (0.03 - 0.01 * z)
+    trunk = (z > 0.1) & (z < 0.35) & (np.abs(res) < 0.01)
+    assert trunk.sum() > 1000 and np.median(np.abs(res[trunk])) < trunk_mm * 1e-3
+    branch = tree.branches[3]
+    rel = world - branch.circles.centers[0]
+    along = rel @ branch.cylinder.axis
+    perp = np.linalg.norm(rel - along[:, None] * branch.cylinder.axis, axis=1)
+    surface = perp - np.interp(along, np.linspace(0, 0.4, 6), branch.circles.radii)
+    near = (along > 0) & (along < 0.2) & (np.abs(surface) < 0.008)
+    assert near.sum() > 150 and abs(np.median(surface[near])) < branch_bias_mm * 1e-3
+
+
 def test_bad_arguments() -> None:
     with pytest.raises(PrunevisError, match="unknown view"):
         write_capture(simple_tree(), "unused", ["top"])
     with pytest.raises(PrunevisError, match="noise"):
         write_capture(simple_tree(), "unused", ["front"], noise="loud")
+    with pytest.raises(PrunevisError, match="fusion method 'icp'"):
+        write_capture(simple_tree(), "unused", ["front"], fusion=3, fusion_method="icp")

@@ -245,10 +245,11 @@ def test_cli_calls_extras_after_the_tree(tmp_path, monkeypatch):
 
     monkeypatch.setattr(synth_cmd, "_extra", fake)
     code = main(["synth", str(tmp_path / "t"), "--seed", "2", "--branches", "10", "--sides", "5",
-                 "--views", "front,back", "--fusion", "3", "--noise", "hard", "--stereo", "--photos", "4"])
+                 "--views", "front,back", "--fusion", "3", "--fusion-method", "tsdf", "--noise", "hard", "--stereo",
+                 "--photos", "4"])
     assert code == 0
     assert calls[0] == ("capture", tmp_path / "t" / "capture",
-                        dict(views=["front", "back"], fusion=3, noise="hard", seed=2))
+                        dict(views=["front", "back"], fusion=3, fusion_method="tsdf", noise="hard", seed=2))
     assert calls[1] == ("stereo", tmp_path / "t" / "stereo", dict(seed=2))
     assert calls[2] == ("photos", tmp_path / "t", dict(n=4))
 

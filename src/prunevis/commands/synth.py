@@ -50,6 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     cap.add_argument("--views", type=_views, metavar="LIST", help="Kinect views, comma-separated (default front,back)")
     cap.add_argument("--fusion", type=_positive_int, metavar="N",
                      help="depth frames fused per view (default: one frame)")
+    cap.add_argument("--fusion-method", choices=("points", "tsdf"),
+                     help="how fused frames are merged: points (averaged returns, default) or tsdf (KinectFusion)")
     cap.add_argument("--noise", choices=NOISE_LEVELS, help="depth noise level (default 'default')")
     parser.add_argument("--stereo", action="store_true", help="also write a simulated stereo pair to OUT/stereo")
     parser.add_argument("--photos", type=_positive_int, metavar="N", help="also render N turntable photos")
@@ -74,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from ..model import write_tree_dir
     from ..synth.tree import generate_tree
 
-    want_capture = args.views is not None or args.fusion is not None or args.noise is not None
+    want_capture = any(v is not None for v in (args.views, args.fusion, args.noise, args.fusion_method))
     wanted = [k for k, on in (("capture", want_capture), ("stereo", args.stereo), ("photos", args.photos))
               if on]
     writers = {k: _extra(k) for k in wanted}  # fail before writing anything if a part is missing
@@ -89,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{out}: {tree.name}, {len(tree.branches)} branches, trunk {truth.trunk_diameter_30cm * 100:.2f} cm "
           f"at 30 cm, height {tree.trunk.circles.centers[-1, 2]:.2f} m")
     if "capture" in writers:
-        options = {} if args.fusion is None else {"fusion": args.fusion}  # else the simulator's default
+        options = {k: v for k, v in (("fusion", args.fusion), ("fusion_method", args.fusion_method))
+                   if v is not None}  # else the simulator's defaults
         writers["capture"](tree, out / "capture", views=args.views or ["front", "back"],
                            noise=args.noise or "default", seed=args.seed, **options)
         print(f"{out / 'capture'}: simulated capture")

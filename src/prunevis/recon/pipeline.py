@@ -176,7 +176,7 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
                    "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z,
                    "to_frame": lv.transform.tolist()}
                   for v, lv in zip(views, levelled)],
-        "capture": {k: meta[k] for k in ("sensor", "noise", "fusion", "seed") if k in meta},
+        "capture": {k: meta[k] for k in ("sensor", "noise", "fusion", "fusion_method", "seed") if k in meta},
         "merge": merges, "config": cfg.as_dict(), "timings_s": timings,
         "slice_spacing_m": spacing, "surface_noise_m": seg.noise, "point_spacing_m": seg.spacing,
         "result": {"trunk_circles": len(trunk.circles), "branch_pieces": len(seg.branch_points),

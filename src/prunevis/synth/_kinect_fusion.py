@@ -1,14 +1,23 @@
-"""KinectFusion-style capture: a short sweep of noisy frames fused in Open3D's ScalableTSDFVolume.
+"""Fused captures: a short sweep of noisy frames (true poses), fused by one of two methods.
 
-Open3D's tensor ``VoxelBlockGrid`` (hashed voxel blocks, CPU, tsdf + weight, no colour) is used: 4 mm
-voxels, 16 mm truncation, depth beyond the tree (camera distance + 1 m) ignored so the room walls stay
-out; surface points need the weight of 15 % of the frames (``MIN_WEIGHT_FRACTION``). Each frame is
-first cleaned as Kinect v2 drivers do before fusion (libfreenect2's edge-aware filter): a pixel with
-fewer than ``SUPPORT_MIN`` of its 8 neighbours within max(``SUPPORT_M``, ``SUPPORT_REL`` x depth) in
-depth is a flying pixel and is dropped (a fixed 1 cm dropped most pixels of the far, thin branches),
-so mixed returns at the silhouettes do not carve the thin branches out of the volume.
+``points`` (the default): point-based fusion (after Keller et al., 3DV 2013): every frame's returns,
+flying pixels dropped, are back-projected with the frame's pose and averaged in ``POINT_VOXEL_M`` cubes.
+Each return keeps the lateral position of its own ray, so a thin branch keeps its width.
+
+``tsdf``: KinectFusion-style. Open3D's tensor ``VoxelBlockGrid`` (hashed voxel blocks, CPU, tsdf +
+weight, no colour): 4 mm voxels, 16 mm truncation, depth beyond the tree (camera distance + 1 m)
+ignored so the room walls stay out; surface points need the weight of 15 % of the frames
+(``MIN_WEIGHT_FRACTION``).
+
+Both clean each frame first as Kinect v2 drivers do before fusion (libfreenect2's edge-aware filter):
+a pixel with fewer than ``SUPPORT_MIN`` of its 8 neighbours within max(``SUPPORT_M``, ``SUPPORT_REL`` x
+depth) in depth is a flying pixel and is dropped (a fixed 1 cm dropped most pixels of the far, thin
+branches), so mixed returns at the silhouettes do not carve the thin branches out of the volume.
 (The legacy ScalableTSDFVolume of the open3d-cpu 0.20 wheel extracts no points, so it is not used.)
-Frames use the true poses (KinectFusion's own tracking is not simulated).
+Frames use the true poses (KinectFusion's own tracking is not simulated). A voxel takes the depth of
+the one pixel its centre projects to, so at 2-3 m, where a pixel spans 6-9 mm, branch silhouettes are
+quantised to the pixel grid: on our trees the fused surface sits +-2-3 mm off per branch, which is why
+``points`` is the default.
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ SUPPORT_M = 0.01
 SUPPORT_MIN = 1
 SUPPORT_REL = 0.01
 MIN_WEIGHT_FRACTION = 0.15  # share of the frames that must see a surface point
+POINT_VOXEL_M = 0.002  # point-based fusion: returns averaged in cubes of this size
 
 
 def drop_unsupported(depth: np.ndarray, tolerance_m: float | None = None, min_support: int | None = None,
@@ -81,3 +91,35 @@ def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: st
     world_to_cam = np.linalg.inv(nominal)
     cam = pts @ world_to_cam[:3, :3].T + world_to_cam[:3, 3]
     return ply_bytes(cam)
+
+
+def fuse_points(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: str, seed: list[int],
+                intr: Any) -> bytes:
+    """Point-based fusion of the same sweep: every frame's returns (flying pixels dropped) back-projected
+    with its pose and averaged in ``POINT_VOXEL_M`` cubes; PLY bytes in the nominal view's camera frame."""
+    import open3d as o3d
+
+    from .kinect import _framing, render_depth, view_pose
+
+    nominal = view_pose(tree, azimuth_deg, intr)
+    offsets = np.linspace(-SWEEP_DEG / 2, SWEEP_DEG / 2, frames) if frames > 1 else np.zeros(1)
+    target, _ = _framing(tree, intr)
+    v, u = np.mgrid[0:intr.height, 0:intr.width].astype(np.float64)
+    rays = np.stack([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, np.ones_like(u)], axis=-1)
+    parts = []
+    for k, off in enumerate(offsets):
+        pose = view_pose(tree, azimuth_deg, intr, float(off))
+        rng_seed = int(np.random.default_rng([*seed, k + 1]).integers(2**31))
+        depth, _, _ = render_depth(tree, pose, noise, rng_seed, intr, scene)
+        depth = drop_unsupported(depth)
+        depth_max = float(np.linalg.norm(pose[:3, 3] - target)) + 1.0
+        keep = (depth > 0) & (depth <= depth_max)
+        cam = rays[keep] * depth[keep][:, None]
+        parts.append(cam @ pose[:3, :3].T + pose[:3, 3])
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(parts)))
+    pts = np.asarray(cloud.voxel_down_sample(POINT_VOXEL_M).points)
+    world_to_cam = np.linalg.inv(nominal)
+    return ply_bytes(pts @ world_to_cam[:3, :3].T + world_to_cam[:3, 3])
+
+
+FUSION_METHODS = {"points": fuse_points, "tsdf": fuse_sweep}

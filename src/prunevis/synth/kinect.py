@@ -194,19 +194,23 @@ def render_depth(tree: Tree, pose: np.ndarray, noise: str = "default", seed: int
 
 
 def write_capture(tree: Tree, capture_dir: Path, views: list[str], fusion: int = 0, noise: str = "default",
-                  seed: int = 0) -> Path:
+                  seed: int = 0, fusion_method: str = "points") -> Path:
     """Simulate a Kinect v2 capture of ``tree`` and write it to ``capture_dir`` (atomically).
 
     One folder per view with depth.png (uint16 mm, single frame) or cloud.ply (``fusion`` > 1: that
-    many frames along a 20 deg sweep fused in a TSDF volume, in the view's camera frame, metres),
+    many frames along a 20 deg sweep, fused by ``fusion_method``: "points" averages every frame's
+    returns in 2 mm cubes, "tsdf" integrates them in a 4 mm TSDF volume as KinectFusion does; in the
+    view's camera frame, metres),
     intrinsics.json, pose.json (4x4 camera-to-world, world = the tree's frame), color.png (shaded) and
     labels.png (colour per part). capture.json records the sensor-to-tree transform (the first view's
     pose), the noise level, fusion and seed. Returns ``capture_dir``.
     """
-    from ._kinect_fusion import fuse_sweep
+    from ._kinect_fusion import FUSION_METHODS
 
     if not views:
         raise PrunevisError("write_capture needs at least one view")
+    if fusion_method not in FUSION_METHODS:
+        raise PrunevisError(f"unknown fusion method {fusion_method!r}; choose one of {', '.join(FUSION_METHODS)}")
     noise_level(noise)
     if fusion < 0:
         raise PrunevisError(f"--fusion must be 0 or a positive frame count, got {fusion}")
@@ -226,11 +230,13 @@ def write_capture(tree: Tree, capture_dir: Path, views: list[str], fusion: int =
         files[f"{view}/color.png"] = _png_bytes(_shaded_image(theta, depth))
         files[f"{view}/labels.png"] = _png_bytes(_label_image(part))
         if fusion > 1:
-            files[f"{view}/cloud.ply"] = fuse_sweep(tree, scene, az, fusion, noise, [seed, vi], intr)
+            fuse = FUSION_METHODS[fusion_method]
+            files[f"{view}/cloud.ply"] = fuse(tree, scene, az, fusion, noise, [seed, vi], intr)
         else:
             files[f"{view}/depth.png"] = _png_bytes(np.round(depth * 1000.0).astype(np.uint16))
     meta = {"format": CAPTURE_FORMAT, "version": CAPTURE_VERSION, "sensor": "kinect-v2 (simulated)",
-            "views": list(views), "noise": noise, "fusion": int(fusion), "seed": int(seed), "units": "m",
+            "views": list(views), "noise": noise, "fusion": int(fusion),
+            "fusion_method": fusion_method if fusion > 1 else None, "seed": int(seed), "units": "m",
             "world": "tree frame, +z up", "sensor_to_tree": poses[views[0]].tolist(),
             "label_parts": scene.part_ids}
     capture_dir = Path(capture_dir)
