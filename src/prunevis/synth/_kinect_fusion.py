@@ -36,6 +36,7 @@ SUPPORT_MIN = 1
 SUPPORT_REL = 0.01
 MIN_WEIGHT_FRACTION = 0.15  # share of the frames that must see a surface point
 POINT_VOXEL_M = 0.002  # point-based fusion: returns averaged in cubes of this size
+RAY_RADIUS_M = 0.003  # point-based fusion: returns this close across the rays see the same surface patch
 
 
 def drop_unsupported(depth: np.ndarray, tolerance_m: float | None = None, min_support: int | None = None,
@@ -96,17 +97,21 @@ def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: st
 def fuse_points(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: str, seed: list[int],
                 intr: Any) -> bytes:
     """Point-based fusion of the same sweep: every frame's returns (flying pixels dropped) back-projected
-    with its pose and averaged in ``POINT_VOXEL_M`` cubes; PLY bytes in the nominal view's camera frame."""
+    with its pose into the nominal view's camera frame, each return's depth averaged with the returns of
+    the other frames on the same surface (``ray_average``), then averaged in ``POINT_VOXEL_M`` cubes;
+    PLY bytes in the nominal view's camera frame."""
     import open3d as o3d
 
+    from ._kinect_noise import axial_sigma_m, noise_level
     from .kinect import _framing, render_depth, view_pose
 
     nominal = view_pose(tree, azimuth_deg, intr)
+    world_to_cam = np.linalg.inv(nominal)
     offsets = np.linspace(-SWEEP_DEG / 2, SWEEP_DEG / 2, frames) if frames > 1 else np.zeros(1)
     target, _ = _framing(tree, intr)
     v, u = np.mgrid[0:intr.height, 0:intr.width].astype(np.float64)
     rays = np.stack([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, np.ones_like(u)], axis=-1)
-    parts = []
+    parts, frame_of = [], []
     for k, off in enumerate(offsets):
         pose = view_pose(tree, azimuth_deg, intr, float(off))
         rng_seed = int(np.random.default_rng([*seed, k + 1]).integers(2**31))
@@ -114,12 +119,44 @@ def fuse_points(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: s
         depth = drop_unsupported(depth)
         depth_max = float(np.linalg.norm(pose[:3, 3] - target)) + 1.0
         keep = (depth > 0) & (depth <= depth_max)
+        to_nominal = world_to_cam @ pose
         cam = rays[keep] * depth[keep][:, None]
-        parts.append(cam @ pose[:3, :3].T + pose[:3, 3])
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(parts)))
-    pts = np.asarray(cloud.voxel_down_sample(POINT_VOXEL_M).points)
-    world_to_cam = np.linalg.inv(nominal)
-    return ply_bytes(pts @ world_to_cam[:3, :3].T + world_to_cam[:3, 3])
+        parts.append(cam @ to_nominal[:3, :3].T + to_nominal[:3, 3])
+        frame_of.append(np.full(len(cam), k))
+    pts = np.concatenate(parts)
+    level = noise_level(noise)
+    sigma = level.sigma_scale * axial_sigma_m(pts[:, 2], np.zeros(len(pts)))
+    pts = ray_average(pts, np.concatenate(frame_of), sigma)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    return ply_bytes(np.asarray(cloud.voxel_down_sample(POINT_VOXEL_M).points))
+
+
+def ray_average(points: np.ndarray, frame: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Each point (n, 3) of a camera frame (+z the viewing direction) moved along its ray to the mean
+    depth of the points of other frames (``frame`` (n,)) within ``RAY_RADIUS_M`` across the rays and
+    3 ``sigma`` (n,) m in depth: the returns of one surface patch seen in several frames, averaged as
+    a surfel is; the lateral position of each return is kept."""
+    from scipy.spatial import cKDTree
+
+    if len(points) == 0 or not np.any(sigma > 0):
+        return points
+    z = points[:, 2]
+    lateral = points[:, :2] / z[:, None]  # ray direction: the lateral position on the unit image plane
+    scale = np.median(z)
+    tree = cKDTree(lateral * scale)
+    pairs = tree.query_pairs(RAY_RADIUS_M, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    tol = 3.0 * np.maximum(sigma[i], sigma[j])
+    ok = (frame[i] != frame[j]) & (np.abs(z[i] - z[j]) <= tol)
+    i, j = i[ok], j[ok]
+    total = z.copy()
+    count = np.ones(len(z))
+    np.add.at(total, i, z[j])
+    np.add.at(total, j, z[i])
+    np.add.at(count, i, 1.0)
+    np.add.at(count, j, 1.0)
+    mean_z = total / count
+    return points * (mean_z / z)[:, None]
 
 
 FUSION_METHODS = {"points": fuse_points, "tsdf": fuse_sweep}
