@@ -15,7 +15,8 @@ from prunevis.errors import PrunevisError
 from prunevis.model import load_tree
 from prunevis.recon.compare import match_branches
 from prunevis.recon.config import ReconConfig
-from prunevis.recon.pipeline import reconstruct
+from prunevis.recon.first_circle import trunk_exit
+from prunevis.recon.pipeline import reconstruct, trunk_at_height
 from prunevis.synth.kinect import write_capture
 from tests.conftest import real_path
 
@@ -38,6 +39,11 @@ def test_two_views_give_the_branches_and_their_diameters(synthetic) -> None:
     assert match.median_abs_diameter_error_m < 0.004
     assert np.degrees(match.median_axis_error_rad) < 10.0
     rc = tree.trunk.circles
+    # each branch is measured where the truth is: its first circle 2.5 cm along its axis from the trunk surface
+    offsets = [-trunk_exit(b.circles.centers[0], b.cylinder.axis, *trunk_at_height(rc.centers, rc.radii,
+                                                                                    b.circles.centers[0, 2]))
+               for b in tree.branches]
+    assert np.median(offsets) == pytest.approx(0.025, abs=0.002) and min(offsets) > 0.015, offsets
     d30 = 2 * np.interp(0.3, rc.centers[:, 2], rc.radii)
     assert abs(d30 - truth.truth.trunk_diameter_30cm) < 0.15 * truth.truth.trunk_diameter_30cm
     merge = result.provenance["merge"][0]

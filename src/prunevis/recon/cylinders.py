@@ -15,6 +15,7 @@ from ..model.tree import Branch, Cylinder, StackedCircles
 from .circles import layered_circles, ransac_circle
 from .config import ReconConfig
 from .depth import _rotation_between
+from .first_circle import start_at_offset, trunk_exit
 
 
 @dataclass(frozen=True)
@@ -118,10 +119,14 @@ def refined_axis(centres: np.ndarray, axis: np.ndarray, length_m: float, max_tur
 
 
 def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
-                 rng: np.random.Generator, max_radius: float = 0.08) -> Branch | None:
+                 rng: np.random.Generator, max_radius: float = 0.08,
+                 trunk: tuple[np.ndarray, np.ndarray, float] | None = None) -> Branch | None:
     """Stacked circles of one primary branch (points (n, 3), union point ``attach`` (3,)), or None when
     fewer than two layers give a circle. No circle is wider than ``max_radius`` (m; the pipeline
-    passes the trunk's radius at the union: a branch is thinner than the trunk it grows from)."""
+    passes the trunk's radius at the union: a branch is thinner than the trunk it grows from).
+    ``trunk`` = (point on its axis (3,), unit axis (3,), radius m) at the union: the stack then starts
+    2.5 cm along the branch axis from the trunk surface (``recon.first_circle``), where the branch is
+    measured."""
     axis, fit = branch_direction(points, attach, cfg, rng)
     rot = _rotation_between(axis, np.array([0.0, 0.0, 1.0]))
     local = (points - attach) @ rot.T
@@ -140,8 +145,11 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
         return None
     centres = stack.centers @ rot + attach
     axis = refined_axis(centres, axis, cfg.cylinder_length_m)
+    radii = stack.radii
+    if trunk is not None:
+        centres, radii = start_at_offset(centres, radii, axis, trunk_exit(centres[0], axis, *trunk))
     normals = np.tile(axis, (len(centres), 1))
-    circles = StackedCircles(centres, stack.radii, normals)
+    circles = StackedCircles(centres, radii, normals)
     height = float(min(cfg.cylinder_length_m, np.linalg.norm(centres[-1] - centres[0])))
-    cylinder = Cylinder(centres[0], axis, float(np.median(stack.radii[:5])), max(height, cfg.branch_layer_m))
+    cylinder = Cylinder(centres[0], axis, float(np.median(radii[:5])), max(height, cfg.branch_layer_m))
     return Branch(branch_id, circles, cylinder)

@@ -78,6 +78,23 @@ def slice_spacing(points: np.ndarray, max_slices: int = 200) -> float | None:
     return float(np.median(gaps)) if gaps.min() > 0.004 else None
 
 
+def trunk_at_height(centres: np.ndarray, radii: np.ndarray, z: float, window_m: float = 0.10
+                    ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The trunk at height ``z``: a point on its axis (3,), its unit direction (3,), pointing up (the
+    principal direction of the circle centres (m, 3) within ``window_m`` in height, at least the three
+    nearest; vertical for a single circle) and its radius (m), interpolated by height."""
+    point = np.array([np.interp(z, centres[:, 2], centres[:, k]) for k in range(3)])
+    point[2] = z
+    near = np.argsort(np.abs(centres[:, 2] - z), kind="stable")
+    inside = near[np.abs(centres[near, 2] - z) <= window_m]
+    chosen = centres[inside if len(inside) >= 3 else near[:3]]
+    axis = np.array([0.0, 0.0, 1.0])
+    if len(chosen) >= 2 and np.ptp(chosen[:, 2]) > 0:
+        axis = np.linalg.svd(chosen - chosen.mean(axis=0), full_matrices=False)[2][0]
+        axis = axis if axis[2] >= 0 else -axis
+    return point, axis, float(np.interp(z, centres[:, 2], radii))
+
+
 def _camera(view: InputView, lv: LevelledCloud) -> np.ndarray | None:
     """(3,) the depth camera's position in the levelled frame (None for a cloud file)."""
     return lv.transform[:3, 3].copy() if view.camera else None
@@ -157,9 +174,10 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     branch_cfg = noise_scaled(cfg, cfg.noise_inlier_factor * seg.noise).replace(
         branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
     for k, (pts, attach) in enumerate(zip(seg.branch_points, seg.attach)):
-        trunk_r = float(np.interp(attach[2], seg.trunk.centers[:, 2], seg.trunk.radii))
+        trunk_at = trunk_at_height(seg.trunk.centers, seg.trunk.radii, float(attach[2]))
         piece_rng = np.random.default_rng([cfg.seed, k])  # a branch's RANSAC draws do not shift the others'
-        b = model_branch(len(branches), pts, attach, branch_cfg, piece_rng, max_radius=max(trunk_r, 0.005))
+        b = model_branch(len(branches), pts, attach, branch_cfg, piece_rng, max_radius=max(trunk_at[2], 0.005),
+                         trunk=trunk_at)
         if b is not None:
             inter[f"branch_{b.id}"] = pts
             branches.append(b)
