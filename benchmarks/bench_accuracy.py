@@ -194,6 +194,44 @@ def real_runs(out: Path) -> list[str]:
     return lines
 
 
+def treeviz_slice_runs() -> list[str]:
+    """Our circles on TreeViz's own layer slices (tree1's BranchCircles/layersN/layer_K.pcd) against the
+    circles the original tool fitted to the same slices (paralayer_K.txt: x, y, r), slice by slice."""
+    from prunevis.errors import PrunevisError
+    from prunevis.recon.clouds import read_cloud
+    from prunevis.recon.pipeline import reconstruct
+
+    root = REAL / "treeviz" / "tree1" / "BranchCircles"
+    if not root.is_dir():
+        return [f"- TreeViz slices: {root} is absent; skipped."]
+    diffs, lines = [], []
+    for folder in sorted(root.glob("layers*"), key=lambda p: int(p.name[6:]) if p.name[6:].isdigit() else 0):
+        slices = sorted(folder.glob("layer_*.pcd"), key=lambda p: int(p.stem.split("_")[1]))
+        if not slices:
+            continue
+        try:
+            circles = reconstruct(folder).tree.trunk.circles
+        except PrunevisError as exc:
+            lines.append(f"  - {folder.name}: reconstruction failed: {exc}")
+            continue
+        mine = []
+        for path in slices:
+            k = path.stem.split("_")[1]
+            z = float(np.median(read_cloud(path)[:, 2]))
+            theirs = float((folder / f"paralayer_{k}.txt").read_text().split()[2])
+            near = int(np.argmin(np.abs(circles.centers[:, 2] - z)))
+            if abs(circles.centers[near, 2] - z) < 0.01:
+                mine.append(abs(float(circles.radii[near]) - theirs))
+        diffs += mine
+        lines.append(f"  - {folder.name}: {len(mine)} of {len(slices)} slices got a circle; median |radius "
+                     f"difference| {np.median(mine) * 1e3:.2f} mm" if mine else f"  - {folder.name}: no circle "
+                     f"at any of its {len(slices)} slices")
+    head = (f"- TreeViz tree1 layer slices, our circles against the original tool's: {len(diffs)} slices, "
+            f"median |radius difference| {np.median(diffs) * 1e3:.2f} mm, largest {max(diffs) * 1e3:.2f} mm"
+            if diffs else "- TreeViz tree1 layer slices: no slice compared")
+    return [head, *lines]
+
+
 def write_report(out: Path, levels: dict[str, dict], runs: dict[str, list[dict]], args: argparse.Namespace,
                  real: list[str]) -> Path:
     from prunevis.evaluate.metrics import Evaluation
@@ -252,7 +290,7 @@ def main(argv: list[str] | None = None) -> int:
             status = "ok" if r["ok"] else "FAILED " + r["error"].splitlines()[-1]
             say(f"{level:>8} seed {seed:3d}: {status} ({r['seconds']:.0f} s)")
     levels = {name: aggregate(level_runs) for name, level_runs in runs.items()}
-    real = [] if args.no_real else real_runs(out)
+    real = [] if args.no_real else real_runs(out) + treeviz_slice_runs()
     say("\n".join(summary_table(levels)))
     for name, agg in levels.items():
         for f in agg["failures"]:
