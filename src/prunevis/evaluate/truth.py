@@ -48,11 +48,45 @@ def _arrays_with(measures: TreeMeasures, diameter: np.ndarray, angle: np.ndarray
                         MappingProxyType(branches), arrays)
 
 
+DIAMETER_OFFSET_M = 0.025  # diameters are compared this far along the branch axis from the trunk surface
+FIRST_CIRCLE_TOLERANCE_M = 0.005  # a first circle this close to that point is taken as it is
+
+
+def comparison_diameters(tree: Tree, measures: TreeMeasures) -> np.ndarray:
+    """(n,) branch diameters (m) ``DIAMETER_OFFSET_M`` along each branch axis from the trunk surface: the
+    first circle where it lies within ``FIRST_CIRCLE_TOLERANCE_M`` of that point (our trees, synthetic or
+    reconstructed, put it there), else 2 r interpolated between the circles by their position along the
+    axis (clamped to the first and last circle). The trunk surface is where the axis leaves a cylinder
+    of the trunk's diameter at the union round the trunk direction there."""
+    a = measures.arrays
+    out = a.diameter.copy()
+    for k, branch in enumerate(tree.branches):
+        sin = np.sin(a.angle[k])
+        if sin < 0.2 or len(branch.circles) < 2:  # along the trunk: no crossing to measure from
+            continue
+        target = 0.5 * a.trunk_diameter_at_union[k] / sin + DIAMETER_OFFSET_M
+        along = (branch.circles.centers - a.union_point[k]) @ a.direction[k]
+        radii = branch.circles.radii
+        if abs(along[0] - target) <= FIRST_CIRCLE_TOLERANCE_M or target < along[0]:
+            continue
+        past = np.flatnonzero(along > target)
+        j = int(past[0]) if len(past) else len(along) - 1
+        if np.any(np.diff(along[:j + 1]) <= 0):  # the circles up to there do not run along the axis
+            continue
+        out[k] = 2.0 * float(np.interp(target, along[:j + 1], radii[:j + 1]))
+    return out
+
+
 def tree_side(tree: Tree, label: str = "", use_truth: bool = True) -> Side:
-    """Measure ``tree`` with the pruning engine; with ``use_truth``, its GroundTruth values (where given)
-    replace the measured ones."""
+    """Measure ``tree`` with the pruning engine; diameters are taken where the truth is
+    (``comparison_diameters``); with ``use_truth``, its GroundTruth values (where given) replace the
+    measured ones."""
     measures = measure_tree(tree)
     a = measures.arrays
+    diameters = comparison_diameters(tree, measures)
+    if np.any(diameters != a.diameter):
+        measures = _arrays_with(measures, diameters, a.angle, a.union_height, measures.trunk_diameter_30cm)
+        a = measures.arrays
     truth = tree.truth if use_truth else None
     if truth is not None:
         diameter = a.diameter.copy()
