@@ -76,9 +76,11 @@ def menu_action(window, menu_title: str, text: str):  # noqa: ANN001, ANN201
     raise AssertionError(f"no {menu_title} > {text}")
 
 
-def compare_from_menu(qtbot, window, monkeypatch, path: Path, signal: str = "changed") -> None:  # noqa: ANN001
-    """File > Compare with Ground Truth..., choosing ``path`` in the chooser; waits for ``signal``."""
-    monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": path)
+def compare_from_menu(qtbot, window, monkeypatch, path: Path, signal: str = "changed",  # noqa: ANN001
+                      align: bool = False) -> None:
+    """File > Compare with Ground Truth..., choosing ``path`` (and ``align``) in the chooser; waits for
+    ``signal``."""
+    monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": (path, align))
     action = menu_action(window, "File", "Compare with Ground Truth...")
     assert action.isEnabled()
     with qtbot.waitSignal(getattr(window.compare, signal), timeout=LOAD_TIMEOUT_MS):
@@ -244,6 +246,7 @@ def test_the_chooser_takes_a_directory_or_a_file(qtbot, tmp_path) -> None:  # no
         qtbot.addWidget(dialog)
         dialog.selectFile(str(chosen))
         assert dialog.chosen() == chosen
+        assert dialog.align.isVisibleTo(dialog) and not dialog.align.isChecked()
         dialog.accept()
         assert dialog.result() == QDialog.DialogCode.Accepted, chosen
 
@@ -265,7 +268,7 @@ def test_a_comparison_finishing_after_another_tree_opened_is_dropped(qtbot, make
         return real_evaluate(*args, **kw)
 
     monkeypatch.setattr(metrics, "evaluate", held_evaluate)
-    monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": truth_path)
+    monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": (truth_path, False))
     window.actions["compare"].trigger()
     assert window.compare.busy
     open_and_wait(qtbot, window, truth_path)  # another tree while the comparison still runs
@@ -273,3 +276,21 @@ def test_a_comparison_finishing_after_another_tree_opened_is_dropped(qtbot, make
     qtbot.waitUntil(lambda: not window.compare.busy, timeout=LOAD_TIMEOUT_MS)
     assert window.compare.result is None and window.view.state.overlay is None and not rows_visible(window)
     assert "dropped" in window.statusBar().currentMessage() and not dialogs.calls
+
+
+def test_compare_with_a_truth_made_in_another_frame_after_aligning_trunks(qtbot, make_window, dialogs, tmp_path,
+                                                                         monkeypatch) -> None:  # noqa: ANN001
+    from prunevis.evaluate.align import translate_tree, trunk_base
+    from prunevis.model import load_tree, write_tree_dir
+
+    recon_path, truth_path = write_pair(tmp_path)
+    shifted = tmp_path / "shifted-truth"
+    write_tree_dir(translate_tree(load_tree(truth_path), np.array([1.5, -0.7, 0.3])), shifted)
+    window = make_window()
+    open_and_wait(qtbot, window, recon_path)
+    compare_from_menu(qtbot, window, monkeypatch, shifted)
+    assert window.compare.result.summary["branches_matched"] == 0  # 1.7 m off: nothing matches
+    compare_from_menu(qtbot, window, monkeypatch, shifted, align=True)
+    assert window.compare.result.summary["branches_matched"] == 9  # as in the same frame
+    assert np.allclose(trunk_base(window.compare.truth_tree), trunk_base(window.tree))  # the ghost sits on it
+    assert window.view.state.overlay is not None

@@ -30,16 +30,20 @@ def read_truth(path: Path) -> Any:
 
 class CompareThread(QThread):
     """Reads the truth at ``path`` and evaluates ``recon`` against it; emits ``done(result, truth)``
-    (an ``Evaluation`` and the Tree or CaliperTruth read) or ``failed(message)``."""
+    (an ``Evaluation`` and the Tree or CaliperTruth read) or ``failed(message)``. With ``align`` a truth
+    tree is first moved so that its trunk base lies on the reconstruction's (the window keeps showing the
+    reconstruction where it is; the overlay follows)."""
 
     done = Signal(object, object)
     failed = Signal(str)
 
-    def __init__(self, recon: Any, path: Path, settings: Any, parent: QObject | None = None) -> None:
+    def __init__(self, recon: Any, path: Path, settings: Any, parent: QObject | None = None,
+                 align: bool = False) -> None:
         super().__init__(parent)
         self.recon = recon
         self.path = Path(path)
         self.settings = settings
+        self.align = align
 
     def run(self) -> None:
         from ..evaluate.metrics import evaluate
@@ -49,6 +53,10 @@ class CompareThread(QThread):
             truth = read_truth(self.path)
             if isinstance(truth, Tree) and not truth.branches:
                 raise PrunevisError(f"{self.path}: the truth tree has no primary branches")
+            if self.align and isinstance(truth, Tree):
+                from ..evaluate.align import translate_tree, trunk_base
+
+                truth = translate_tree(truth, trunk_base(self.recon) - trunk_base(truth))
             result = evaluate(self.recon, truth, self.settings.target_ltr, self.settings.mld)
         except PrunevisError as exc:
             self.failed.emit(str(exc))
@@ -116,13 +124,13 @@ class CompareController(QObject):
         return self.truth_tree if action is not None and action.isChecked() else None
 
     # ---- running ---------------------------------------------------------------------------------
-    def start(self, path: Path | str) -> bool:
-        """Compare the open tree with the truth at ``path`` in the background; False when no tree is open
-        or a comparison is already running."""
+    def start(self, path: Path | str, align: bool = False) -> bool:
+        """Compare the open tree with the truth at ``path`` in the background (``align``: trunk bases
+        first, see ``CompareThread``); False when no tree is open or a comparison is already running."""
         recon = self.window.tree
         if recon is None or self.thread is not None:
             return False
-        thread = CompareThread(recon, Path(path), self.window.settings, self)
+        thread = CompareThread(recon, Path(path), self.window.settings, self, align)
         thread.done.connect(lambda result, truth: self._finish(thread, (result, truth), None),
                             Qt.ConnectionType.QueuedConnection)
         thread.failed.connect(lambda message: self._finish(thread, None, message), Qt.ConnectionType.QueuedConnection)

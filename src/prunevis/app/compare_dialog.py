@@ -1,5 +1,6 @@
 """The chooser of File > Compare with Ground Truth...: one dialog that takes a tree directory (any layout)
-or a file (a caliper CSV, a QSM table).
+or a file (a caliper CSV, a QSM table), and whether to align the trunk bases first (for trees made in
+different frames, as ``prunevis evaluate --align trunk``).
 
 Qt's directory mode shows files but accepts only folders; this dialog accepts a chosen file too.
 """
@@ -8,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from PySide6.QtWidgets import QDialog, QFileDialog, QWidget
+from PySide6.QtWidgets import QCheckBox, QDialog, QFileDialog, QGridLayout, QWidget
 
 NAME_FILTERS = ("Tree directories, caliper sheets, QSM tables (*.csv *.txt)", "All files (*)")
 
@@ -23,6 +24,11 @@ class TruthDialog(QFileDialog):
         self.setFileMode(QFileDialog.FileMode.Directory)
         self.setNameFilters(list(NAME_FILTERS))
         self.setLabelText(QFileDialog.DialogLabel.Accept, "Compare")
+        self.align = QCheckBox("Align trunk bases (the trees were made in different frames)")
+        self.align.setObjectName("alignTrunk")
+        layout = self.layout()
+        if isinstance(layout, QGridLayout):  # Qt's own dialog: a grid; the box goes in a row of its own
+            layout.addWidget(self.align, layout.rowCount(), 0, 1, layout.columnCount())
 
     def chosen(self) -> Path | None:
         files = self.selectedFiles()
@@ -36,10 +42,13 @@ class TruthDialog(QFileDialog):
         super().accept()
 
 
-def ask_truth_path(parent: QWidget, start: str = "") -> Path | None:
-    """Ask for the truth (a directory or a file); None when cancelled."""
+def ask_truth_path(parent: QWidget, start: str = "") -> tuple[Path, bool] | None:
+    """Ask for the truth (a directory or a file) and whether to align the trunk bases; None when cancelled."""
     dialog = TruthDialog(parent, start)
     try:
-        return dialog.chosen() if dialog.exec() == QDialog.DialogCode.Accepted else None
+        if dialog.exec() != QDialog.DialogCode.Accepted:
+            return None
+        path = dialog.chosen()
+        return None if path is None else (path, dialog.align.isChecked())
     finally:
         dialog.deleteLater()

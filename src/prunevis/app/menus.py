@@ -141,9 +141,9 @@ def choose_truth(window: MainWindow) -> None:
     from . import compare_dialog
 
     start = window.recent()[0] if window.recent() else str(Path.home())
-    path = compare_dialog.ask_truth_path(window, start)
-    if path is not None:
-        window.compare.start(path)
+    choice = compare_dialog.ask_truth_path(window, start)
+    if choice is not None:
+        window.compare.start(*choice)
 
 
 def choose_plan(window: MainWindow) -> None:
