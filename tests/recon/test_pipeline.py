@@ -44,6 +44,11 @@ def test_two_views_give_the_branches_and_their_diameters(synthetic) -> None:
                                                                                     b.circles.centers[0, 2]))
                for b in tree.branches]
     assert np.median(offsets) == pytest.approx(0.025, abs=0.002) and min(offsets) > 0.015, offsets
+    for b in tree.branches:  # ... while its mesh part still reaches back to the trunk surface
+        point, axis, radius = trunk_at_height(rc.centers, rc.radii, b.circles.centers[0, 2])
+        rel = b.mesh.vertices - point
+        gap = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1) - radius
+        assert gap.min() < 0.003, (b.id, gap.min())
     d30 = 2 * np.interp(0.3, rc.centers[:, 2], rc.radii)
     assert abs(d30 - truth.truth.trunk_diameter_30cm) < 0.15 * truth.truth.trunk_diameter_30cm
     merge = result.provenance["merge"][0]

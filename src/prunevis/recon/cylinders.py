@@ -11,11 +11,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.frustum import circles_to_mesh
 from ..model.tree import Branch, Cylinder, StackedCircles
 from .circles import layered_circles, ransac_circle
 from .config import ReconConfig
 from .depth import _rotation_between
 from .first_circle import start_at_offset, trunk_exit
+
+MESH_SIDES = 16  # sides of the branch mesh parts (the writer's default for the trunk)
 
 
 @dataclass(frozen=True)
@@ -146,10 +149,16 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
     centres = stack.centers @ rot + attach
     axis = refined_axis(centres, axis, cfg.cylinder_length_m)
     radii = stack.radii
+    mesh = None
     if trunk is not None:
-        centres, radii = start_at_offset(centres, radii, axis, trunk_exit(centres[0], axis, *trunk))
+        exit_t = trunk_exit(centres[0], axis, *trunk)
+        surface = centres[0] + min(exit_t, 0.0) * axis
+        centres, radii = start_at_offset(centres, radii, axis, exit_t)
+        # the mesh part reaches back to the trunk surface (the measured stack starts 2.5 cm out)
+        collar = StackedCircles(np.vstack([surface, centres]), np.concatenate([radii[:1], radii]))
+        mesh = circles_to_mesh(collar, MESH_SIDES)
     normals = np.tile(axis, (len(centres), 1))
     circles = StackedCircles(centres, radii, normals)
     height = float(min(cfg.cylinder_length_m, np.linalg.norm(centres[-1] - centres[0])))
     cylinder = Cylinder(centres[0], axis, float(np.median(radii[:5])), max(height, cfg.branch_layer_m))
-    return Branch(branch_id, circles, cylinder)
+    return Branch(branch_id, circles, cylinder, mesh)
