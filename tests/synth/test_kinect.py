@@ -124,3 +124,22 @@ def test_bad_arguments() -> None:
         write_capture(simple_tree(), "unused", ["front"], noise="loud")
     with pytest.raises(PrunevisError, match="fusion method 'icp'"):
         write_capture(simple_tree(), "unused", ["front"], fusion=3, fusion_method="icp")
+
+
+def test_ray_average_merges_the_frames_on_one_surface_only() -> None:
+    from prunevis.synth._kinect_fusion import ray_average
+
+    rng = np.random.default_rng(4)
+    n = 20000  # about 50 returns within 3 mm across the rays of each one, from 8 frames
+    xy = rng.uniform(-0.05, 0.05, (n, 2))
+    frame = rng.integers(0, 8, n)
+    z = np.where(xy[:, 0] < 0, 2.0, 2.5) + rng.normal(0, 0.004, n)  # two walls 50 cm apart, 4 mm noise
+    points = np.column_stack([xy * z[:, None] / 2.0, z])  # lateral positions on the rays through xy
+    out = ray_average(points, frame, np.full(n, 0.004))
+    near = xy[:, 0] < 0
+    assert np.std(out[near, 2] - 2.0) < 0.6 * np.std(z[near] - 2.0)  # several frames per patch averaged
+    assert abs(np.mean(out[~near, 2]) - 2.5) < 0.001 and np.all(np.abs(out[~near, 2] - 2.5) < 0.05)
+    ratio = out[:, :2] / out[:, 2:]
+    assert np.allclose(ratio, points[:, :2] / points[:, 2:])  # each point stays on its own ray
+    alone = ray_average(points, np.zeros(n, dtype=int), np.full(n, 0.004))
+    assert np.array_equal(alone, points)  # one frame: nothing to average

@@ -22,6 +22,7 @@ quantised to the pixel grid: on our trees the fused surface sits +-2-3 mm off pe
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -60,38 +61,44 @@ def drop_unsupported(depth: np.ndarray, tolerance_m: float | None = None, min_su
     return np.where(valid & (support >= min_support), depth, 0.0)
 
 
-def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: str, seed: list[int],
-               intr: Any) -> bytes:
-    """Fuse ``frames`` noisy frames from azimuth_deg - 10 to + 10 deg; returns PLY bytes of the fused
-    surface points in the camera frame of the central (nominal) view, metres."""
-    import open3d as o3d
-
+def sweep_frames(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: str, seed: list[int],
+                 intr: Any) -> Iterator[tuple[np.ndarray, np.ndarray, float]]:
+    """The sweep's frames, azimuth_deg - 10 to + 10 deg: (camera-to-world pose (4, 4), noisy depth (h, w)
+    metres without its flying pixels, the depth beyond which the room lies (m)) per frame."""
     from .kinect import _framing, render_depth, view_pose
 
-    nominal = view_pose(tree, azimuth_deg, intr)
+    offsets = np.linspace(-SWEEP_DEG / 2, SWEEP_DEG / 2, frames) if frames > 1 else np.zeros(1)
+    target, _ = _framing(tree, intr)
+    for k, off in enumerate(offsets):
+        pose = view_pose(tree, azimuth_deg, intr, float(off))
+        rng_seed = int(np.random.default_rng([*seed, k + 1]).integers(2**31))
+        depth, _, _ = render_depth(tree, pose, noise, rng_seed, intr, scene)
+        yield pose, drop_unsupported(depth), float(np.linalg.norm(pose[:3, 3] - target)) + 1.0
+
+
+def fuse_sweep(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: str, seed: list[int],
+               intr: Any) -> bytes:
+    """TSDF fusion of the sweep's ``frames``; PLY bytes of the fused surface points in the camera frame of
+    the central (nominal) view, metres."""
+    import open3d as o3d
+
+    from .kinect import view_pose
+
     o3c = o3d.core
     grid = o3d.t.geometry.VoxelBlockGrid(
         attr_names=("tsdf", "weight"), attr_dtypes=(o3c.float32, o3c.float32), attr_channels=(1, 1),
         voxel_size=VOXEL_M, block_resolution=8, block_count=60000, device=o3c.Device("CPU:0"))
     intrinsic = o3c.Tensor(intr.matrix, o3c.float64)
-    offsets = np.linspace(-SWEEP_DEG / 2, SWEEP_DEG / 2, frames) if frames > 1 else np.zeros(1)
-    target, _ = _framing(tree, intr)
     trunc_mult = TRUNC_M / VOXEL_M
-    for k, off in enumerate(offsets):
-        pose = view_pose(tree, azimuth_deg, intr, float(off))
-        rng_seed = int(np.random.default_rng([*seed, k + 1]).integers(2**31))
-        depth, _, _ = render_depth(tree, pose, noise, rng_seed, intr, scene)
-        depth = drop_unsupported(depth)
-        depth_max = float(np.linalg.norm(pose[:3, 3] - target)) + 1.0
+    for pose, depth, depth_max in sweep_frames(tree, scene, azimuth_deg, frames, noise, seed, intr):
         image = o3d.t.geometry.Image(o3c.Tensor(depth.astype(np.float32)))
         extrinsic = o3c.Tensor(np.linalg.inv(pose), o3c.float64)
         blocks = grid.compute_unique_block_coordinates(image, intrinsic, extrinsic, 1.0, depth_max, trunc_mult)
         grid.integrate(blocks, image, intrinsic, extrinsic, 1.0, depth_max, trunc_mult)
-    min_weight = max(1.0, MIN_WEIGHT_FRACTION * len(offsets))
+    min_weight = max(1.0, MIN_WEIGHT_FRACTION * max(frames, 1))
     pts = grid.extract_point_cloud(weight_threshold=min_weight).point.positions.numpy().astype(np.float64)
-    world_to_cam = np.linalg.inv(nominal)
-    cam = pts @ world_to_cam[:3, :3].T + world_to_cam[:3, 3]
-    return ply_bytes(cam)
+    world_to_cam = np.linalg.inv(view_pose(tree, azimuth_deg, intr))
+    return ply_bytes(pts @ world_to_cam[:3, :3].T + world_to_cam[:3, 3])
 
 
 def fuse_points(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: str, seed: list[int],
@@ -103,29 +110,20 @@ def fuse_points(tree: Any, scene: Any, azimuth_deg: float, frames: int, noise: s
     import open3d as o3d
 
     from ._kinect_noise import axial_sigma_m, noise_level
-    from .kinect import _framing, render_depth, view_pose
+    from .kinect import view_pose
 
-    nominal = view_pose(tree, azimuth_deg, intr)
-    world_to_cam = np.linalg.inv(nominal)
-    offsets = np.linspace(-SWEEP_DEG / 2, SWEEP_DEG / 2, frames) if frames > 1 else np.zeros(1)
-    target, _ = _framing(tree, intr)
+    world_to_cam = np.linalg.inv(view_pose(tree, azimuth_deg, intr))
     v, u = np.mgrid[0:intr.height, 0:intr.width].astype(np.float64)
     rays = np.stack([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, np.ones_like(u)], axis=-1)
     parts, frame_of = [], []
-    for k, off in enumerate(offsets):
-        pose = view_pose(tree, azimuth_deg, intr, float(off))
-        rng_seed = int(np.random.default_rng([*seed, k + 1]).integers(2**31))
-        depth, _, _ = render_depth(tree, pose, noise, rng_seed, intr, scene)
-        depth = drop_unsupported(depth)
-        depth_max = float(np.linalg.norm(pose[:3, 3] - target)) + 1.0
+    for k, (pose, depth, depth_max) in enumerate(sweep_frames(tree, scene, azimuth_deg, frames, noise, seed, intr)):
         keep = (depth > 0) & (depth <= depth_max)
         to_nominal = world_to_cam @ pose
         cam = rays[keep] * depth[keep][:, None]
         parts.append(cam @ to_nominal[:3, :3].T + to_nominal[:3, 3])
         frame_of.append(np.full(len(cam), k))
     pts = np.concatenate(parts)
-    level = noise_level(noise)
-    sigma = level.sigma_scale * axial_sigma_m(pts[:, 2], np.zeros(len(pts)))
+    sigma = noise_level(noise).sigma_scale * axial_sigma_m(pts[:, 2], np.zeros(len(pts)))
     pts = ray_average(pts, np.concatenate(frame_of), sigma)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
     return ply_bytes(np.asarray(cloud.voxel_down_sample(POINT_VOXEL_M).points))
