@@ -222,6 +222,14 @@ def test_cli_refuses_missing_extras_before_writing(tmp_path, monkeypatch, capsys
     assert not (tmp_path / "t").exists()
 
 
+@pytest.mark.parametrize("fusion", [[], ["--fusion", "1"]])
+def test_cli_refuses_a_fusion_method_without_frames_to_fuse(tmp_path, capsys, fusion):
+    code = main(["synth", str(tmp_path / "t"), "--seed", "1", "--fusion-method", "tsdf", *fusion])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "--fusion N with N >= 2" in err and "\n" not in err
+    assert not (tmp_path / "t").exists()
+
+
 def test_cli_replaces_a_tree_but_not_other_folders(tmp_path, capsys):
     (tmp_path / "docs").mkdir()
     (tmp_path / "docs" / "keep.txt").write_text("mine")

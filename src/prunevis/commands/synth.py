@@ -77,6 +77,8 @@ def run(args: argparse.Namespace) -> int:
     from ..synth.tree import generate_tree
 
     want_capture = any(v is not None for v in (args.views, args.fusion, args.noise, args.fusion_method))
+    if args.fusion_method is not None and (args.fusion or 1) < 2:
+        raise PrunevisError(f"--fusion-method {args.fusion_method} needs --fusion N with N >= 2 frames to fuse")
     wanted = [k for k, on in (("capture", want_capture), ("stereo", args.stereo), ("photos", args.photos))
               if on]
     writers = {k: _extra(k) for k in wanted}  # fail before writing anything if a part is missing
