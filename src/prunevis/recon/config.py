@@ -52,8 +52,9 @@ class ReconConfig:
     ``cluster_spacing_factor`` x the point spacing when that is larger; the point spacing is the
     30th percentile of nearest-neighbour distances); a piece with at
     least ``min_branch_points`` points that comes within ``attach_distance_m`` of the trunk surface is
-    a primary branch. Pieces that do not reach the trunk (a branch cut by a gap in the data) join the
-    branch piece they come within ``bridge_m`` of.
+    a primary branch; a piece that meets the trunk in places more than ``union_merge_m`` apart is split
+    between them (two branches whose tips touch), nearer places are one union. Pieces that do not reach
+    the trunk (a branch cut by a gap in the data) join the branch piece they come within ``bridge_m`` of.
 
     Branches (recon/cylinders.py): a RANSAC cylinder (``cylinder_iterations`` hypotheses, inliers
     within ``cylinder_inlier_m``) on the first ``cylinder_length_m`` of the branch gives its growing
@@ -97,6 +98,7 @@ class ReconConfig:
     min_branch_points: int = 30
     attach_distance_m: float = 0.04
     bridge_m: float = 0.07
+    union_merge_m: float = 0.04
     cylinder_iterations: int = 300
     cylinder_inlier_m: float = 0.003
     cylinder_length_m: float = 0.15

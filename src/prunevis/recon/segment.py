@@ -165,6 +165,17 @@ def point_spacing(points: np.ndarray) -> float:
     return float(np.percentile(d[:, 1], 30))
 
 
+def merge_close_groups(points: np.ndarray, groups: list[np.ndarray], distance: float) -> list[np.ndarray]:
+    """Index groups (each into ``points`` (n, 3)) joined where their centroids lie within ``distance``
+    metres (single linkage): the near and far sides of one branch's base, which the clearance round the
+    trunk can cut apart, form one union, not two."""
+    if len(groups) < 2:
+        return groups
+    centroids = np.array([points[g].mean(axis=0) for g in groups])
+    labels = connected_pieces(centroids, distance)
+    return [np.concatenate([g for g, lab in zip(groups, labels) if lab == k]) for k in np.unique(labels)]
+
+
 def split_at_unions(points: np.ndarray, dist: np.ndarray, eps: float,
                     cfg: ReconConfig) -> list[tuple[np.ndarray, np.ndarray]]:
     """Split a piece (k, 3) that meets the trunk in more than one place (two branches whose tips or
@@ -180,7 +191,7 @@ def split_at_unions(points: np.ndarray, dist: np.ndarray, eps: float,
         return [(points, dist)]
     union_labels = connected_pieces(points[near], eps)
     groups = [near[union_labels == u] for u in np.unique(union_labels)]
-    groups = [g for g in groups if len(g) >= 5]
+    groups = merge_close_groups(points, [g for g in groups if len(g) >= 5], cfg.union_merge_m)
     if len(groups) < 2:
         return [(points, dist)]
     pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
