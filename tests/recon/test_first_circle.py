@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prunevis.recon.first_circle import FIRST_CIRCLE_OFFSET_M, start_at_offset, trunk_exit
+from prunevis.model.tree import MEASURE_OFFSET_M
+from prunevis.recon.first_circle import start_at_offset, trunk_exit
 from prunevis.recon.pipeline import trunk_at_height
 
 UP = np.array([0.0, 0.0, 1.0])
@@ -32,7 +33,7 @@ def test_the_stack_is_cut_and_interpolated_at_the_offset():
     radii = 0.012 - 0.01 * s
     axis = np.array([1.0, 0, 0])
     out_c, out_r = start_at_offset(centres, radii, axis, trunk_exit(centres[0], axis, np.zeros(3), UP, 0.03))
-    assert out_c[0, 0] == pytest.approx(0.03 + FIRST_CIRCLE_OFFSET_M)
+    assert out_c[0, 0] == pytest.approx(0.03 + MEASURE_OFFSET_M)
     assert out_r[0] == pytest.approx(0.012 - 0.01 * 0.015)
     assert np.all(out_c[1:, 0] > out_c[0, 0]) and len(out_r) == len(out_c) == len(s) - 1  # two dropped, one added
 

@@ -13,7 +13,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..model.tree import Tree
+from ..model.tree import MEASURE_OFFSET_M, Tree
 from ..pruning.measure import BranchArrays, TreeMeasures, measure_tree
 from .caliper import CaliperTruth
 from .match import BranchFeature
@@ -48,12 +48,11 @@ def _arrays_with(measures: TreeMeasures, diameter: np.ndarray, angle: np.ndarray
                         MappingProxyType(branches), arrays)
 
 
-DIAMETER_OFFSET_M = 0.025  # diameters are compared this far along the branch axis from the trunk surface
 FIRST_CIRCLE_TOLERANCE_M = 0.005  # a first circle this close to that point is taken as it is
 
 
 def comparison_diameters(tree: Tree, measures: TreeMeasures) -> np.ndarray:
-    """(n,) branch diameters (m) ``DIAMETER_OFFSET_M`` along each branch axis from the trunk surface: the
+    """(n,) branch diameters (m) ``MEASURE_OFFSET_M`` along each branch axis from the trunk surface: the
     first circle where it lies within ``FIRST_CIRCLE_TOLERANCE_M`` of that point (our trees, synthetic or
     reconstructed, put it there), else 2 r interpolated between the circles by their position along the
     axis (clamped to the first and last circle). The trunk surface is where the axis leaves a cylinder
@@ -64,7 +63,7 @@ def comparison_diameters(tree: Tree, measures: TreeMeasures) -> np.ndarray:
         sin = np.sin(a.angle[k])
         if sin < 0.2 or len(branch.circles) < 2:  # along the trunk: no crossing to measure from
             continue
-        target = 0.5 * a.trunk_diameter_at_union[k] / sin + DIAMETER_OFFSET_M
+        target = 0.5 * a.trunk_diameter_at_union[k] / sin + MEASURE_OFFSET_M
         along = (branch.circles.centers - a.union_point[k]) @ a.direction[k]
         radii = branch.circles.radii
         if abs(along[0] - target) <= FIRST_CIRCLE_TOLERANCE_M or target < along[0]:

@@ -18,12 +18,11 @@ import numpy as np
 
 from ..errors import TreeFormatError
 from .textio import parse_float, read_text
-from .tree import Branch, Cylinder, StackedCircles, Tree, Trunk
+from .tree import MEASURE_OFFSET_M, Branch, Cylinder, StackedCircles, Tree, Trunk
 
 COLUMNS = ("radius", "length", "start_x", "start_y", "start_z", "axis_x", "axis_y", "axis_z", "parent",
            "extension", "added", "UnmodRadius", "branch", "BranchOrder", "PositionInBranch")
 N_COLUMNS = len(COLUMNS)
-DIAMETER_OFFSET_M = 0.025  # the paper's LCSA point: 2.5 cm from the union
 _DETECT_BYTES = 4096
 
 
@@ -113,7 +112,7 @@ def _trunk(table: np.ndarray, path: Path) -> StackedCircles:
 
 
 def branch_circles(starts: np.ndarray, axes: np.ndarray, lengths: np.ndarray, radii: np.ndarray,
-                   offset: float = DIAMETER_OFFSET_M) -> StackedCircles:
+                   offset: float = MEASURE_OFFSET_M) -> StackedCircles:
     """Stacked circles of one branch's cylinder chain, the first ``offset`` metres along it from the union.
 
     starts, axes : (k, 3) metres / unit vectors; lengths, radii : (k,) metres. Radii vary linearly between

@@ -12,6 +12,11 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+# Where a primary branch is measured: this far along its axis from the trunk surface (horticulture's LCSA
+# point, 2.5 cm from the union). Synthetic trees put their first circle there, reconstructions cut their
+# stacks there, the QSM reader interpolates there and the evaluation compares diameters there.
+MEASURE_OFFSET_M = 0.025
+
 
 def _as_array(value: object, shape_tail: tuple[int, ...], dtype: npt.DTypeLike = np.float64) -> np.ndarray:
     arr = np.asarray(value, dtype=dtype)

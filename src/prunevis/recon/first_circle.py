@@ -1,7 +1,7 @@
 """Where a reconstructed branch's first circle goes: 2.5 cm along its axis from the trunk surface.
 
 The paper measures a branch by its first circle, and horticulture measures LCSA 2.5 cm from the union;
-synthetic trees put their first circle exactly there (``synth.tree.LCSA_OFFSET_M``). A fitted stack
+synthetic trees put their first circle exactly there (``model.tree.MEASURE_OFFSET_M``). A fitted stack
 starts wherever the first layer had enough points, usually closer to the trunk (where the collar
 widens the branch), so it is resampled: the circles nearer the trunk than that point are dropped and
 one interpolated there takes their place.
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-FIRST_CIRCLE_OFFSET_M = 0.025  # along the branch axis from the trunk surface
+from ..model.tree import MEASURE_OFFSET_M
 
 
 def trunk_exit(point: np.ndarray, axis: np.ndarray, trunk_point: np.ndarray, trunk_axis: np.ndarray,
@@ -31,10 +31,10 @@ def trunk_exit(point: np.ndarray, axis: np.ndarray, trunk_point: np.ndarray, tru
 
 
 def start_at_offset(centres: np.ndarray, radii: np.ndarray, axis: np.ndarray, surface_t: float,
-                    offset_m: float = FIRST_CIRCLE_OFFSET_M) -> tuple[np.ndarray, np.ndarray]:
+                    offset_m: float = MEASURE_OFFSET_M) -> tuple[np.ndarray, np.ndarray]:
     """The stack (centres (m, 3), radii (m,)) starting ``offset_m`` along ``axis`` from the trunk surface,
-    which lies at ``surface_t`` along ``axis`` from ``centres[0]``. Unchanged when the stack already
-    starts beyond that point or fewer than two circles would remain."""
+    which lies at ``surface_t`` along ``axis`` from ``centres[0]``. Unchanged when the stack starts
+    beyond that point or ends before it."""
     s = (centres - centres[0]) @ axis
     target = surface_t + offset_m
     beyond = np.flatnonzero(s > target)

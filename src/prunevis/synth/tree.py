@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import PrunevisError
 from ..model.frustum import circles_to_mesh
-from ..model.tree import Branch, BranchTruth, GroundTruth, StackedCircles, Tree, Trunk
+from ..model.tree import MEASURE_OFFSET_M, Branch, BranchTruth, GroundTruth, StackedCircles, Tree, Trunk
 from ._branch import BranchShape, branch_mesh, centre_line, clearance, radius_profile, shoot_circles
 from ._geometry import (
     branch_to_trunk_angle,
@@ -28,7 +28,7 @@ from ._geometry import (
 
 __all__ = ["branch_to_trunk_angle", "generate_tree", "truth_of", "LCSA_OFFSET_M"]
 
-LCSA_OFFSET_M = 0.025  # the first circle sits this far along the branch axis from the trunk surface
+LCSA_OFFSET_M = MEASURE_OFFSET_M  # the first circle sits this far along the branch axis from the trunk surface
 TRUNK_SPACING_M = 0.05
 GOLDEN_ANGLE = np.radians(137.5)
 ANGLE_RANGE_DEG = (30.0, 120.0)
