@@ -44,3 +44,17 @@ def test_branch_model_first_circle_nearest_the_trunk_and_radius() -> None:
     assert np.linalg.norm(c.centers[-1] - origin) > 0.2  # the stack runs out along the branch
     assert abs(branch.diameter - 0.02) < 0.003
     assert branch.cylinder is not None and branch.cylinder.axis @ axis / np.linalg.norm(axis) > 0.99
+
+
+def test_the_measured_circle_uses_the_points_of_several_layers() -> None:
+    from prunevis.recon.cylinders import measured_radius
+
+    rng = np.random.default_rng(8)
+    axis = np.array([1.0, 0.0, 0.2]) / np.hypot(1.0, 0.2)
+    centre = np.array([0.1, 0.0, 1.0])
+    # a sparse, noisy 2 cm branch (about 8 points per 1 cm layer), seen from two sides
+    pts, _ = _cylinder_points(axis, 0.01, 0.12, 100, 0.0015, rng, origin=centre - 0.06 * axis)
+    cfg = ReconConfig()
+    got = measured_radius(pts, centre, axis, 0.0085, cfg, np.random.default_rng(0))  # the stack said 1.7 cm
+    assert abs(got - 0.01) < 0.0008
+    assert measured_radius(pts[:5], centre, axis, 0.0085, cfg, np.random.default_rng(0)) == 0.0085  # too few

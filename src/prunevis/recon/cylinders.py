@@ -19,6 +19,7 @@ from .depth import _rotation_between
 from .first_circle import start_at_offset, trunk_exit
 
 MESH_SIDES = 16  # sides of the branch mesh parts (the writer's default for the trunk)
+MEASURE_HALF_WIDTH_M = 0.015  # the measured circle is fitted to the points this far either side of it
 
 
 @dataclass(frozen=True)
@@ -121,6 +122,26 @@ def refined_axis(centres: np.ndarray, axis: np.ndarray, length_m: float, max_tur
     return line if float(line @ axis) >= np.cos(np.radians(max_turn_deg)) else axis
 
 
+def measured_radius(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, radius: float, cfg: ReconConfig,
+                    rng: np.random.Generator, half_width_m: float = MEASURE_HALF_WIDTH_M) -> float:
+    """The radius (m) of the circle where the branch is measured: one RANSAC circle, seen along the unit
+    ``axis``, on all the branch's points (n, 3) within ``half_width_m`` of ``centre`` along it (several
+    layers' worth: on sparse, noisy branches one layer's arc is a few points), held to the stack's
+    ``radius`` and centre as the layers are. ``radius`` itself when too few points or no circle agree."""
+    rot = _rotation_between(axis, np.array([0.0, 0.0, 1.0]))
+    local = (points - centre) @ rot.T
+    window = cfg.window_radius_factor * radius + cfg.window_margin_m  # the layers' bounding window
+    near = local[(np.abs(local[:, 2]) <= half_width_m) & (np.hypot(local[:, 0], local[:, 1]) < window)]
+    if len(near) < 10:
+        return radius
+    prior = (np.zeros(2), radius, cfg.prior_weight)
+    circle = ransac_circle(near[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m,
+                           (radius * (1 - cfg.radius_jump), radius * (1 + cfg.radius_jump)), prior)
+    if circle is None or circle.inliers < 10 or np.linalg.norm(circle.center) > cfg.centre_jump * radius:
+        return radius
+    return circle.radius
+
+
 def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: ReconConfig,
                  rng: np.random.Generator, max_radius: float = 0.08,
                  trunk: tuple[np.ndarray, np.ndarray, float] | None = None) -> Branch | None:
@@ -129,7 +150,7 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
     passes the trunk's radius at the union: a branch is thinner than the trunk it grows from).
     ``trunk`` = (point on its axis (3,), unit axis (3,), radius m) at the union: the stack then starts
     2.5 cm along the branch axis from the trunk surface (``recon.first_circle``), where the branch is
-    measured."""
+    measured, and that circle's radius is fitted to the points of 3 cm round it (``measured_radius``)."""
     axis, fit = branch_direction(points, attach, cfg, rng)
     rot = _rotation_between(axis, np.array([0.0, 0.0, 1.0]))
     local = (points - attach) @ rot.T
@@ -154,6 +175,8 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
         exit_t = trunk_exit(centres[0], axis, *trunk)
         surface = centres[0] + min(exit_t, 0.0) * axis
         centres, radii = start_at_offset(centres, radii, axis, exit_t)
+        radii = radii.copy()
+        radii[0] = measured_radius(points, centres[0], axis, float(radii[0]), cfg, rng)
         # the mesh part reaches back to the trunk surface (the measured stack starts 2.5 cm out)
         collar = StackedCircles(np.vstack([surface, centres]), np.concatenate([radii[:1], radii]))
         mesh = circles_to_mesh(collar, MESH_SIDES)
