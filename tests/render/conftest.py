@@ -6,7 +6,7 @@ import pytest
 
 from prunevis.errors import PrunevisError
 from prunevis.render.headless import prepare_platform
-from tests.conftest import skip_unless_ci
+from tests.conftest import simple_tree, skip_unless_ci
 
 try:
     BACKEND = prepare_platform("auto")
@@ -37,3 +37,9 @@ def renderer(gl_context):
     yield r
     gl_context.make_current()
     r.release()
+
+
+@pytest.fixture
+def tree():  # noqa: ANN201
+    """The small exact tree most pixel tests draw."""
+    return simple_tree()

@@ -4,23 +4,12 @@ keeping it does not change the picture."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from prunevis.render.camera import default_camera
 from prunevis.render.renderer import TreeRenderer
 from prunevis.render.state import ViewState
-from tests.conftest import simple_tree
+from tests.render.frames import draw
 from tests.render.image_match import image_difference
-
-
-@pytest.fixture
-def tree():
-    return simple_tree()
-
-
-def draw(ctx, renderer, camera, state=None):
-    renderer.draw(ctx.width, ctx.height, camera, state or ViewState(), ctx.fbo)
-    return ctx.read()
 
 
 def test_sky_image_is_kept_while_turning_and_redrawn_when_the_elevation_changes(gl_context, renderer, tree):

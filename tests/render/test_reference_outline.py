@@ -8,6 +8,8 @@ from prunevis.render import colors
 from prunevis.render.camera import default_camera
 from prunevis.render.state import PRIORITY_CURRENT, PRIORITY_REFERENCE, PRIORITY_SELECTED, ViewState, part_table
 from tests.conftest import simple_tree
+from tests.render.frames import branch_pixels
+from tests.render.frames import near_color as near
 
 
 def test_part_table_reference_rows():
@@ -24,22 +26,6 @@ def test_part_table_reference_rows():
     assert (part_table(ids, np.ones(5), ViewState())[1, :, 3] == 0).all()
 
 
-def _pixels(tree, branch_id, camera, ctx):  # noqa: ANN001, ANN202
-    c = tree.branch(branch_id).circles.centers
-    s = np.linspace(0, 1, len(c))
-    points = np.column_stack([np.interp((0.4, 0.55, 0.7), s, c[:, k]) for k in range(3)])
-    return np.floor(camera.project(points, ctx.width, ctx.height)).astype(int)
-
-
-def _near(image, xy, rgb, radius=6, max_distance=60.0):  # noqa: ANN001, ANN202
-    target = np.array(rgb) * 255.0
-    count = 0
-    for x, y in xy:
-        patch = image[max(y - radius, 0):y + radius + 1, max(x - radius, 0):x + radius + 1].astype(float)
-        count += int((np.linalg.norm(patch - target, axis=-1) < max_distance).sum())
-    return count
-
-
 def test_reference_outlines_in_the_frame(gl_context, renderer):
     tree = simple_tree()
     camera = default_camera(tree, -90.0, 10.0)
@@ -49,8 +35,8 @@ def test_reference_outlines_in_the_frame(gl_context, renderer):
     state = ViewState(selected=(0,), reference=frozenset({0, 2}))
     renderer.draw(gl_context.width, gl_context.height, camera, state, gl_context.fbo)
     image = gl_context.read()
-    agreed, missed = _pixels(tree, 0, camera, gl_context), _pixels(tree, 2, camera, gl_context)
-    assert _near(image, agreed, colors.REFERENCE_AGREED) >= 6 and _near(plain, agreed, colors.REFERENCE_AGREED) == 0
-    assert _near(image, missed, colors.REFERENCE) >= 6 and _near(plain, missed, colors.REFERENCE) == 0
-    assert _near(image, agreed, colors.REFERENCE) == 0 and _near(image, missed, colors.REFERENCE_AGREED) == 0
-    assert _near(image, agreed, colors.SELECTED) == 0  # the agreed colour replaces the selection's
+    agreed, missed = branch_pixels(tree, 0, camera, gl_context), branch_pixels(tree, 2, camera, gl_context)
+    assert near(image, agreed, colors.REFERENCE_AGREED) >= 6 and near(plain, agreed, colors.REFERENCE_AGREED) == 0
+    assert near(image, missed, colors.REFERENCE) >= 6 and near(plain, missed, colors.REFERENCE) == 0
+    assert near(image, agreed, colors.REFERENCE) == 0 and near(image, missed, colors.REFERENCE_AGREED) == 0
+    assert near(image, agreed, colors.SELECTED) == 0  # the agreed colour replaces the selection's

@@ -17,7 +17,7 @@ from PySide6.QtCore import QObject, Qt, QThread, Signal
 from PySide6.QtWidgets import QLabel, QMessageBox, QProgressDialog
 
 from ..errors import PrunevisError
-from .widgets import busy_dialog
+from .widgets import busy_dialog, close_busy_dialog
 
 
 def read_truth(path: Path) -> Any:
@@ -144,10 +144,8 @@ class CompareController(QObject):
     def _finish(self, thread: CompareThread, done: tuple[Any, Any] | None, message: str | None) -> None:
         thread.wait()
         self.thread = None
-        if self.progress is not None:
-            self.progress.reset()
-            self.progress.deleteLater()
-            self.progress = None
+        close_busy_dialog(self.progress)
+        self.progress = None
         thread.deleteLater()
         if message is not None:
             self.window.statusBar().showMessage(f"Could not compare with {thread.path}")

@@ -10,7 +10,7 @@ from PySide6.QtCore import QObject, Qt, QThread, Signal
 from PySide6.QtWidgets import QProgressDialog, QWidget
 
 from ..errors import PrunevisError
-from .widgets import busy_dialog
+from .widgets import busy_dialog, close_busy_dialog
 
 
 class LoadThread(QThread):
@@ -79,10 +79,8 @@ class TreeLoader(QObject):
     def _done(self, thread: LoadThread, result: Any, message: str | None) -> None:
         thread.wait()
         self.thread = None
-        if self.progress is not None:
-            self.progress.reset()
-            self.progress.deleteLater()
-            self.progress = None
+        close_busy_dialog(self.progress)
+        self.progress = None
         thread.deleteLater()
         if message is None:
             self.loaded.emit(result[0], thread.path, result[1])

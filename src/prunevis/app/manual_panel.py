@@ -5,12 +5,12 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from PySide6.QtWidgets import QGridLayout, QGroupBox, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QGroupBox, QVBoxLayout, QWidget
 
 from .branch_info import BranchInfoBox
 from .session_bridge import SessionBridge
 from .severity_box import SeverityBox
-from .widgets import action_button, action_checkbox
+from .widgets import action_checkbox, cut_buttons
 
 
 class ManualPanel(QWidget):
@@ -33,18 +33,9 @@ class ManualPanel(QWidget):
         self.ids_box = action_checkbox(actions["show_ids"], switches)
         for box in (self.highlight_box, self.analyze_box, self.ids_box):
             sw.addWidget(box)
-        cuts = QGroupBox("Pruning", self)
-        grid = QGridLayout(cuts)
-        self.cut_current_button = action_button(actions["cut_current"], cuts)
-        self.cut_selected_button = action_button(actions["cut_selected"], cuts)
-        self.reset_button = action_button(actions["reset"], cuts)
-        self.undo_button = action_button(actions["undo"], cuts)
-        self.redo_button = action_button(actions["redo"], cuts)
-        grid.addWidget(self.cut_current_button, 0, 0, 1, 2)
-        grid.addWidget(self.cut_selected_button, 1, 0, 1, 2)
-        grid.addWidget(self.undo_button, 2, 0)
-        grid.addWidget(self.redo_button, 2, 1)
-        grid.addWidget(self.reset_button, 3, 0, 1, 2)
+        cuts, buttons = cut_buttons(actions, "Pruning", self)
+        self.cut_current_button, self.cut_selected_button = buttons["cut_current"], buttons["cut_selected"]
+        self.undo_button, self.redo_button, self.reset_button = buttons["undo"], buttons["redo"], buttons["reset"]
         layout = QVBoxLayout(self)
         layout.addWidget(self.severity)
         layout.addWidget(self.info)

@@ -11,7 +11,6 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QDockWidget,
-    QGridLayout,
     QGroupBox,
     QHBoxLayout,
     QLabel,
@@ -27,7 +26,7 @@ from PySide6.QtWidgets import (
 from ..render import colors
 from .severity_box import SeverityBox, css_color
 from .training_controller import TrainingController
-from .widgets import action_button
+from .widgets import cut_buttons
 
 LEGEND = ((colors.REFERENCE_AGREED, "cut by you and by the reference"),
           (colors.SELECTED, "cut by you only (extra)"),
@@ -56,18 +55,9 @@ class TrainingPanel(QWidget):
         self.note_label.setWordWrap(True)
         self.severity = SeverityBox(c.bridge, self._bands, self)
 
-        cuts = QGroupBox("Your pruning", self)
-        grid = QGridLayout(cuts)
-        self.cut_current_button = action_button(actions["cut_current"], cuts)
-        self.cut_selected_button = action_button(actions["cut_selected"], cuts)
-        self.undo_button = action_button(actions["undo"], cuts)
-        self.redo_button = action_button(actions["redo"], cuts)
-        self.reset_button = action_button(actions["reset"], cuts)
-        grid.addWidget(self.cut_current_button, 0, 0, 1, 2)
-        grid.addWidget(self.cut_selected_button, 1, 0, 1, 2)
-        grid.addWidget(self.undo_button, 2, 0)
-        grid.addWidget(self.redo_button, 2, 1)
-        grid.addWidget(self.reset_button, 3, 0, 1, 2)
+        cuts, buttons = cut_buttons(actions, "Your pruning", self)
+        self.cut_current_button, self.cut_selected_button = buttons["cut_current"], buttons["cut_selected"]
+        self.undo_button, self.redo_button, self.reset_button = buttons["undo"], buttons["redo"], buttons["reset"]
         self.check_button = QPushButton("Check my pruning", self)
         self.check_button.clicked.connect(c.check)
 

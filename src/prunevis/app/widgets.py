@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from PySide6.QtCore import QSignalBlocker, Qt
 from PySide6.QtGui import QAction
-from PySide6.QtWidgets import QCheckBox, QProgressDialog, QPushButton, QWidget
+from PySide6.QtWidgets import QCheckBox, QGridLayout, QGroupBox, QProgressDialog, QPushButton, QWidget
 
 
 def action_button(action: QAction, parent: QWidget | None = None) -> QPushButton:
@@ -40,3 +40,26 @@ def busy_dialog(text: str, title: str, parent: QWidget | None, delay_ms: int) ->
     progress.setMinimumDuration(delay_ms)
     progress.setValue(0)
     return progress
+
+
+def close_busy_dialog(progress: QProgressDialog | None) -> None:
+    """Take down a ``busy_dialog`` (None: nothing to do)."""
+    if progress is not None:
+        progress.reset()
+        progress.deleteLater()
+
+
+def cut_buttons(actions: dict[str, QAction], title: str, parent: QWidget | None = None
+                ) -> tuple[QGroupBox, dict[str, QPushButton]]:
+    """The group of cut / undo / redo / reset buttons both pruning panels show, each following its action;
+    returns the group and the buttons by action name."""
+    group = QGroupBox(title, parent)
+    grid = QGridLayout(group)
+    names = ("cut_current", "cut_selected", "undo", "redo", "reset")
+    buttons = {name: action_button(actions[name], group) for name in names}
+    grid.addWidget(buttons["cut_current"], 0, 0, 1, 2)
+    grid.addWidget(buttons["cut_selected"], 1, 0, 1, 2)
+    grid.addWidget(buttons["undo"], 2, 0)
+    grid.addWidget(buttons["redo"], 2, 1)
+    grid.addWidget(buttons["reset"], 3, 0, 1, 2)
+    return group, buttons
