@@ -78,20 +78,14 @@ def slice_spacing(points: np.ndarray, max_slices: int = 200) -> float | None:
     return float(np.median(gaps)) if gaps.min() > 0.004 else None
 
 
-def trunk_at_height(centres: np.ndarray, radii: np.ndarray, z: float, window_m: float = 0.10
-                    ) -> tuple[np.ndarray, np.ndarray, float]:
-    """The trunk at height ``z``: a point on its axis (3,), its unit direction (3,), pointing up (the
-    principal direction of the circle centres (m, 3) within ``window_m`` in height, at least the three
-    nearest; vertical for a single circle) and its radius (m), interpolated by height."""
-    point = np.array([np.interp(z, centres[:, 2], centres[:, k]) for k in range(3)])
-    point[2] = z
-    near = np.argsort(np.abs(centres[:, 2] - z), kind="stable")
-    inside = near[np.abs(centres[near, 2] - z) <= window_m]
-    chosen = centres[inside if len(inside) >= 3 else near[:3]]
-    axis = np.array([0.0, 0.0, 1.0])
-    if len(chosen) >= 2 and np.ptp(chosen[:, 2]) > 0:
-        axis = np.linalg.svd(chosen - chosen.mean(axis=0), full_matrices=False)[2][0]
-        axis = axis if axis[2] >= 0 else -axis
+def trunk_at_height(centres: np.ndarray, radii: np.ndarray, z: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """The trunk at height ``z``: a point on its axis (3,), its unit direction (3,) as the pruning engine
+    takes it (``pruning.trunk_direction``: the least-squares line of the circle centres (m, 3) within
+    10 cm in height, at least the three nearest, pointing up) and its radius (m), interpolated by height."""
+    from ..pruning.trunk_direction import trunk_directions
+
+    point = np.array([np.interp(z, centres[:, 2], centres[:, k]) for k in range(2)] + [z])
+    axis = trunk_directions(centres[None], np.array([len(centres)]), np.array([[z]]))[0, 0]
     return point, axis, float(np.interp(z, centres[:, 2], radii))
 
 
