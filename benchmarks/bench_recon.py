@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prunevis.recon.compare import match_branches
+from prunevis.evaluate.match import match_trees
 from prunevis.recon.config import ReconConfig
 from prunevis.recon.pipeline import STAGES, reconstruct
 from prunevis.synth.kinect import KinectIntrinsics, _Scene, view_pose, write_capture
@@ -119,7 +119,7 @@ def main() -> int:
             total = time.perf_counter() - t0
             peaks[current["stage"]] = _peak_mib()
             timings = result.provenance["timings_s"]
-            match = match_branches(result.tree, tree)
+            match = match_trees(result.tree, tree)
             totals.append(total)
             recalls.append(match.recall)
             errors.append(match.median_abs_diameter_error_m)

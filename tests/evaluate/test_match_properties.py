@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -41,3 +42,20 @@ def test_pairs_are_one_to_one_and_gated(n, seed, jitter):
     by_r, by_t = {f.id: f for f in recon}, {f.id: f for f in truth}
     for r, t in pairs:
         assert np.linalg.norm(by_r[r].union_point - by_t[t].union_point) <= 0.1
+
+
+def test_match_trees_finds_the_kept_branches_and_their_diameter_errors():
+    from prunevis.evaluate.match import match_trees
+
+    from ..conftest import simple_tree
+    from .helpers import renumbered, with_diameter_offsets, without
+
+    truth = simple_tree(6)
+    found = renumbered(without(with_diameter_offsets(truth, {2: 0.003}), {4}), {i: 10 + i for i in range(6)})
+    match = match_trees(found, truth)
+    assert match.truth_count == 6 and match.found_count == 5 and match.recall == 5 / 6
+    assert sorted(map(tuple, match.pairs.tolist())) == [(i, 10 + i) for i in (0, 1, 2, 3, 5)]
+    errors = dict(zip(match.pairs[:, 0].tolist(), match.diameter_error_m))
+    assert errors[2] == pytest.approx(0.003, abs=1e-9) and errors[0] == pytest.approx(0.0, abs=1e-9)
+    assert match.median_axis_error_rad == pytest.approx(0.0, abs=1e-6)
+    assert np.isnan(match_trees(without(truth, set(range(6))), truth).median_abs_diameter_error_m)

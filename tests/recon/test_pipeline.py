@@ -12,8 +12,8 @@ import pytest
 
 from prunevis.cli import main
 from prunevis.errors import PrunevisError
+from prunevis.evaluate.match import match_trees
 from prunevis.model import load_tree
-from prunevis.recon.compare import match_branches
 from prunevis.recon.config import ReconConfig
 from prunevis.recon.first_circle import trunk_exit
 from prunevis.recon.pipeline import reconstruct, trunk_at_height
@@ -34,7 +34,7 @@ def test_two_views_give_the_branches_and_their_diameters(synthetic) -> None:
     truth, cap = synthetic
     result = reconstruct(cap, ReconConfig(seed=1))
     tree = result.tree
-    match = match_branches(tree, truth)
+    match = match_trees(tree, truth)
     assert match.recall >= 0.5, (match.recall, match.found_count)
     assert match.median_abs_diameter_error_m < 0.004
     assert np.degrees(match.median_axis_error_rad) < 10.0
@@ -143,5 +143,5 @@ def test_fused_capture_reconstructs(tmp_path) -> None:
     cap = write_capture(truth, tmp_path / "capture", ["front", "back"], fusion=4, seed=6)
     assert (cap / "front" / "cloud.ply").is_file()
     result = reconstruct(cap)
-    match = match_branches(result.tree, truth)
+    match = match_trees(result.tree, truth)
     assert match.recall >= 0.5 and match.median_abs_diameter_error_m < 0.005

@@ -7,6 +7,9 @@ Two ways, by what the truth knows:
 * order (a caliper list, bottom to top): by union height when the list has heights (assignment on the height
   difference, gated), else an order-preserving alignment of the diameters with gaps for missed and spurious
   branches (the reconstruction's branches sorted by union height).
+
+``match_trees`` is the small check a pipeline test or benchmark needs (recall, diameter and direction errors
+of two trees), made with the same features and the same geometric rule as the full evaluation.
 """
 
 from __future__ import annotations
@@ -14,8 +17,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..model.tree import Tree
 
 DEFAULT_GATE_M = 0.10  # union points further apart than this are different branches
 DEFAULT_MAX_ANGLE_RAD = math.radians(60.0)  # directions further apart than this are different branches
@@ -119,3 +126,44 @@ def _align_in_order(rd: Sequence[float], td: Sequence[float], rid: Sequence[int]
         else:
             j -= 1
     return pairs[::-1]
+
+
+@dataclass(frozen=True)
+class TreeMatch:
+    """pairs : (k, 2) int (truth id, reconstructed id); diameter_error_m : (k,) reconstructed - true, each
+    measured 2.5 cm from the union (the truth's own values where it carries GroundTruth); axis_error_rad :
+    (k,) angle between the two growing directions; truth_count, found_count : branches on each side."""
+
+    pairs: np.ndarray
+    diameter_error_m: np.ndarray
+    axis_error_rad: np.ndarray
+    truth_count: int
+    found_count: int
+
+    @property
+    def recall(self) -> float:
+        return len(self.pairs) / self.truth_count if self.truth_count else 0.0
+
+    @property
+    def median_axis_error_rad(self) -> float:
+        return float(np.median(self.axis_error_rad)) if len(self.pairs) else math.nan
+
+    @property
+    def median_abs_diameter_error_m(self) -> float:
+        return float(np.median(np.abs(self.diameter_error_m))) if len(self.pairs) else math.nan
+
+
+def match_trees(found: Tree, truth: Tree, gate_m: float = DEFAULT_GATE_M,
+                max_angle_rad: float = DEFAULT_MAX_ANGLE_RAD) -> TreeMatch:
+    """Match ``found``'s primary branches to ``truth``'s by geometry (``match_by_geometry``) and measure
+    the matched pairs."""
+    from .truth import tree_side
+
+    recon_side, truth_side = tree_side(found, use_truth=False), tree_side(truth)
+    pairs = match_by_geometry(recon_side.features, truth_side.features, gate_m, max_angle_rad)
+    rf, tf = recon_side.by_id, truth_side.by_id
+    diameter = np.array([rf[r].diameter - tf[t].diameter for r, t in pairs], dtype=float)
+    dots = [float(np.dot(np.asarray(rf[r].direction), np.asarray(tf[t].direction))) for r, t in pairs]
+    axis = np.arccos(np.clip(np.array(dots, dtype=float), -1.0, 1.0))
+    table = np.array([(t, r) for r, t in pairs], dtype=np.int64).reshape(-1, 2)
+    return TreeMatch(table, diameter, axis, len(truth_side.features), len(recon_side.features))
