@@ -1,4 +1,5 @@
-"""``prunevis evaluate RECON TRUTH``: accuracy of a reconstruction against the truth (JSON and a report)."""
+"""``prunevis evaluate RECON REF [REF ...]``: accuracy of a reconstruction against the truth, or against
+several references at once and how far those agree (JSON and a report)."""
 
 from __future__ import annotations
 
@@ -8,21 +9,25 @@ import math
 import sys
 from pathlib import Path
 
-HELP = ("measure a reconstructed tree against the truth (a tree of any layout or a caliper CSV): branches "
-        "found, diameter/angle/union errors, LTR and agreement of pruning decisions")
+HELP = ("measure a reconstructed tree against the truth (a tree of any layout or a caliper CSV), or against "
+        "several references and their spread: branches found, diameter/angle/union errors, LTR and agreement "
+        "of pruning decisions")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("recon", help="the reconstructed tree (prunevis or TreeViz directory, or a QSM table)")
-    parser.add_argument("truth", help="the true tree (any layout; its truth.json wins where present) or a "
-                        "caliper CSV (diameters bottom to top, optional union heights)")
+    parser.add_argument("references", nargs="+", metavar="REF",
+                        help="the true tree (any layout; its truth.json wins where present) or a caliper CSV "
+                        "(diameters bottom to top, optional union heights); several: each is evaluated and "
+                        "the references are compared with each other (the first is the anchor)")
     parser.add_argument("--report", metavar="DIR", help="write report.md with plots and an overlay picture")
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON to FILE ('-': stdout)")
     parser.add_argument("--target-ltr", type=float, default=None,
                         help="target LTR of the pruning decisions (default: the settings' target, 1.25)")
     parser.add_argument("--align", choices=("none", "trunk"), default="none",
-                        help="'trunk': translate RECON so its trunk base lies on TRUTH's (trees made in "
-                        "different frames; no rotation). Default: none, the trees share a frame")
+                        help="'trunk': translate RECON so its trunk base lies on each REF's, and each REF onto "
+                        "the first's (trees made in different frames; no rotation). Default: none, the trees "
+                        "share a frame")
     parser.add_argument("--gate-cm", type=float, default=10.0,
                         help="largest union distance of a match, cm (default 10)")
     parser.add_argument("--max-angle-deg", type=float, default=60.0,
@@ -49,10 +54,50 @@ def _summary_lines(summary: dict) -> list[str]:
     ]
 
 
+def _table_lines(summaries: list[dict]) -> list[str]:
+    """One row per reference: the figures of ``_summary_lines`` in columns."""
+    cols = (("true", "branches_true", "{}"), ("recon", "branches_recon", "{}"), ("match", "branches_matched", "{}"),
+            ("recall", "recall", "{:.2f}"), ("prec.", "precision", "{:.2f}"),
+            ("|dD| mm", "diameter_abs_err_mm_median", "{:.2f}"), ("<=5mm", "within_5mm_fraction", "{:.0%}"),
+            ("|dA| deg", "angle_abs_err_deg_median", "{:.1f}"), ("trunk dD mm", "trunk_diameter_err_mm", "{:+.1f}"),
+            ("LTR err", "ltr_rel_err", "{:+.1%}"), ("cuts LTR", "cut_agreement_ltr", "{:.2f}"),
+            ("cuts MLD", "cut_agreement_mld", "{:.2f}"))
+    names = [f"{k + 1}. {s['truth']}" for k, s in enumerate(summaries)]
+    cells = [["n/a" if s.get(key) is None else fmt.format(s[key]) for _, key, fmt in cols] for s in summaries]
+    widths = [max(len(h), *(len(c[j]) for c in cells)) for j, (h, _, _) in enumerate(cols)]
+    first = max(len("reference"), *(len(n) for n in names))
+    lines = ["  " + "reference".ljust(first) + "  " + "  ".join(h.rjust(w) for (h, _, _), w in zip(cols, widths))]
+    lines += ["  " + n.ljust(first) + "  " + "  ".join(c.rjust(w) for c, w in zip(row, widths))
+              for n, row in zip(names, cells)]
+    return lines
+
+
+def _spread_lines(spread: dict) -> list[str]:
+    def stats(doc: dict, fmt: str, unit: str = "") -> str:
+        values = ", ".join("n/a" if v is None else fmt.format(v) for v in doc["values"])
+        if doc["n"] < 2:
+            return values + unit
+        return (f"{values}{unit} (mean {fmt.format(doc['mean'])}, range {fmt.format(doc['min'])}-"
+                f"{fmt.format(doc['max'])}, std {fmt.format(doc['std'])})")
+
+    def opt(value: float | None) -> str:
+        return "n/a" if value is None else f"{value:.1f} mm"
+
+    return [
+        f"the references against each other (matched by {spread['matching']}, anchor {spread['anchor']}):",
+        f"  primary branches: {stats(spread['branches'], '{:.0f}')}",
+        f"  trunk diameter at 30 cm: {stats(spread['trunk_diameter_30cm_mm'], '{:.1f}', ' mm')}",
+        f"  LTR: {stats(spread['ltr'], '{:.3f}')}",
+        f"  {spread['groups_total']} distinct primaries, {spread['groups_shared']} in two or more references, "
+        f"{spread['groups_in_all']} in all; their diameters differ by {opt(spread['diameter_range_mm_median'])}"
+        f" (median range; std {opt(spread['diameter_std_mm_median'])}, widest range "
+        f"{opt(spread['diameter_range_mm_max'])})",
+    ]
+
+
 def run(args: argparse.Namespace) -> int:
     from ..errors import PrunevisError
-    from ..evaluate.caliper import CaliperTruth, is_caliper_csv, read_caliper_csv
-    from ..evaluate.metrics import evaluate
+    from ..evaluate.multi import evaluate_many, read_reference
     from ..model import load_tree
     from ..pruning.settings import load_settings
 
@@ -63,22 +108,27 @@ def run(args: argparse.Namespace) -> int:
     settings = load_settings(getattr(args, "settings", None))
     target = settings.target_ltr if args.target_ltr is None else args.target_ltr
     recon = load_tree(args.recon)
-    truth = read_caliper_csv(args.truth) if is_caliper_csv(Path(args.truth)) else load_tree(args.truth)
-    if args.align == "trunk" and not isinstance(truth, CaliperTruth):
-        from ..evaluate.align import align_by_trunk_base
-
-        recon = align_by_trunk_base(recon, truth)
-    result = evaluate(recon, truth, target, settings.mld, args.gate_cm / 100.0, math.radians(args.max_angle_deg))
+    references = [read_reference(path) for path in args.references]
+    multi = evaluate_many(recon, references, target, settings.mld, args.gate_cm / 100.0,
+                          math.radians(args.max_angle_deg), align=args.align == "trunk")
+    single = len(references) == 1
+    document = multi.evaluations[0].summary if single else multi.document
     to_stdout = args.json == "-"
     if not to_stdout:
-        print("\n".join(_summary_lines(result.summary)))
+        if single:
+            print("\n".join(_summary_lines(document)))
+        else:
+            print(f"{recon.name} against {len(references)} references:")
+            print("\n".join(_table_lines(document["references"]) + _spread_lines(document["spread"])))
     if args.report:
         from ..evaluate.report import write_report
+        from ..evaluate.report_multi import write_multi_report
 
-        path = write_report(result, Path(args.report))
+        path = write_report(multi.evaluations[0], Path(args.report)) if single else \
+            write_multi_report(multi, Path(args.report))
         print(f"report: {path}", file=sys.stderr if to_stdout else sys.stdout)
     if args.json:
-        text = json.dumps(result.summary, indent=1)
+        text = json.dumps(document, indent=1)
         if to_stdout:
             print(text)
         else:

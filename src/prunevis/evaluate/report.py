@@ -41,7 +41,7 @@ def fmt(value: Any, pattern: str = "{}") -> str:
     return "n/a" if value is None else pattern.format(value)
 
 
-def _canvas(width_in: float, height_in: float) -> Any:
+def figure_canvas(width_in: float, height_in: float) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -56,7 +56,7 @@ def plot_diameters(result: Evaluation, path: Path) -> None:
     t = np.array([r.diameter_true for r in matched]) * 1e3
     m = np.array([r.diameter_recon for r in matched]) * 1e3
     missed = np.array([r.diameter_true for r in result.rows if r.status == "missed"]) * 1e3
-    fig = _canvas(5.0, 4.6)
+    fig = figure_canvas(5.0, 4.6)
     ax = fig.add_subplot()
     top = max([1.0, *t, *m, *missed]) * 1.1
     line = np.array([0.0, top])
@@ -79,7 +79,7 @@ def plot_errors(result: Evaluation, path: Path) -> None:
     d = np.array([r.diameter_err for r in matched]) * 1e3
     a = np.degrees(np.array([r.angle_err for r in matched]))
     a = a[np.isfinite(a)]
-    fig = _canvas(8.0, 3.2)
+    fig = figure_canvas(8.0, 3.2)
     for k, (values, label, mark) in enumerate(((d, "diameter error (mm)", 5.0), (a, "angle error (deg)", 5.0))):
         ax = fig.add_subplot(1, 2, k + 1)
         if len(values):
@@ -103,7 +103,7 @@ def _tree_path(side: Any, folder: Path, name: str) -> Path | None:
     return write_tree_dir(tree, folder / name)
 
 
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+def markdown_table(header: list[str], rows: list[list[str]]) -> list[str]:
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     return out + ["| " + " | ".join(r) + " |" for r in rows]
 
@@ -116,9 +116,10 @@ def report_markdown(result: Evaluation, overlay_note: str | None) -> str:
              + (f" (gate {s['gate_cm']} cm, {s['max_angle_deg']} deg)" if s["matching"] == "geometry" else
                 " (caliper order, bottom to top)")
              + f"; pruning decisions at target LTR {s['target_ltr']}.", "", "## Summary", ""]
-    lines += _table(["figure", "value"], [[label, fmt(s.get(key), pattern)] for key, label, pattern in SUMMARY_ROWS])
+    lines += markdown_table(["figure", "value"],
+                            [[label, fmt(s.get(key), pattern)] for key, label, pattern in SUMMARY_ROWS])
     lines += ["", "## By diameter class (true diameter; spurious branches by their reconstructed one)", ""]
-    lines += _table(["class", *CLASS_COLUMNS],
+    lines += markdown_table(["class", *CLASS_COLUMNS],
                     [[name, *(fmt(s["by_class"][name][c], "{:.3g}" if isinstance(s["by_class"][name][c], float)
                                   else "{}") for c in CLASS_COLUMNS)] for name, _, _ in DIAMETER_CLASSES_CM])
     lines += ["", "## Plots", "", "![diameters](diameters.png)", "", "![errors](errors.png)", "",
@@ -129,7 +130,7 @@ def report_markdown(result: Evaluation, overlay_note: str | None) -> str:
     cols = ["truth_id", "recon_id", "status", "diameter_true_mm", "diameter_recon_mm", "diameter_err_mm",
             "angle_true_deg", "angle_recon_deg", "angle_err_deg", "union_height_true_mm", "union_height_err_mm"]
     body = [[fmt(b[c], "{:.1f}" if isinstance(b[c], float) else "{}") for c in cols] for b in s["branches"]]
-    lines += _table(cols, body)
+    lines += markdown_table(cols, body)
     return "\n".join(lines) + "\n"
 
 
