@@ -125,7 +125,8 @@ def report_markdown(result: Evaluation, overlay_note: str | None) -> str:
     lines += ["", "## Plots", "", "![diameters](diameters.png)", "", "![errors](errors.png)", "",
               "## Both trees", ""]
     lines += [overlay_note] if overlay_note else [
-        "The reconstruction, with the truth drawn over it as a translucent ghost:", "", "![overlay](overlay.png)"]
+        "The reconstruction, with the truth drawn over it as a translucent ghost; true branches that the "
+        "reconstruction missed in red, its spurious branches in magenta:", "", "![overlay](overlay.png)"]
     lines += ["", "## Per branch", ""]
     cols = ["truth_id", "recon_id", "status", "diameter_true_mm", "diameter_recon_mm", "diameter_err_mm",
             "angle_true_deg", "angle_recon_deg", "angle_err_deg", "union_height_true_mm", "union_height_err_mm"]
@@ -150,10 +151,13 @@ def write_report(result: Evaluation, folder: Path, overlay: bool = True) -> Path
         if recon is None:
             note = "No overlay picture: the reconstruction has no geometry."
         else:
-            why = render_overlay(recon, truth, folder / "overlay.png")
+            missed = [r.truth_id for r in result.rows if r.truth_id is not None and r.recon_id is None]
+            spurious = [r.recon_id for r in result.rows if r.recon_id is not None and r.truth_id is None]
+            why = render_overlay(recon, truth, folder / "overlay.png", missed=missed, spurious=spurious)
             note = None if why is None else f"No overlay picture: {why}."
             if note is None and truth is None:
-                note = ("The reconstruction alone (a caliper sheet has no geometry to overlay):\n\n"
+                note = ("The reconstruction alone (a caliper sheet has no geometry to overlay), its spurious "
+                        "branches in magenta:\n\n"
                         "![overlay](overlay.png)")
     write_text_atomic(folder / "evaluation.json", json.dumps(result.summary, indent=1) + "\n")
     path = folder / "report.md"
