@@ -79,6 +79,7 @@ def test_several_references_each_as_alone_and_their_spread(trees, capsys):
     assert s["branches"] == {"values": [6, 6], "n": 2, "mean": 6.0, "min": 6.0, "max": 6.0, "std": 0.0}
     assert s["trunk_diameter_30cm_mm"]["std"] == pytest.approx(0.0, abs=1e-9)
     assert s["groups_total"] == 7 and s["groups_shared"] == s["groups_in_all"] == 5
+    assert s["shared_by_pair"] == [[6, 5], [5, 6]]
     ids = [g["ids"] for g in s["groups"]]
     assert ids == [[None, 99], [0, 0], [1, 1], [2, None], [3, 3], [4, 4], [5, 5]]  # bottom to top
     ranges = {g["ids"][0]: g["diameter_mm"]["max"] - g["diameter_mm"]["min"] for g in s["groups"]
@@ -99,7 +100,7 @@ def test_several_references_text_table_and_spread(trees, capsys):
     assert lines[3].split()[:6] == ["2.", "perturbed", "6", "6", "5", "0.83"]
     text = "\n".join(lines)
     assert "primary branches: 6, 6" in text and "7 distinct primaries, 5 in two or more references, 5 in all" in text
-    assert "widest range 4.0 mm" in text
+    assert "widest range 4.0 mm" in text and "shared primaries by pair: 1-2 5" in text
 
 
 def test_several_references_report(trees, tmp_path, capsys):
@@ -121,6 +122,7 @@ def test_several_references_report(trees, tmp_path, capsys):
         assert (out / f"ref{k}" / "diameters.png").is_file()
     assert "| recall (matched / true) | 1.000 | 0.833 | 0.917 | 0.833 | 1.000 | 0.083 |" in report
     assert "| primary branches | 6 | 6 | 6 | 6 | 6 | 0 |" in report
+    assert "| 2. perturbed | 5 | 6 |" in report
     assert "| 3 | 1: 12.0 | 1: 16.0 | 14.0 | 4.0 | 2.00 |" in report  # branch 1: 12 mm against 16 mm
     assert "| 4 | 2: 16.0 | - | 16.0 | n/a | n/a |" in report
 

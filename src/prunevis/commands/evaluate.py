@@ -83,6 +83,8 @@ def _spread_lines(spread: dict) -> list[str]:
     def opt(value: float | None) -> str:
         return "n/a" if value is None else f"{value:.1f} mm"
 
+    shared = spread["shared_by_pair"]
+    pairs = [f"{i + 1}-{j + 1} {shared[i][j]}" for i in range(len(shared)) for j in range(i + 1, len(shared))]
     return [
         f"the references against each other (matched by {spread['matching']}, anchor {spread['anchor']}):",
         f"  primary branches: {stats(spread['branches'], '{:.0f}')}",
@@ -92,6 +94,7 @@ def _spread_lines(spread: dict) -> list[str]:
         f"{spread['groups_in_all']} in all; their diameters differ by {opt(spread['diameter_range_mm_median'])}"
         f" (median range; std {opt(spread['diameter_std_mm_median'])}, widest range "
         f"{opt(spread['diameter_range_mm_max'])})",
+        "  shared primaries by pair: " + ", ".join(pairs),
     ]
 
 

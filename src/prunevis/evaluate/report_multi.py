@@ -108,6 +108,8 @@ def report_multi_markdown(multi: MultiEvaluation) -> str:
                                                           "{:.1f}"), ("LTR", "ltr", "{:.3f}"))
     lines += markdown_table(["", *refs, "mean", "min", "max", "std"],
                     [[label, *_cells(spread[key]["values"], pattern)] for label, key, pattern in per_ref])
+    lines += ["", "Primaries shared by each pair of references (the diagonal: each one's primaries):", ""]
+    lines += markdown_table(["", *refs], [[name, *map(str, row)] for name, row in zip(refs, spread["shared_by_pair"])])
     lines += ["", "![diameters of the shared primaries](spread-diameters.png)", "",
               "Per primary (ids and diameters in mm by reference; - where a reference has no such branch):", ""]
     rows = []

@@ -125,6 +125,8 @@ def spread_of(sides: Sequence[Side], summaries: Sequence[dict[str, Any]],
         "groups_total": len(groups),
         "groups_in_all": sum(d["references"] == len(sides) for d in group_docs),
         "groups_shared": len(shared),
+        "shared_by_pair": [[sum(g.ids[i] is not None and g.ids[j] is not None for g in groups)
+                            for j in range(len(sides))] for i in range(len(sides))],
         "diameter_std_mm_median": _median([d["std"] for d in shared]),
         "diameter_range_mm_median": _median([d["max"] - d["min"] for d in shared]),
         "diameter_range_mm_max": max((d["max"] - d["min"] for d in shared), default=None),
