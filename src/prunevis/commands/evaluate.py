@@ -73,12 +73,13 @@ def _table_lines(summaries: list[dict]) -> list[str]:
 
 
 def _spread_lines(spread: dict) -> list[str]:
-    def stats(doc: dict, fmt: str, unit: str = "") -> str:
+    def stats(doc: dict, fmt: str, unit: str = "", spread_fmt: str | None = None) -> str:
         values = ", ".join("n/a" if v is None else fmt.format(v) for v in doc["values"])
         if doc["n"] < 2:
             return values + unit
-        return (f"{values}{unit} (mean {fmt.format(doc['mean'])}, range {fmt.format(doc['min'])}-"
-                f"{fmt.format(doc['max'])}, std {fmt.format(doc['std'])})")
+        wide = spread_fmt or fmt
+        return (f"{values}{unit} (mean {wide.format(doc['mean'])}, range {fmt.format(doc['min'])}-"
+                f"{fmt.format(doc['max'])}, std {wide.format(doc['std'])})")
 
     def opt(value: float | None) -> str:
         return "n/a" if value is None else f"{value:.1f} mm"
@@ -87,7 +88,7 @@ def _spread_lines(spread: dict) -> list[str]:
     pairs = [f"{i + 1}-{j + 1} {shared[i][j]}" for i in range(len(shared)) for j in range(i + 1, len(shared))]
     return [
         f"the references against each other (matched by {spread['matching']}, anchor {spread['anchor']}):",
-        f"  primary branches: {stats(spread['branches'], '{:.0f}')}",
+        f"  primary branches: {stats(spread['branches'], '{:.0f}', '', '{:.1f}')}",
         f"  trunk diameter at 30 cm: {stats(spread['trunk_diameter_30cm_mm'], '{:.1f}', ' mm')}",
         f"  LTR: {stats(spread['ltr'], '{:.3f}')}",
         f"  {spread['groups_total']} distinct primaries, {spread['groups_shared']} in two or more references, "
