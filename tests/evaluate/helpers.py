@@ -36,3 +36,11 @@ def renumbered(tree: Tree, mapping: dict[int, int]) -> Tree:
 
 def with_truth(tree: Tree, diameters_m: dict[int, float], trunk_m: float) -> Tree:
     return replace(tree, truth=GroundTruth(trunk_m, {i: BranchTruth(d) for i, d in diameters_m.items()}))
+
+
+def low_branch(tree: Tree, new_id: int = 99) -> Tree:
+    """``tree`` plus a 15 mm branch at 0.2 m, below every other, growing along -x."""
+    start = np.array([-0.055, 0.0, 0.2])
+    t = np.linspace(0, 0.3, 5)[:, None]
+    extra = Branch(new_id, StackedCircles(start + t * np.array([-1.0, 0.0, 0.0]), np.full(5, 0.0075)))
+    return replace(tree, branches=(*tree.branches, extra))

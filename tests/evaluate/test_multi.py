@@ -6,14 +6,13 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 
-import numpy as np
 import pytest
 
 from prunevis.cli import main
-from prunevis.model import Branch, StackedCircles, Tree, write_tree_dir
+from prunevis.model import write_tree_dir
 
 from ..conftest import real_path, simple_tree
-from .helpers import with_diameter_offsets, without
+from .helpers import low_branch, with_diameter_offsets, without
 
 ONE_REFERENCE_KEYS = [  # the one-reference document that batch and the window read: pinned, order included
     "recon", "truth", "matching", "gate_cm", "max_angle_deg", "branches_true", "branches_recon",
@@ -29,14 +28,6 @@ CLASS_KEYS = ["branches_true", "branches_recon", "branches_matched", "branches_m
 BRANCH_KEYS = ["truth_id", "recon_id", "status", "diameter_true_mm", "diameter_recon_mm", "diameter_err_mm",
                "within_5mm", "angle_true_deg", "angle_recon_deg", "angle_err_deg", "union_height_true_mm",
                "union_height_recon_mm", "union_height_err_mm"]
-
-
-def low_branch(tree: Tree, new_id: int = 99) -> Tree:
-    """``tree`` plus a 15 mm branch at 0.2 m, below every other, growing along -x."""
-    start = np.array([-0.055, 0.0, 0.2])
-    t = np.linspace(0, 0.3, 5)[:, None]
-    extra = Branch(new_id, StackedCircles(start + t * np.array([-1.0, 0.0, 0.0]), np.full(5, 0.0075)))
-    return replace(tree, branches=(*tree.branches, extra))
 
 
 @pytest.fixture

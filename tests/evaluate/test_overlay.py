@@ -22,8 +22,7 @@ from prunevis.evaluate.overlay import (
 from prunevis.model import write_tree_dir
 
 from ..conftest import simple_tree, skip_unless_ci
-from .helpers import without
-from .test_multi import low_branch
+from .helpers import low_branch, without
 
 SIZE = (640, 480)
 
