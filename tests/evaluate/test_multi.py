@@ -157,3 +157,17 @@ def test_a_bad_reference_among_several_names_its_file(trees, tmp_path, capsys):
     assert "bad.csv:3" in capsys.readouterr().err
     assert main(["evaluate", str(trees[0]), str(trees[1]), str(tmp_path / "absent")]) == 2
     assert "absent" in capsys.readouterr().err
+
+
+def test_python_api_for_a_window_that_takes_several_files(trees):
+    from prunevis.evaluate.metrics import evaluate
+    from prunevis.evaluate.multi import evaluate_many, read_reference, spread_line
+    from prunevis.model import load_tree
+
+    recon = load_tree(trees[0])
+    references = [read_reference(p) for p in trees[1:]]
+    multi = evaluate_many(recon, references)
+    assert multi.evaluations[0].summary == evaluate(recon, references[0]).summary  # the first reference's figures
+    assert multi.document == {"references": [e.summary for e in multi.evaluations], "spread": multi.spread}
+    assert spread_line(multi.spread) == ("2 references: 6/6 primaries, 5 in all; trunk 54.0-54.0 mm; shared "
+                                         "diameters differ by 0.0 mm (median range)")
