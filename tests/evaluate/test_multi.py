@@ -111,6 +111,7 @@ def test_several_references_report(trees, tmp_path, capsys):
         sub = json.loads((out / f"ref{k}" / "evaluation.json").read_text())
         assert sub == document["references"][k - 1]
         assert (out / f"ref{k}" / "diameters.png").is_file()
+        assert (f"(ref{k}/overlay.png)" in report) == (out / f"ref{k}" / "overlay.png").is_file()
     assert "| recall (matched / true) | 1.000 | 0.833 | 0.917 | 0.833 | 1.000 | 0.083 |" in report
     assert "| primary branches | 6 | 6 | 6 | 6 | 6 | 0 |" in report
     assert "| 2. perturbed | 5 | 6 |" in report

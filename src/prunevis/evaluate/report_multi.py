@@ -5,6 +5,7 @@ diameters of the primaries they share, with a plot), and each reference's own re
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -77,8 +78,9 @@ def _cells(values: list[Any], pattern: str) -> list[str]:
     return [fmt(v, pattern) for v in values] + [fmt(stats[s], plain) for s in ("mean", "min", "max", "std")]
 
 
-def report_multi_markdown(multi: MultiEvaluation) -> str:
-    """The overview's Markdown text (plots and the per-reference reports by their relative paths)."""
+def report_multi_markdown(multi: MultiEvaluation, overlays: Sequence[bool] = ()) -> str:
+    """The overview's Markdown text (plots and the per-reference reports by their relative paths);
+    ``overlays[k]``: reference k's report holds an overlay picture, shown at the end."""
     summaries = [e.summary for e in multi.evaluations]
     spread = multi.spread
     first = summaries[0]
@@ -120,6 +122,12 @@ def report_multi_markdown(multi: MultiEvaluation) -> str:
                      fmt(d["mean"], "{:.1f}"), fmt(None if d["n"] < 2 else d["max"] - d["min"], "{:.1f}"),
                      fmt(None if d["n"] < 2 else d["std"], "{:.2f}")])
     lines += markdown_table(["primary", *refs, "mean", "range", "std"], rows)
+    shown = [k for k, made in enumerate(overlays) if made]
+    if shown:
+        lines += ["", "## The reconstruction over each reference", "",
+                  "Each reference as a translucent ghost; its branches that the reconstruction missed in red, "
+                  "the reconstruction's branches that it lacks in magenta:", ""]
+        lines += [f"![{refs[k]}](ref{k + 1}/overlay.png)" for k in shown]
     return "\n".join(lines) + "\n"
 
 
@@ -136,5 +144,6 @@ def write_multi_report(multi: MultiEvaluation, folder: Path, overlay: bool = Tru
     plot_spread_diameters(multi, folder / "spread-diameters.png")
     write_text_atomic(folder / "evaluation.json", json.dumps(multi.document, indent=1) + "\n")
     path = folder / "report.md"
-    write_text_atomic(path, report_multi_markdown(multi))
+    overlays = [(folder / f"ref{k + 1}" / "overlay.png").is_file() for k in range(len(multi.evaluations))]
+    write_text_atomic(path, report_multi_markdown(multi, overlays))
     return path
