@@ -15,19 +15,19 @@ from prunevis.evaluate.truth import tree_side
 from ..conftest import simple_tree
 from .helpers import renumbered, without
 
-TREE = simple_tree(8)
+TREE = simple_tree(6)  # unions 0.2 m apart on the 1.5 m trunk: twice the gate
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.lists(st.sets(st.integers(0, 7), max_size=6), min_size=1, max_size=4), st.integers(0, 2**31 - 1))
+@given(st.lists(st.sets(st.integers(0, 5), max_size=5), min_size=1, max_size=4), st.integers(0, 2**31 - 1))
 def test_each_branch_of_each_reference_is_in_one_group_with_its_own_kind(dropped, seed):
     """References made of the same tree with branches dropped and ids renamed: a group per branch present
     in any of them, holding exactly the references that kept it."""
     rng = np.random.default_rng(seed)
-    names = [dict(zip(range(8), (rng.permutation(8) + 100 * k).tolist())) for k in range(len(dropped))]
+    names = [dict(zip(range(6), (rng.permutation(6) + 100 * k).tolist())) for k in range(len(dropped))]
     sides = [tree_side(renumbered(without(TREE, drop), name)) for drop, name in zip(dropped, names)]
     groups = group_branches(sides)
-    kept = [sorted(set(range(8)) - drop) for drop in dropped]
+    kept = [sorted(set(range(6)) - drop) for drop in dropped]
     present = sorted(set().union(*map(set, kept)))
     assert len(groups) == len(present)
     for k, ids in enumerate(kept):  # every branch in exactly one group
