@@ -10,7 +10,8 @@ import pytest
 from prunevis.errors import TreeFormatError
 from prunevis.model import load_tree
 from prunevis.model.layouts import detect_layout
-from prunevis.model.qsm import branch_circles, detect, read
+from prunevis.model.qsm import branch_circles, read
+from prunevis.model.sniff import sniff
 
 from ..conftest import real_path
 
@@ -40,7 +41,7 @@ def _table(tmp_path: Path, extra: str = "", header: bool = False) -> Path:
 def test_hand_made_table_reads_trunk_and_primary_branches(tmp_path):
     for header in (False, True):
         tree = load_tree(_table(tmp_path, header=header))
-        assert detect_layout(tmp_path / "qsm.txt").name == "qsm"
+        assert detect_layout(tmp_path / "qsm.txt").name == "treeqsm"
         np.testing.assert_allclose(tree.trunk.circles.centers[:, 2], [0, 0.5, 1.0])
         np.testing.assert_allclose(tree.trunk.circles.radii, [0.05, 0.04, 0.04])
         assert tree.branch_ids == [2]
@@ -81,7 +82,7 @@ def test_table_without_trunk_and_non_tables(tmp_path):
     with pytest.raises(TreeFormatError, match="no trunk"):
         read(path)
     (tmp_path / "notes.txt").write_text("hello world\n")
-    assert not detect(tmp_path / "notes.txt") and not detect(tmp_path)
+    assert sniff(tmp_path / "notes.txt") != "treeqsm" and sniff(tmp_path) is None
     (tmp_path / "empty.txt").write_text("")
     with pytest.raises(TreeFormatError, match="no cylinders"):
         read(tmp_path / "empty.txt")

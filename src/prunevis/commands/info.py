@@ -16,7 +16,8 @@ HELP = "measure a tree (any layout): trunk diameter and TCSA, LTR and its band, 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("tree", help="tree directory (prunevis or TreeViz layout) or QSM table")
+    parser.add_argument("tree", help="tree directory (prunevis or TreeViz layout) or QSM file "
+                        "(TreeQSM, SimpleForest, aRchi, AppleQSM)")
     parser.add_argument("--json", metavar="FILE|-", help="write the measures as JSON to FILE (- for stdout)")
 
 
@@ -32,7 +33,7 @@ def info_dict(tree: Tree, measures: TreeMeasures, settings: Settings) -> dict:
         "ratio": round(float(arr.ratio[i]), 5), "union_height_m": round(float(arr.union_height[i]), 5),
     } for i in range(len(arr))]
     band = settings.band(value)
-    return {
+    document = {
         "tree": tree.name, "path": None if tree.path is None else str(tree.path),
         "ltr": round(value, 6), "band": band.name, "target_ltr": settings.target_ltr,
         "trunk": {"diameter_cm": round(measures.trunk_diameter_30cm * 100, 4),
@@ -40,6 +41,9 @@ def info_dict(tree: Tree, measures: TreeMeasures, settings: Settings) -> dict:
                   "circumference_cm": round(measures.tc * 100, 4)},
         "branches": branches,
     }
+    if tree.metadata:
+        document["metadata"] = dict(tree.metadata)  # what the source tool itself reported
+    return document
 
 
 def write_json_output(target: str, document: dict) -> None:

@@ -6,6 +6,7 @@ Arrays are float64 unless stated otherwise.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -199,7 +200,10 @@ class GroundTruth:
 
 @dataclass(frozen=True, eq=False)
 class Tree:
-    """A trunk and its primary branches, in metres with +z up; ``ground_z`` is the ground's height."""
+    """A trunk and its primary branches, in metres with +z up; ``ground_z`` is the ground's height.
+
+    ``metadata`` holds what the source tool itself reported (e.g. TreeQSM's DBH), units in the key names.
+    """
 
     name: str
     trunk: Trunk
@@ -210,6 +214,7 @@ class Tree:
     truth: GroundTruth | None = None
     path: Path | None = None
     warnings: tuple[str, ...] = ()
+    metadata: Mapping[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "branches", tuple(self.branches))
