@@ -12,7 +12,7 @@ from . import __version__
 from .errors import PrunevisError
 
 VERBS = ["info", "prune", "synth", "render", "view", "reconstruct", "evaluate", "stereo", "batch",
-         "training"]
+         "training", "convert"]
 
 
 def _available_verbs() -> dict[str, object]:

@@ -38,8 +38,10 @@ class CaliperTruth:
 
 
 def is_caliper_csv(path: Path) -> bool:
-    path = Path(path)
-    return path.is_file() and path.suffix.lower() == ".csv"
+    """True for a .csv that is no QSM (SimpleForest, aRchi, TreeQSM): the model's content table decides."""
+    from ..model.sniff import sniff
+
+    return sniff(path) == "caliper"
 
 
 def _unit_column(header: list[str], stem: str, path: Path, line: int) -> tuple[int, float] | None:

@@ -125,3 +125,12 @@ def tree_from_cylinders(table: CylinderTable, path: Path, source: str,
     info["cylinders_not_read"] = int(np.count_nonzero(table.order >= 2))
     return Tree(path.stem, Trunk(trunk), tuple(branches), float(trunk.centers[0, 2]), source=source, path=path,
                 metadata=info)
+
+
+def secondary_note(tree: Tree) -> str | None:
+    """The warning for a tree read from a cylinder model whose higher-order cylinders were left out, or None."""
+    dropped = tree.metadata.get("cylinders_not_read") if tree.metadata else None
+    if isinstance(dropped, int) and dropped:
+        return (f"secondary branches are not in the tree model: {dropped} cylinders of order 2 and higher in "
+                f"{tree.source or tree.name} are not written")
+    return None

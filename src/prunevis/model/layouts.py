@@ -22,6 +22,7 @@ class Layout:
     module: str  # imported lazily: holds ``read(path) -> Tree`` (and ``detect(path) -> bool`` for folders)
     description: str
     is_file: bool = False  # a file layout: detected by content (its name is a kind of ``sniff``)
+    reader: str = "read"  # the module's function that reads it
 
     def _fn(self, name: str) -> Callable:
         return getattr(importlib.import_module(self.module, __package__), name)
@@ -32,7 +33,7 @@ class Layout:
         return bool(self._fn("detect")(path))
 
     def read(self, path: Path) -> Tree:
-        return self._fn("read")(path)
+        return self._fn(self.reader)(path)
 
 
 LAYOUTS: dict[str, Layout] = {
@@ -40,8 +41,8 @@ LAYOUTS: dict[str, Layout] = {
     "treeviz": Layout("treeviz", ".treeviz", "TreeViz directory (TrunkCircles/, BranchCircles/, Cylinder/)"),
     "treeqsm": Layout("treeqsm", ".qsm", "TreeQSM cylinder table (.txt, 15 columns)", True),
     "treeqsm-mat": Layout("treeqsm-mat", ".qsm_mat", "TreeQSM MATLAB file (.mat v5/v7, OptQSM or QSM)", True),
-    "simpleforest": Layout("simpleforest", ".qsm_csv", "SimpleForest cylinder CSV", True),
-    "archi": Layout("archi", ".qsm_csv", "aRchi cylinder CSV", True),
+    "simpleforest": Layout("simpleforest", ".qsm_csv", "SimpleForest cylinder CSV", True, "read_simpleforest"),
+    "archi": Layout("archi", ".qsm_csv", "aRchi cylinder CSV", True, "read_archi"),
     "appleqsm": Layout("appleqsm", ".appleqsm", "AppleQSM JSON (centimetres)", True),
 }
 ALIASES = {"qsm": "treeqsm"}

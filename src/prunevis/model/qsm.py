@@ -17,7 +17,7 @@ from .cylinders import CylinderTable, branch_circles, tree_from_cylinders, unit_
 from .textio import parse_float, read_text
 from .tree import Tree
 
-__all__ = ["COLUMNS", "branch_circles", "cylinder_table", "read", "read_table"]
+__all__ = ["COLUMNS", "branch_circles", "check_table", "cylinder_table", "read", "read_table"]
 
 COLUMNS = ("radius", "length", "start_x", "start_y", "start_z", "axis_x", "axis_y", "axis_z", "parent",
            "extension", "added", "UnmodRadius", "branch", "BranchOrder", "PositionInBranch")
@@ -49,19 +49,25 @@ def read_table(path: Path) -> tuple[np.ndarray, list[int]]:
     if not rows:
         raise TreeFormatError(path, "no cylinders in the table")
     table = np.array(rows, dtype=np.float64)
-    _check(table, lines, path)
+    check_table(table, lines, path)
     return table, lines
 
 
-def _check(table: np.ndarray, lines: list[int], path: Path) -> None:
+def check_table(table: np.ndarray, lines: list[int] | np.ndarray, path: Path, row_name: str | None = None) -> None:
+    """TreeFormatError at the first bad row of the (n, 15) columns: its line, or ``row_name`` and number."""
     def fail(mask: np.ndarray, reason: str) -> None:
         bad = np.flatnonzero(mask)
         if len(bad):
-            raise TreeFormatError(path, reason.format(table[bad[0]]), lines[bad[0]])
+            text = reason.format(table[bad[0]])
+            if row_name is None:
+                raise TreeFormatError(path, text, int(lines[bad[0]]))
+            raise TreeFormatError(path, f"{row_name} {lines[bad[0]]}: {text}")
 
+    fail(~np.isfinite(table).all(axis=1), "not a finite number")
     fail(table[:, 0] <= 0, "radius must be positive, found {0[0]:g}")
     fail(table[:, 1] <= 0, "length must be positive, found {0[1]:g}")
-    fail(np.linalg.norm(table[:, 5:8], axis=1) < 1e-9, "cylinder axis has zero length")
+    fail(np.linalg.norm(table[:, 5:8] / np.maximum(np.abs(table[:, 5:8]).max(axis=1, keepdims=True), 1e-300),
+                        axis=1) < 1e-9, "cylinder axis has zero length")
     integral = table[:, [8, 12, 13, 14]]
     fail((integral != np.round(integral)).any(axis=1) | (integral < 0).any(axis=1) | (integral > 2**31).any(axis=1),
          "parent, branch, BranchOrder and PositionInBranch must be non-negative integers (below 2^31)")

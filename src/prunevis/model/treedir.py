@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import TreeFormatError
 from .atomic import atomic_directory, repair_interrupted_swap
-from .frustum import circles_to_mesh
+from .mesh_write import part_meshes
 from .obj import obj_text, read_obj
 from .textio import read_circles, read_json, read_keyed
 from .tree import Branch, BranchTruth, Cylinder, GroundTruth, Mesh, Photo, StackedCircles, Tree, Trunk
@@ -181,15 +181,13 @@ def write_tree_dir(tree: Tree, root: Path, sides: int = 16, extra: dict[str, byt
     with atomic_directory(root) as tmp:
         (tmp / "trunk").mkdir()
         (tmp / "trunk" / "circles.txt").write_text(_circles_text(tree.trunk.circles))
-        parts = {"trunk": tree.trunk.mesh or circles_to_mesh(tree.trunk.circles, sides)}
         for b in tree.branches:
             folder = tmp / "branches" / str(b.id)
             folder.mkdir(parents=True)
             (folder / "circles.txt").write_text(_circles_text(b.circles))
             if b.cylinder is not None:
                 (folder / "cylinder.txt").write_text(_cylinder_text(b.cylinder))
-            parts[f"branch_{b.id}"] = b.mesh or circles_to_mesh(b.circles, sides)
-        (tmp / "tree.obj").write_text(obj_text(parts))
+        (tmp / "tree.obj").write_text(obj_text(part_meshes(tree, sides)))
         photos = []
         if tree.photos:
             (tmp / "photos").mkdir()

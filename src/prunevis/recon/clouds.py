@@ -90,6 +90,10 @@ def read_cloud(path: Path) -> np.ndarray:
     reader = READERS.get(path.suffix.lower())
     if reader is None:
         raise TreeFormatError(path, f"unknown point-cloud extension {path.suffix!r} (known: {' '.join(READERS)})")
+    if reader is _read_xyz:
+        from ..model.sniff import refuse_tree_model
+
+        refuse_tree_model(path)  # a QSM table is a model, not a cloud
     pts = reader(path)
     finite = np.isfinite(pts).all(axis=1)
     if not finite.any():
