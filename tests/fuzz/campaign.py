@@ -32,6 +32,8 @@ from pathlib import Path
 
 from prunevis.errors import PrunevisError
 
+from .qsm_targets import QSM_FILES, qsm_folders, read_qsm_target, target_name
+
 REAL = Path(__file__).resolve().parents[2].parent / "shared" / "real"
 TIME_LIMIT_S = 10.0
 CONFIRM_START_S = 20.0  # a fresh interpreter imports numpy, Open3D, ... first
@@ -137,6 +139,8 @@ def read_target(name: str, root: Path) -> object:
         return read_obj(root / "tree.obj")
     if name == "qsm":
         return load_tree(root / "tree_qsm.txt")
+    if target_name(name) in QSM_FILES:
+        return read_qsm_target(name, root)
     if name == "capture":
         from prunevis.recon.capture import read_capture
 
@@ -185,6 +189,8 @@ def build_targets(work: Path) -> list[Target]:
         q.mkdir()
         shutil.copy(REAL / "qsm" / "Tree_1_TreeQSM.txt", q / "tree_qsm.txt")
         targets.append(Target("qsm", q, [q / "tree_qsm.txt"], lambda root: load_tree(root / "tree_qsm.txt")))
+    for name, folder, path in qsm_folders(work, REAL):
+        targets.append(Target(name, folder, [path], functools.partial(read_qsm_target, name)))
     targets += _cloud_and_capture_targets(work)
     targets += _stereo_targets(work)
     return targets
@@ -331,7 +337,7 @@ def run_case(target: Target, rng: random.Random) -> tuple[str, str, str]:
 
 def campaign(cases: int, seed: int, only: str | None = None) -> tuple[Counter, list[str], float]:
     with tempfile.TemporaryDirectory(prefix="prunevis-fuzz-") as tmp:
-        targets = [t for t in build_targets(Path(tmp)) if only is None or t.name == only]
+        targets = [t for t in build_targets(Path(tmp)) if only in (None, t.name, target_name(t.name))]
         counts: Counter = Counter()
         findings: list[str] = []
         start = time.perf_counter()
@@ -366,7 +372,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", type=int, default=10_000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--confirm", nargs=2, metavar=("READER", "ROOT"), help=argparse.SUPPRESS)
-    parser.add_argument("--only", help="one reader (canonical, plan, treeviz, obj, qsm, capture, cloud.pcd, ...)")
+    parser.add_argument("--only", help="one reader (canonical, plan, treeviz, obj, qsm, treeqsm-mat, simpleforest, "
+                        "archi, appleqsm, capture, cloud.pcd, ...; archi also runs archi.generated)")
     args = parser.parse_args(argv)
     if args.confirm:
         name, root = args.confirm

@@ -13,4 +13,6 @@ def test_short_campaign_finds_no_crash_hang_or_memory_blowup() -> None:
     done = subprocess.run([sys.executable, "-m", "tests.fuzz.campaign", "--cases", "300", "--seed", "11"],
                           cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert "| all | 300 |" in done.stdout, done.stdout + done.stderr
+    for reader in ("treeqsm-mat", "simpleforest", "archi", "appleqsm"):  # the QSM readers' generated seeds
+        assert f"| {reader}.generated |" in done.stdout, done.stdout
     assert done.returncode == 0, done.stdout

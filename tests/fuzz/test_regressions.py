@@ -112,3 +112,20 @@ def test_a_cylinder_axis_near_the_float_limit_reads_as_a_direction(tmp_path: Pat
                                                             "height 0.2\n")
     axis = load_tree(target).branch(1).cylinder.axis
     np.testing.assert_allclose(axis, [2**-0.5, 2**-0.5, 0.0])
+
+
+def test_a_mat_file_with_damaged_compressed_data_is_one_line(tmp_path: Path) -> None:
+    import scipy.io
+
+    from prunevis.model import load_tree
+
+    good = tmp_path / "good.mat"
+    scipy.io.savemat(good, {"OptQSM": {"cylinder": {"radius": np.ones(50)}}}, do_compression=True)
+    data = bytearray(good.read_bytes())
+    for i in range(200, min(len(data), 260)):  # inside the zlib stream (the campaign's zlib.error)
+        data[i] ^= 0x5A
+    bad = tmp_path / "bad.mat"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(PrunevisError, match="bad.mat: not a readable MATLAB file") as err:
+        load_tree(bad)
+    assert "\n" not in str(err.value)

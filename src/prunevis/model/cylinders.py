@@ -53,10 +53,9 @@ def fail_at(table: CylinderTable, path: Path, mask: np.ndarray, reason: str, row
 
 def check_geometry(table: CylinderTable, path: Path, row_name: str | None = None) -> None:
     """TreeFormatError naming the first row with a non-positive radius or length or a zero axis."""
-    fail_at(table, path, ~np.isfinite(table.radius) | (table.radius <= 0), "cylinder radius must be positive",
-            row_name)
-    fail_at(table, path, ~np.isfinite(table.length) | (table.length <= 0), "cylinder length must be positive",
-            row_name)
+    for name, values in (("radius", table.radius), ("length", table.length)):
+        fail_at(table, path, ~np.isfinite(values) | (values <= 0), f"cylinder {name} must be positive and finite",
+                row_name)
     fail_at(table, path, ~np.isfinite(table.start).all(axis=1), "cylinder start is not finite", row_name)
     fail_at(table, path, ~(np.abs(np.linalg.norm(table.axis, axis=1) - 1) <= 1e-6), "cylinder axis has zero length",
             row_name)

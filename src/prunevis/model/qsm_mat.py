@@ -44,8 +44,7 @@ def _load(path: Path) -> dict:
     try:
         return scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False, mat_dtype=False,
                                 variable_names=list(STRUCTS))
-    except (ValueError, TypeError, OSError, EOFError, IndexError, KeyError, OverflowError, MemoryError,
-            AttributeError, UnicodeDecodeError, NotImplementedError, AssertionError) as exc:
+    except Exception as exc:  # noqa: BLE001 - scipy's MAT parser raises zlib, Unbound..., any kind on a bad file
         raise TreeFormatError(path, f"not a readable MATLAB file ({type(exc).__name__}: {str(exc)[:80]})") from None
 
 
