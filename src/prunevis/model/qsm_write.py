@@ -107,7 +107,8 @@ def tree_cylinders(tree: Tree) -> tuple[Cylinders, list[str]]:
         parts.append((starts, axes, lengths, radii, parent, ids[b.id], 1))
         count += len(starts)
     if any(b.mesh is not None for b in tree.branches) or tree.trunk.mesh is not None:
-        warnings.append("meshes are not kept in a cylinder file (the cylinders give the shape)")
+        warnings.append("meshes are not kept in a cylinder file (the cylinders give the shape); where a "
+                        "branch's mesh and circles disagree, its direction now follows the circles")
     start = np.vstack([p[0] for p in parts])
     axis = np.vstack([p[1] for p in parts])
     length = np.concatenate([p[2] for p in parts])
