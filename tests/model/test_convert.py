@@ -6,6 +6,8 @@ import csv
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from prunevis.cli import main
 from prunevis.model import load_tree, write_tree_dir
@@ -153,3 +155,15 @@ def test_to_overrides_the_extension(tmp_path):
     out = tmp_path / "cylinders.dat"
     assert main(["convert", str(canonical), str(out), "--to", "treeqsm"]) == 0
     assert len(load_tree(out, layout="treeqsm").branches) == 4
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 10_000), n_branches=st.integers(1, 14))
+def test_any_synthetic_tree_survives_treeqsm_text(tmp_path, seed, n_branches):
+    from prunevis.model.qsm_write import tree_cylinders, treeqsm_text
+
+    tree = generate_tree(seed, n_branches=n_branches)
+    cylinders, _ = tree_cylinders(tree)
+    path = tmp_path / f"t{seed}_{n_branches}.txt"
+    path.write_text(treeqsm_text(cylinders))
+    assert_same_measures(tree, load_tree(path))
