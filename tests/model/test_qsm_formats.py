@@ -127,16 +127,19 @@ def test_real_mat_counts_and_metadata(capsys):
             assert along <= 0.025 + 1e-6
 
 
-def _savemat(path, struct_name="QSM", **cylinder):
-    import scipy.io
-
+def _cylinder_fields(**cylinder) -> dict:
     base = {"radius": [0.05, 0.04, 0.01], "length": [0.5, 0.5, 0.2],
             "start": [[0, 0, 0], [0, 0, 0.5], [0.05, 0, 0.3]], "axis": [[0, 0, 1], [0, 0, 1], [1, 0, 0]],
             "parent": [0, 1, 1], "extension": [2, 0, 0], "added": [0, 0, 0], "UnmodRadius": [0.05, 0.04, 0.01],
             "branch": [1, 1, 2], "BranchOrder": [0, 0, 1], "PositionInBranch": [1, 2, 1]}
     base.update(cylinder)
-    fields = {k: np.asarray(v, dtype=float) for k, v in base.items() if v is not None}
-    scipy.io.savemat(path, {struct_name: {"cylinder": fields, "treedata": {"DBHqsm": 0.1}}})
+    return {k: np.asarray(v, dtype=float) for k, v in base.items() if v is not None}
+
+
+def _savemat(path, struct_name="QSM", **cylinder):
+    import scipy.io
+
+    scipy.io.savemat(path, {struct_name: {"cylinder": _cylinder_fields(**cylinder), "treedata": {"DBHqsm": 0.1}}})
     return path
 
 
@@ -152,6 +155,13 @@ def test_hand_made_mat_and_its_defects(tmp_path):
         load_tree(_savemat(tmp_path / "c.mat", length=[0.5, 0.5]))
     with pytest.raises(TreeFormatError, match="no OptQSM or QSM struct"):
         load_tree(_savemat(tmp_path / "d.mat", struct_name="Other"))
+    import scipy.io
+
+    models = np.empty((1, 2), dtype=[("cylinder", "O")])
+    models[0, 0]["cylinder"] = models[0, 1]["cylinder"] = _cylinder_fields()
+    scipy.io.savemat(tmp_path / "two.mat", {"QSM": models})
+    two = load_tree(tmp_path / "two.mat")
+    assert two.branch_ids == [2] and two.metadata["models_in_file"] == 2
     v73 = tmp_path / "v73.mat"
     v73.write_bytes(b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jan 1 2024 HDF5 schema 1.00 .".ljust(
         512, b" ") + b"\x89HDF\r\n\x1a\n" + bytes(64))

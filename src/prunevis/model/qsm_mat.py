@@ -113,15 +113,20 @@ def read(path: Path) -> Tree:
     if name is None:
         raise TreeFormatError(path, "no OptQSM or QSM struct in this MATLAB file")
     qsm = contents[name]
+    models = 1
     if isinstance(qsm, np.ndarray):  # several models (TreeQSM's QSM array): the first one
         if qsm.size == 0:
             raise TreeFormatError(path, f"{name} is empty")
+        models = qsm.size
         qsm = qsm.reshape(-1)[0]
     table = _columns(_field(qsm, "cylinder", path, name), path)
     rows = np.arange(1, len(table) + 1)
     check_table(table, rows, path, "cylinder")
+    meta = _metadata(qsm)
+    if models > 1:
+        meta["models_in_file"] = models  # the first one is read
     return tree_from_cylinders(cylinder_table(table, rows), path, f"TreeQSM .mat {path.name} ({name})", "surface",
-                               _metadata(qsm))
+                               meta)
 
 
 __all__ = ["COLUMNS", "read"]
