@@ -1,5 +1,6 @@
 """``prunevis synth OUT --seed N``: a synthetic dormant tree with exact ground truth, and optional
-simulated sensor data (Kinect v2 depth capture, stereo pair, turntable photos)."""
+simulated sensor data (Kinect v2 depth capture, stereo pair, turntable photos).
+``prunevis synth OUT --from TREE --seed N``: the same for a tree that prunevis reads (a real tree's shape)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,12 @@ import importlib
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import PrunevisError
+
+if TYPE_CHECKING:
+    from ..model.tree import Tree
 
 HELP = "generate a synthetic tall-spindle apple tree with ground truth (and optional simulated captures)"
 
@@ -40,7 +45,11 @@ def _positive_int(text: str) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("out", help="tree directory to write (replaced atomically if it exists)")
-    parser.add_argument("--seed", type=int, required=True, help="random seed (same seed, same tree)")
+    parser.add_argument("--seed", type=int, required=True,
+                        help="random seed (same seed, same tree; with --from, same sensor noise)")
+    parser.add_argument("--from", dest="from_tree", metavar="TREE",
+                        help="scan this tree (any layout prunevis reads) instead of generating one; "
+                             "writes the capture (front,back unless --views)")
     parser.add_argument("--branches", type=int, metavar="K", help="number of primary branches (default 10-40)")
     parser.add_argument("--height", type=float, metavar="M", help="tree height in metres (default 1.5-3.0)")
     parser.add_argument("--sides", type=int, default=16, help="sides of each mesh ring (default 16)")
@@ -72,11 +81,28 @@ def _extra(key: str) -> Callable[..., object]:
     return func
 
 
+def _real_shape(path: str, sides: int, name: str | None) -> Tree:
+    """The tree at ``path`` placed before the simulated sensors, with its engine truth; one-line errors
+    for trees that cannot be read or do not fit the sensor's view."""
+    from ..model import load_tree
+    from ..synth.from_tree import check_in_view, scene_tree
+
+    tree = scene_tree(load_tree(path), sides, name, f"prunevis synth --from {path} --sides {sides}")
+    check_in_view(replace(tree, path=Path(path)))
+    return tree
+
+
 def run(args: argparse.Namespace) -> int:
     from ..model import write_tree_dir
     from ..synth.tree import generate_tree
 
-    want_capture = any(v is not None for v in (args.views, args.fusion, args.noise, args.fusion_method))
+    shaping = [flag for flag, on in (("--branches", args.branches is not None), ("--height", args.height is not None),
+                                     ("--no-shoots", args.no_shoots)) if on]
+    if args.from_tree is not None and shaping:
+        raise PrunevisError(f"{' and '.join(shaping)} cannot be used with --from: {args.from_tree} is scanned "
+                            "as it is")
+    want_capture = args.from_tree is not None or any(
+        v is not None for v in (args.views, args.fusion, args.noise, args.fusion_method))
     if args.fusion_method is not None and (args.fusion or 1) < 2:
         raise PrunevisError(f"--fusion-method {args.fusion_method} needs --fusion N with N >= 2 frames to fuse")
     wanted = [k for k, on in (("capture", want_capture), ("stereo", args.stereo), ("photos", args.photos))
@@ -85,7 +111,10 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not (out.is_dir() and ((out / "tree.json").is_file() or not any(out.iterdir()))):
         raise PrunevisError(f"{out}: exists and is not a tree directory; refusing to replace it")
-    tree = generate_tree(args.seed, args.branches, args.height, not args.no_shoots, args.sides, args.name)
+    if args.from_tree is None:
+        tree = generate_tree(args.seed, args.branches, args.height, not args.no_shoots, args.sides, args.name)
+    else:
+        tree = _real_shape(args.from_tree, args.sides, args.name)
     write_tree_dir(tree, out, sides=args.sides)
     tree = replace(tree, path=out)
     truth = tree.truth

@@ -3,7 +3,7 @@
 The scene is the tree's part meshes (metres, +z up), a floor at ``tree.ground_z`` and the walls of a
 square room centred on the trunk (5.8 m wide, or wider so the cameras stand 1 m inside it). Each
 view is a camera on a circle round the trunk, looking at the tree's middle, far enough for the whole
-tree to fit the 60 deg vertical field of view (1.2-3.5 m). Depth is the z distance in the camera
+tree to fit the 60 deg vertical field of view (1.2-4 m). Depth is the z distance in the camera
 frame (OpenCV convention: x right, y down, z forward), written as uint16 mm. The capture directory
 is described in docs/capture-format.md.
 """
@@ -84,15 +84,33 @@ def tree_meshes(tree: Tree, sides: int = 16) -> list[Mesh]:
     return parts
 
 
-def _framing(tree: Tree, intr: KinectIntrinsics) -> tuple[np.ndarray, float]:
-    """The point the cameras look at (3,) and their distance from it (m): the whole tree fits the
-    vertical field of view, 1.2-3.5 m away."""
+MAX_VIEW_DISTANCE_M = 4.0  # the farthest stand: the tree's near half stays inside the 4.5 m range
+
+
+def _extent(tree: Tree) -> tuple[np.ndarray, float, float]:
+    """The trunk base (3,), half the tree's height above the ground and its reach from the trunk (m)."""
     pts = np.concatenate([m.vertices for m in tree_meshes(tree, 6)])
     base = tree.trunk.circles.centers[0]
-    half_h = 0.5 * (float(pts[:, 2].max()) - tree.ground_z)
-    half_fov = np.arctan2(intr.cy, intr.fy)
-    radius = float(np.max(np.linalg.norm(pts[:, :2] - base[:2], axis=1)))
-    distance = float(np.clip(1.1 * half_h / np.tan(half_fov) + 0.3 * radius, 1.2, 3.5))
+    return base, 0.5 * (float(pts[:, 2].max()) - tree.ground_z), float(np.max(np.linalg.norm(
+        pts[:, :2] - base[:2], axis=1)))
+
+
+def needed_view_distance(tree: Tree, intr: KinectIntrinsics) -> float:
+    """The distance (m) from the tree's middle at which the whole tree fits the vertical field of view,
+    with a margin for its reach (``_framing`` keeps it within 1.2 m to ``MAX_VIEW_DISTANCE_M``)."""
+    _, half_h, reach = _extent(tree)
+    return _fit_distance(half_h, reach, intr)
+
+
+def _fit_distance(half_h: float, reach: float, intr: KinectIntrinsics) -> float:
+    return float(1.1 * half_h / np.tan(np.arctan2(intr.cy, intr.fy)) + 0.3 * reach)
+
+
+def _framing(tree: Tree, intr: KinectIntrinsics) -> tuple[np.ndarray, float]:
+    """The point the cameras look at (3,) and their distance from it (m): the whole tree fits the
+    vertical field of view, 1.2 m to ``MAX_VIEW_DISTANCE_M`` away."""
+    base, half_h, reach = _extent(tree)
+    distance = float(np.clip(_fit_distance(half_h, reach, intr), 1.2, MAX_VIEW_DISTANCE_M))
     return np.array([base[0], base[1], tree.ground_z + half_h]), distance
 
 
