@@ -1,11 +1,15 @@
-"""Accuracy benchmark: seeded synthetic trees, synth -> reconstruct -> evaluate, at three noise levels.
+"""Accuracy benchmark: seeded synthetic trees, synth -> reconstruct -> evaluate, at three noise levels,
+and real tree shapes (five AppleQSM apple trees) scanned by the same simulated sensor.
 
-    scripts/bench accuracy                      # 20 trees x (default, hard, harder, default:tsdf), fused
+    scripts/bench accuracy                      # 20 trees x (default, hard, harder, default:tsdf) + apple-qsm
     python benchmarks/bench_accuracy.py --trees 3 --levels default --fusion 4 --out bench-out/quick
+    python benchmarks/bench_accuracy.py --levels apple-qsm          # the five real shapes only
 
-A level is a noise level, optionally with the fusion method after a colon (``default:tsdf``; without one,
-``--fusion-method``, points by default). Each tree: ``prunevis synth OUT --seed N --views front,back
---fusion F --fusion-method M --noise LEVEL`` then
+A level is a row of ``LEVELS`` (a name, the noise, the fusion method, the views, the trees it scans and the
+targets it is held to), or any noise level with an optional fusion method after a colon (``hard:tsdf``;
+without one, ``--fusion-method``, points by default). Each tree: ``prunevis synth OUT --seed N --views
+front,back --fusion F --fusion-method M --noise LEVEL`` (a level of real shapes adds ``--from TREE``, one
+seed per tree from ``--seed0``) then
 ``prunevis reconstruct OUT --out RECON``, evaluated against OUT's ground truth (prunevis.evaluate). The
 figures are pooled over all trees of a level (every true branch of every tree counts once); LTR errors are
 per tree. The default level is checked against the targets of the issue and is the baseline the harder
@@ -22,6 +26,7 @@ import re
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +34,6 @@ import numpy as np
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "real"
-LEVELS = ("default", "hard", "harder", "default:tsdf")  # the last: KinectFusion-style TSDF, for comparison
 # (key, label, target, "min" | "max"): the issue's targets for the default noise level, branches >= 1 cm
 TARGETS = (
     ("within_5mm_fraction", "within 5 mm", 0.95, "min"),
@@ -42,6 +46,45 @@ EXTRA = (("trees_ok", "trees reconstructed"), ("trees_without_truth", "trees not
          ("precision", "precision"), ("ltr_within_10pct_fraction", "trees LTR within 10%"),
          ("cut_agreement_ltr_mean", "cut agreement LTR"), ("cut_agreement_mld_mean", "cut agreement MLD"),
          ("trunk_abs_err_mm_median", "median abs. trunk err (mm)"))
+
+
+@dataclass(frozen=True)
+class Level:
+    """One column of the benchmark: how its trees are made and scanned, and the targets it is held to.
+
+    noise: the sensor's noise level; method: fusion method (None: ``--fusion-method``); views: the Kinect
+    views; shapes: trees to scan (``synth --from``, one seed each), () for generated trees (``--trees``
+    seeds); targets: (key, target, "min" | "max") checked in this column."""
+
+    name: str
+    noise: str = "default"
+    method: str | None = None
+    views: str = "front,back"
+    shapes: tuple[Path, ...] = ()
+    targets: tuple[tuple[str, float, str], ...] = ()
+
+
+APPLE_QSM = tuple(REAL / "apple-qsm-trees" / f"tree{i}.json" for i in range(1, 6))
+LEVELS = (
+    Level("default", targets=tuple((key, target, sense) for key, _, target, sense in TARGETS)),
+    Level("hard", "hard"),
+    Level("harder", "harder"),
+    Level("default:tsdf", method="tsdf"),  # KinectFusion-style TSDF, for comparison
+    # real orchard shapes (28-45 primaries, 3.2 m) at the default noise: the issue's real-shape targets
+    Level("apple-qsm", shapes=APPLE_QSM, targets=(("within_5mm_fraction", 0.90, "min"),
+                                                   ("recall_1cm", 0.90, "min"))),
+)
+
+
+def level_named(name: str) -> Level:
+    """The ``LEVELS`` row called ``name``, else a generated-tree level ``NOISE[:METHOD]``."""
+    for level in LEVELS:
+        if level.name == name:
+            return level
+    noise, _, method = name.partition(":")
+    return Level(name, noise, method or None)
+
+
 # (name, input, extra reconstruct arguments): the DATR cloud is in millimetres, camera frame (y down)
 REAL_INPUTS = (("datr-apple", REAL / "datr-apple" / "frame_00001_points.ply", ("--units", "mm", "--up=-y")),)
 
@@ -68,18 +111,21 @@ def prunevis(*args: str, timeout: float = 1800.0) -> tuple[bool, str, float]:
     return proc.returncode == 0, tail, time.perf_counter() - t0
 
 
-def one_tree(seed: int, level: str, fusion: int, work: Path, method: str = "points") -> dict:
-    """synth -> reconstruct -> evaluate one tree; returns {"seed", "ok", "error"|"evaluation", "seconds"}.
-    ``level`` is a noise level, optionally ``NOISE:METHOD`` (METHOD overrides ``method``)."""
+def one_tree(seed: int, level: Level, fusion: int, work: Path, method: str = "points",
+             shape: Path | None = None) -> dict:
+    """synth -> reconstruct -> evaluate one tree (generated from ``seed``, or ``shape`` scanned with sensor
+    noise ``seed``); returns {"seed", "tree", "ok", "error"|"evaluation", "seconds"}. The level's fusion
+    method, where it names one, overrides ``method``."""
     from prunevis.errors import PrunevisError
     from prunevis.evaluate.metrics import evaluate
     from prunevis.model import load_tree
 
-    noise, _, own = level.partition(":")
-    tag = level.replace(":", "-")
+    tag = level.name.replace(":", "-") + (f"-{shape.stem}" if shape else "")
     truth_dir, recon_dir = work / f"{tag}-{seed:03d}" / "truth", work / f"{tag}-{seed:03d}" / "recon"
-    ok, tail, t_synth = prunevis("synth", str(truth_dir), "--seed", str(seed), "--views", "front,back",
-                                 "--fusion", str(fusion), "--fusion-method", own or method, "--noise", noise)
+    source = ("--from", str(shape)) if shape else ()
+    ok, tail, t_synth = prunevis("synth", str(truth_dir), "--seed", str(seed), *source, "--views", level.views,
+                                 "--fusion", str(fusion), "--fusion-method", level.method or method,
+                                 "--noise", level.noise)
     if not ok:
         return {"seed": seed, "ok": False, "error": f"synth: {tail}", "seconds": t_synth}
     ok, tail, t_recon = prunevis("reconstruct", str(truth_dir), "--out", str(recon_dir))
@@ -144,8 +190,8 @@ def _cell(value: float | None, key: str) -> str:
 
 
 def summary_table(levels: dict[str, dict]) -> list[str]:
-    """Markdown table: one row per figure, one column per level, the target and (harder levels) the ratio
-    to the default level measured in this run."""
+    """Markdown table: one row per figure, one column per level, the default level's target (a level held
+    to its own says so in its cells) and (other levels) the ratio to the default level measured in this run."""
     names = list(levels)
     base = levels.get("default")
     head = ["figure", "target", *names, *(f"{n}/default" for n in names if n != "default" and base)]
@@ -154,9 +200,13 @@ def summary_table(levels: dict[str, dict]) -> list[str]:
         cells = [label, "" if target is None else ("\u2265 " if sense == "min" else "\u2264 ") + _cell(target, key)]
         for n in names:
             v = levels[n].get(key)
-            met = "" if target is None or v is None else (" ok" if (v >= target if sense == "min" else v <= target)
-                                                          else " MISSED")
-            cells.append(_cell(v, key) + (met if n == "default" else ""))
+            own = {k: (t, s) for k, t, s in level_named(n).targets}.get(key)
+            met = ""
+            if own is not None and v is not None:
+                met = " ok" if (v >= own[0] if own[1] == "min" else v <= own[0]) else " MISSED"
+                if own != (target, sense):
+                    met += f" ({chr(0x2265) if own[1] == 'min' else chr(0x2264)} {_cell(own[0], key)})"
+            cells.append(_cell(v, key) + met)
         for n in names:
             if n != "default" and base:
                 v, b = levels[n].get(key), base.get(key)
@@ -242,12 +292,14 @@ def write_report(out: Path, levels: dict[str, dict], runs: dict[str, list[dict]]
              f"views (front, back), {args.fusion} fused frames per view ({args.fusion_method} fusion where a level "
              "names no method); figures pooled over the trees of a level "
              "(a tree whose reconstruction failed counts all its branches as missed; one that could not be generated "
-             "is left out and counted), branches of 1 cm or more where the figure says so. Anchor: Akbar, Elfiky "
+             "is left out and counted), branches of 1 cm or more where the figure says so. A level of real shapes "
+             "scans each of its trees once (`synth --from TREE`, seeds from the first), the same sensor and fusion. "
+             "Anchor: Akbar, Elfiky "
              "and Kak (WACV 2016) report 89.4% of primary-branch diameters within 5 mm on real trees.", ""]
     lines += summary_table(levels)
     for level, level_runs in runs.items():
         pooled = [row for r in level_runs for row in (r["evaluation"].rows if r["ok"] else r.get("missed_rows", []))]
-        lines += ["", f"## Noise level {level}", ""]
+        lines += ["", f"## Level {level}", ""]
         if pooled:
             fake = Evaluation(tuple(pooled), {}, None, None)  # type: ignore[arg-type]
             plot_diameters(fake, out / f"diameters-{level}.png")
@@ -255,12 +307,13 @@ def write_report(out: Path, levels: dict[str, dict], runs: dict[str, list[dict]]
             lines += [f"![diameters]({f'diameters-{level}.png'})", "", f"![errors]({f'errors-{level}.png'})", ""]
         lines += ["| seed | true | recon | matched | within 5 mm | LTR rel. err | note |", "|" + "---|" * 7]
         for r in level_runs:
+            seed = f"{r['seed']} ({r['tree']})" if r.get("tree") else r["seed"]
             if r["ok"]:
                 s = r["evaluation"].summary
-                lines.append(f"| {r['seed']} | {s['branches_true']} | {s['branches_recon']} | {s['branches_matched']}"
+                lines.append(f"| {seed} | {s['branches_true']} | {s['branches_recon']} | {s['branches_matched']}"
                              f" | {_cell(s['within_5mm_fraction'], 'fraction')} | {_cell(s['ltr_rel_err'], 'x')} | |")
             else:
-                lines.append(f"| {r['seed']} | | | | | | failed: {r['error'].splitlines()[-1]} |")
+                lines.append(f"| {seed} | | | | | | failed: {r['error'].splitlines()[-1]} |")
     lines += ["", "## Real captures (no truth)", "", *real]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
@@ -271,7 +324,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trees", type=int, default=20)
     parser.add_argument("--seed0", type=int, default=1, help="first seed (default 1)")
-    parser.add_argument("--levels", default=",".join(LEVELS), help="noise levels, comma-separated")
+    parser.add_argument("--levels", default=",".join(lv.name for lv in LEVELS),
+                        help="levels (LEVELS names or NOISE[:METHOD]), comma-separated")
     parser.add_argument("--fusion", type=int, default=8, help="depth frames fused per view (default 8)")
     parser.add_argument("--fusion-method", choices=("points", "tsdf"), default="points",
                         help="fusion of levels that name none (default points)")
@@ -282,13 +336,21 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     runs: dict[str, list[dict]] = {}
     t0 = time.perf_counter()
-    for level in [v.strip() for v in args.levels.split(",") if v.strip()]:
-        runs[level] = []
-        for seed in range(args.seed0, args.seed0 + args.trees):
-            r = one_tree(seed, level, args.fusion, out / "trees", args.fusion_method)
-            runs[level].append(r)
+    for name in [v.strip() for v in args.levels.split(",") if v.strip()]:
+        level = level_named(name)
+        absent = [p for p in level.shapes if not p.exists()]
+        if absent:
+            say(f"{name}: {', '.join(map(str, absent))} absent; level skipped")
+            continue
+        jobs = ([(args.seed0 + i, p) for i, p in enumerate(level.shapes[:args.trees])] if level.shapes else
+                [(seed, None) for seed in range(args.seed0, args.seed0 + args.trees)])
+        runs[name] = []
+        for seed, shape in jobs:
+            r = one_tree(seed, level, args.fusion, out / "trees", args.fusion_method, shape)
+            r["tree"] = shape.stem if shape else None
+            runs[name].append(r)
             status = "ok" if r["ok"] else "FAILED " + r["error"].splitlines()[-1]
-            say(f"{level:>8} seed {seed:3d}: {status} ({r['seconds']:.0f} s)")
+            say(f"{name:>8} seed {seed:3d}{f' {shape.stem}' if shape else ''}: {status} ({r['seconds']:.0f} s)")
     levels = {name: aggregate(level_runs) for name, level_runs in runs.items()}
     real = [] if args.no_real else real_runs(out) + treeviz_slice_runs()
     say("\n".join(summary_table(levels)))
