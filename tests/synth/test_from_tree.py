@@ -14,7 +14,7 @@ from prunevis.evaluate.metrics import evaluate
 from prunevis.model import load_tree, write_tree_dir
 from prunevis.model.tree import MEASURE_OFFSET_M, Branch, StackedCircles, Tree, Trunk
 from prunevis.pruning.measure import measure_tree
-from prunevis.synth.from_tree import scene_tree
+from prunevis.synth.from_tree import check_in_view, scene_tree
 from prunevis.synth.tree import generate_tree
 
 from ..conftest import real_path
@@ -143,3 +143,22 @@ def test_real_treeviz_tree_measures_its_truth(tmp_path) -> None:
         bid: b.diameter for bid, b in m.branches.items()}
     summary = evaluate(tree, tree).summary
     assert summary["recall"] == 1.0 and summary["within_5mm_fraction"] == 1.0
+
+
+@pytest.mark.parametrize("name", ["tree1.json", "tree5.json"])
+def test_real_appleqsm_trees_fit_the_sensor_and_measure_their_truth(name) -> None:
+    source = load_tree(real_path("apple-qsm-trees", name))  # 45 and 28 primaries, about 3 m tall
+    tree = scene_tree(source)
+    check_in_view(tree)
+    assert np.allclose(tree.trunk.circles.centers[0, :2], 0.0) and tree.ground_z == 0.0
+    assert len(tree.branches) == len(source.branches) and all(b.mesh is not None for b in tree.branches)
+    m = measure_tree(tree)
+    a = m.arrays
+    # the first circles lie 2.5 cm along their axes beyond the trunk's surface: within 1 mm, but where the
+    # union jumps between two segments of the trunk's kinked centre line as the cut moves (the closer kept)
+    along = np.einsum("ij,ij->i", a.first_center - a.union_point, a.direction)
+    miss = np.abs(along - 0.5 * a.trunk_diameter_at_union / np.sin(a.angle) - MEASURE_OFFSET_M)
+    assert np.mean(miss <= 0.001) >= 0.95 and miss.max() < 0.01
+    summary = evaluate(tree, tree).summary
+    assert summary["recall"] == 1.0 and summary["within_5mm_fraction"] == 1.0
+    assert summary["diameter_abs_err_mm_median"] == 0.0

@@ -12,7 +12,7 @@ with its ground truth as the pruning engine measures it.
   the trunk surface (the surface of a cylinder of the trunk's diameter at the union round the trunk
   direction there), interpolated on the branch's circles; a branch moved there gets its basal cylinder
   fitted again to its circles (as generated branches have), and a branch whose first circle is already
-  within ``AT_MEASURE_POINT_M`` of that point is left as it is;
+  within ``AT_MEASURE_POINT_M`` of that point is left as it is (``measured_at_offset``);
 - with ``truth`` = ``prunevis.pruning.measure.measure_tree`` of that tree, so that a reconstruction that
   recovers the tree exactly measures its truth exactly.
 
@@ -27,13 +27,13 @@ import numpy as np
 
 from ..errors import PrunevisError
 from ..model.frustum import circles_to_mesh
-from ..model.tree import MEASURE_OFFSET_M, Branch, BranchTruth, GroundTruth, StackedCircles, Tree
+from ..model.tree import MEASURE_OFFSET_M, Branch, BranchTruth, Cylinder, GroundTruth, StackedCircles, Tree
 from ._geometry import fit_basal_cylinder
 
 AT_MEASURE_POINT_M = 0.001  # a first circle this close (along the axis) to the measure point stays
 ALONG_TRUNK_SIN = 0.2  # a branch axis within asin(0.2) ~ 11.5 deg of the trunk has no crossing to measure from
 BASAL_LENGTH_M = 0.12  # refitted cylinders: the circles within min(this, 0.3 L) of the first, as generated
-ITERATIONS = 6  # measure -> move the first circle -> refit: converges in 2-3 on real branches
+ITERATIONS = 8  # measure -> move the first circle (axis refitted once, then kept): converges in 2-4
 
 
 def placed(tree: Tree) -> Tree:
@@ -64,11 +64,13 @@ def _with_meshes(tree: Tree, sides: int) -> Tree:
     return replace(tree, trunk=trunk, branches=branches)
 
 
-def _at_measure_point(original: Branch, union: np.ndarray, direction: np.ndarray, target: float) -> Branch:
+def _at_measure_point(original: Branch, union: np.ndarray, direction: np.ndarray, target: float,
+                      axis: np.ndarray | None = None) -> Branch:
     """``original`` with its circles starting ``target`` m along ``direction`` (unit, (3,)) from ``union``
     (3,): the circles nearer than that are dropped and one interpolated there takes their place (the
     chain taken from the union point, at the first radius up to the first circle, cut where it first
-    passes that distance); basal cylinder refitted. Unchanged where no circle lies that far out."""
+    passes that distance); basal cylinder refitted, or given ``axis`` (3,) where that is fixed already.
+    Unchanged where no circle lies that far out."""
     chain = _chain_from_union(original, union)
     along = (chain.centers - union) @ direction
     past = np.flatnonzero(along > target)
@@ -81,33 +83,47 @@ def _at_measure_point(original: Branch, union: np.ndarray, direction: np.ndarray
     circles = StackedCircles(np.vstack([first, chain.centers[j:]]), np.concatenate([[radius], chain.radii[j:]]))
     length = float(np.sum(np.linalg.norm(np.diff(circles.centers, axis=0), axis=1)))
     cylinder = fit_basal_cylinder(circles, min(BASAL_LENGTH_M, 0.3 * length))
+    if axis is not None:
+        cylinder = Cylinder(cylinder.base, axis, cylinder.radius, cylinder.height)
     return replace(original, circles=circles, cylinder=cylinder)
 
 
 def measured_at_offset(tree: Tree) -> Tree:
-    """``tree`` with each branch's first circle at the measure point (see the module docstring)."""
+    """``tree`` with each branch's first circle at the measure point (see the module docstring).
+
+    Each round measures the tree and cuts every branch that is off afresh from its own circles. Where the
+    union jumps between two trunk segments as the cut moves (a kinked centre line), the cut can alternate
+    between two places: the round that came closest is kept."""
     from ..pruning.measure import measure_tree
 
     originals = {b.id: b for b in tree.branches}
+    best: dict[int, tuple[float, Branch]] = {}  # the closest first circle seen: (|miss| m, branch)
     stuck: set[int] = set()  # branches whose circles cannot be cut at the point: left as they are
-    for _ in range(ITERATIONS):
+    axes: dict[int, np.ndarray] = {}  # the axis refitted after the first cut, kept so that the cut converges
+    for round_ in range(ITERATIONS + 1):
         a = measure_tree(tree).arrays
         sin = np.sin(a.angle)
         target = 0.5 * a.trunk_diameter_at_union / np.maximum(sin, ALONG_TRUNK_SIN) + MEASURE_OFFSET_M
-        first_along = np.einsum("ij,ij->i", a.first_center - a.union_point, a.direction)
-        off = (np.abs(first_along - target) > AT_MEASURE_POINT_M) & (sin >= ALONG_TRUNK_SIN)
-        off &= ~np.isin(a.ids, list(stuck))
-        if not off.any():
+        miss = np.abs(np.einsum("ij,ij->i", a.first_center - a.union_point, a.direction) - target)
+        miss[sin < ALONG_TRUNK_SIN] = 0.0  # along the trunk: no crossing to measure from
+        for k, b in enumerate(tree.branches):
+            if b.id not in best or miss[k] < best[b.id][0]:
+                best[b.id] = (float(miss[k]), b)
+        off = (miss > AT_MEASURE_POINT_M) & ~np.isin(a.ids, list(stuck))
+        if not off.any() or round_ == ITERATIONS:
             break
         branches = list(tree.branches)
         for k in np.flatnonzero(off):
             bid = int(a.ids[k])
-            moved = _at_measure_point(originals[bid], a.union_point[k], a.direction[k], float(target[k]))
+            moved = _at_measure_point(originals[bid], a.union_point[k], a.direction[k], float(target[k]),
+                                      axes.get(bid))
             if moved is originals[bid]:
                 stuck.add(bid)
+            elif moved.cylinder is not None:
+                axes.setdefault(bid, moved.cylinder.axis)
             branches[k] = replace(moved, mesh=tree.branches[k].mesh)
         tree = replace(tree, branches=tuple(branches))
-    return tree
+    return replace(tree, branches=tuple(best[b.id][1] for b in tree.branches))
 
 
 def engine_truth(tree: Tree) -> GroundTruth:
