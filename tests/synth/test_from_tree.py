@@ -129,6 +129,13 @@ def test_bad_source_and_too_large_trees_are_one_line_errors(tmp_path, capsys) ->
     assert not (tmp_path / "out").exists()
 
 
+def test_a_tree_without_branches_is_a_one_line_error(tmp_path, capsys) -> None:
+    bare = skeleton_tree()
+    src = write_tree_dir(Tree("bare", bare.trunk, (), bare.ground_z), tmp_path / "bare")
+    assert main(["synth", str(tmp_path / "out"), "--from", str(src), "--seed", "1"]) == 2
+    assert "no primary branches" in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
 def test_real_treeqsm_tree_is_too_large_for_the_sensor(capsys, tmp_path) -> None:
     path = real_path("qsm", "Tree_1_TreeQSM.txt")  # a 22 m tree: no Kinect sees it whole
     assert main(["synth", str(tmp_path / "out"), "--from", str(path), "--seed", "1"]) == 2

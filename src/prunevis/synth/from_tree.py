@@ -159,7 +159,8 @@ def check_in_view(tree: Tree) -> None:
     _, half_h, reach = _extent(tree)
     height = 2.0 * half_h
     needed = needed_view_distance(tree, intr)
-    if needed > MAX_VIEW_DISTANCE_M or reach > min(needed, MAX_VIEW_DISTANCE_M) * intr.cx / intr.fx:
+    distance = float(np.clip(needed, 1.2, MAX_VIEW_DISTANCE_M))  # where the cameras stand (``_framing``)
+    if needed > MAX_VIEW_DISTANCE_M or reach > distance * intr.cx / intr.fx:
         raise PrunevisError(
             f"{tree.path or tree.name}: {height:.2f} m tall and reaching {reach:.2f} m from the trunk, too large "
             f"for the simulated Kinect v2 (60 x 70 deg view, cameras at most {MAX_VIEW_DISTANCE_M:g} m away "
