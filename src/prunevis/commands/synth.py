@@ -16,7 +16,8 @@ from ..errors import PrunevisError
 if TYPE_CHECKING:
     from ..model.tree import Tree
 
-HELP = "generate a synthetic tall-spindle apple tree with ground truth (and optional simulated captures)"
+HELP = ("generate a synthetic tall-spindle apple tree with ground truth (and optional simulated captures), "
+        "or scan a tree that prunevis reads (--from)")
 
 NOISE_LEVELS = ("default", "hard", "harder")
 EXTRAS = {  # flag -> (module, function, what it is)
