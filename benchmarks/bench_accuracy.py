@@ -9,7 +9,7 @@ A level is a row of ``LEVELS`` (a name, the noise, the fusion method, the views,
 targets it is held to), or any noise level with an optional fusion method after a colon (``hard:tsdf``;
 without one, ``--fusion-method``, points by default). Each tree: ``prunevis synth OUT --seed N --views
 front,back --fusion F --fusion-method M --noise LEVEL`` (a level of real shapes adds ``--from TREE``, one
-seed per tree from ``--seed0``) then
+seed per tree from ``--seed0``, the first ``--trees`` of its trees) then
 ``prunevis reconstruct OUT --out RECON``, evaluated against OUT's ground truth (prunevis.evaluate). The
 figures are pooled over all trees of a level (every true branch of every tree counts once); LTR errors are
 per tree. The default level is checked against the targets of the issue and is the baseline the harder
