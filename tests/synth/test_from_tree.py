@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from prunevis.cli import main
 from prunevis.evaluate.align import translate_tree
@@ -92,6 +93,9 @@ def test_cli_writes_tree_truth_and_a_seeded_capture(tmp_path, capsys) -> None:
     assert runs["a"] == runs["b"] != runs["c"]  # the seed is the sensor noise's
     meta = json.loads((tmp_path / "a" / "capture" / "capture.json").read_text())
     assert meta["seed"] == 4 and meta["views"] == ["front"]
+    # the tree, given in map coordinates, stands in front of the camera: trunk and every branch are seen
+    parts = np.asarray(Image.open(tmp_path / "a" / "capture" / "front" / "labels.png")).reshape(-1, 3)
+    assert len({tuple(c) for c in parts[parts.sum(axis=1) > 0]}) == 1 + 5
     out = load_tree(tmp_path / "a")
     assert "--from" in out.source and out.truth is not None
     m = measure_tree(out)  # what the engine measures on the written tree is its truth.json

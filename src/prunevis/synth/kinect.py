@@ -133,7 +133,7 @@ class _Scene:
         for mesh in tree_meshes(tree):
             self._add(mesh.vertices, mesh.faces)
         self.part_ids += [b.id for b in tree.branches]
-        self.n_parts = len(self.part_ids) - 1
+        self.n_parts = len(self.part_ids)  # trunk and branches; the floor and walls follow
         target, distance = _framing(tree, KinectIntrinsics())
         h, g = max(ROOM_HALF_M, distance + 1.0), tree.ground_z
         floor = np.array([[-h, -h, g], [h, -h, g], [h, h, g], [-h, h, g]]) + [target[0], target[1], 0.0]
