@@ -20,9 +20,9 @@ def exercise_dir(tmp_path):
     """Two synthetic trees: the first against the LTR algorithm at 0.5, the second against an expert's plan."""
     from prunevis.model import write_tree_dir
     from prunevis.pruning.plan import make_plan, write_plan
-    from prunevis.pruning.training import ReferenceSpec
-    from prunevis.pruning.training_exercise import Exercise, ExerciseItem, write_exercise
     from prunevis.synth.tree import generate_tree
+    from prunevis.training.exercise import Exercise, ExerciseItem, write_exercise
+    from prunevis.training.score import ReferenceSpec
 
     folder = tmp_path / "week1"
     a = write_tree_dir(generate_tree(5, n_branches=10, height_m=1.6, name="orchard-a"), folder / "trees" / "a")
@@ -85,8 +85,8 @@ def count_near(frame: np.ndarray, pos: QPoint, rgb, radius: int = 12) -> int:  #
 
 def test_a_whole_exercise(qtbot, make_window, dialogs, exercise_dir, tmp_path) -> None:  # noqa: ANN001
     from prunevis.app.training_dialogs import ClassSummaryDialog
-    from prunevis.pruning.training import score_cuts
     from prunevis.render import colors
+    from prunevis.training.score import score_cuts
 
     window = make_window()
     training = window.training
@@ -235,9 +235,9 @@ def test_train_on_the_open_tree_and_stop(qtbot, make_window, dialogs, tmp_path) 
 def test_a_tree_that_cannot_be_played_is_skipped_and_opening_another_stops(qtbot, make_window, tmp_path) -> None:  # noqa: ANN001
     from prunevis.model import write_tree_dir
     from prunevis.pruning.plan import make_plan, write_plan
-    from prunevis.pruning.training import ReferenceSpec
-    from prunevis.pruning.training_exercise import Exercise, ExerciseItem
     from prunevis.synth.tree import generate_tree
+    from prunevis.training.exercise import Exercise, ExerciseItem
+    from prunevis.training.score import ReferenceSpec
 
     a = write_tree_dir(generate_tree(7, n_branches=8, name="a"), tmp_path / "a")
     other = write_plan(make_plan(generate_tree(3, n_branches=8), [0]), tmp_path / "other.json")

@@ -3,7 +3,7 @@
 The controller owns a third session bridge ("training"). While training runs it is the window's active
 bridge, so clicks on the view, the cut shortcuts and buttons act on the trainee's session; the manual and
 automatic tabs are hidden so the rules' choices stay out of sight. "Check my pruning" scores the cuts
-(``prunevis.pruning.training``), writes the record, and swaps in a CheckedSession whose view state shows
+(``prunevis.training.score``), writes the record, and swaps in a CheckedSession whose view state shows
 the tree whole with the trainee's cuts outlined cyan-blue, the reference's magenta, the shared ones green.
 """
 
@@ -92,7 +92,7 @@ class TrainingController(QObject):
 
     # ---- start and stop --------------------------------------------------------------------------
     def start(self, exercise: Any, trainee: str, records_dir: Path | None) -> None:
-        """Play ``exercise`` (a pruning.training_exercise.Exercise) for ``trainee``; records go to
+        """Play ``exercise`` (a training.exercise.Exercise) for ``trainee``; records go to
         ``records_dir`` (None: kept in memory only)."""
         if not trainee.strip():
             raise PrunevisError("training needs the trainee's name")
@@ -166,8 +166,8 @@ class TrainingController(QObject):
             return
         self._waiting = None
         from ..pruning.session import PruningSession
-        from ..pruning.training import reference_cuts
-        from ..pruning.training_records import CutLog
+        from ..training.records import CutLog
+        from ..training.score import reference_cuts
 
         settings = self.window.settings
         session = PruningSession(tree, settings=settings)
@@ -192,9 +192,9 @@ class TrainingController(QObject):
         """Score the cuts, write the record, show the review; returns the TrainingScore (None when not ready)."""
         if self.session is None or self.result is not None:
             return self.result
-        from ..pruning.training import score_cuts
-        from ..pruning.training_records import make_record, write_record
-        from ..pruning.training_review import CheckedSession
+        from ..training.records import make_record, write_record
+        from ..training.review import CheckedSession
+        from ..training.score import score_cuts
 
         result = score_cuts(self.session.measures, self.log.order, self.reference, self.session.settings)
         exercise = {"title": self.exercise.title, "index": self.index + 1, "total": self.total,

@@ -110,8 +110,8 @@ class StartTrainingDialog(QDialog):
 
     def choice(self) -> tuple[str, Any, Path | None]:
         """(trainee, Exercise, records folder or None); PrunevisError when something is missing or wrong."""
-        from ..pruning.training import ReferenceSpec
-        from ..pruning.training_exercise import Exercise, ExerciseItem, read_exercise
+        from ..training.exercise import Exercise, ExerciseItem, read_exercise
+        from ..training.score import ReferenceSpec
 
         trainee = self.trainee_edit.text().strip()
         if not trainee:
@@ -157,7 +157,7 @@ class ClassSummaryDialog(QDialog):
     def __init__(self, folder: Path, parent: QWidget | None = None) -> None:
         import warnings
 
-        from ..pruning.training_summary import find_records, record_row, summarize, summary_text
+        from ..training.summary import find_records, record_row, summarize, summary_text
 
         super().__init__(parent)
         self.setWindowTitle(f"Class summary - {folder}")
@@ -194,12 +194,12 @@ class ClassSummaryDialog(QDialog):
         self.resize(640, 360)
 
     def save_csv(self, path: Path) -> Path:
-        from ..pruning.training_summary import write_summary_csv
+        from ..training.summary import write_summary_csv
 
         return write_summary_csv(self.rows, path)
 
     def save_plot(self, path: Path) -> Path:
-        from ..pruning.training_summary import plot_summary
+        from ..training.summary import plot_summary
 
         return plot_summary(self.records, path)
 

@@ -69,7 +69,7 @@ def parse_ids(text: str) -> list[int]:
 def _summary(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..pruning.training_summary import (
+    from ..training.summary import (
         find_records,
         plot_summary,
         record_row,
@@ -105,8 +105,8 @@ def _score(args: argparse.Namespace) -> int:
     from ..errors import PrunevisError
     from ..model import load_tree
     from ..pruning.measure import measure_tree
-    from ..pruning.training import ReferenceSpec, reference_cuts, score_cuts
-    from ..pruning.training_records import make_record, write_record
+    from ..training.records import make_record, write_record
+    from ..training.score import ReferenceSpec, reference_cuts, score_cuts
     from .info import write_json_output
 
     if args.record and not (args.trainee and args.trainee.strip()):
@@ -134,8 +134,8 @@ def _make_exercise(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..errors import PrunevisError
-    from ..pruning.training import ReferenceSpec
-    from ..pruning.training_exercise import Exercise, ExerciseItem, write_exercise
+    from ..training.exercise import Exercise, ExerciseItem, write_exercise
+    from ..training.score import ReferenceSpec
 
     out = Path(args.out)
     folder = out.parent if out.suffix.lower() == ".json" else out
@@ -156,8 +156,8 @@ def _make_exercise(args: argparse.Namespace) -> int:
 
 def _show_exercise(args: argparse.Namespace) -> int:
     from ..model import load_tree
-    from ..pruning.training import reference_cuts
-    from ..pruning.training_exercise import read_exercise
+    from ..training.exercise import read_exercise
+    from ..training.score import reference_cuts
 
     settings = _settings(args)
     exercise = read_exercise(args.exercise)

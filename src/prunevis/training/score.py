@@ -20,10 +20,10 @@ from pathlib import Path
 
 from ..errors import PruningError
 from ..model.tree import Tree
-from .algorithms import ltr_algorithm, mld_algorithm
-from .measure import TreeMeasures, ltr, measure_tree
-from .settings import Settings
-from .severity import SEVERELY_PRUNED, WELL_PRUNED
+from ..pruning.algorithms import ltr_algorithm, mld_algorithm
+from ..pruning.measure import TreeMeasures, ltr, measure_tree
+from ..pruning.settings import Settings
+from ..pruning.severity import SEVERELY_PRUNED, WELL_PRUNED
 
 REFERENCE_KINDS = ("ltr", "mld", "plan")
 SEVERE_SLOPE = 2.0  # the LTR factor falls this many times faster below the range than above it
@@ -96,8 +96,8 @@ def reference_cuts(tree: Tree, spec: ReferenceSpec, settings: Settings | None = 
         cuts = mld_algorithm(measures, target, settings.mld)
         label = f"MLD rule at target {target:.2f}"
     else:
-        from .plan import apply_plan, read_plan
-        from .session import PruningSession
+        from ..pruning.plan import apply_plan, read_plan
+        from ..pruning.session import PruningSession
 
         assert spec.plan_path is not None  # ReferenceSpec refuses a plan reference without a path
         plan = read_plan(spec.plan_path)

@@ -20,7 +20,7 @@ from typing import Any
 from ..errors import PrunevisError
 from ..model.atomic import write_text_atomic
 from ..model.textio import read_json
-from .training import Reference, TrainingScore
+from .score import Reference, TrainingScore
 
 RECORD_FORMAT = "prunevis-training-record"
 RECORD_VERSION = 1

@@ -22,7 +22,7 @@ from pathlib import Path
 from ..errors import PrunevisError
 from ..model.atomic import write_text_atomic
 from ..model.textio import read_json
-from .training import ReferenceSpec
+from .score import ReferenceSpec
 
 EXERCISE_FORMAT = "prunevis-exercise"
 EXERCISE_VERSION = 1

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..errors import PrunevisError, PrunevisWarning
 from ..model.atomic import write_bytes_atomic, write_text_atomic
-from .training_records import RECORD_FORMAT, read_record
+from .records import RECORD_FORMAT, read_record
 
 ROW_COLUMNS = ("trainee", "tree", "reference", "target_ltr", "score", "agreement_pct", "cuts", "common", "missed",
                "extra", "ltr_before", "ltr_after", "band", "duration_s", "finished_at", "exercise", "file")

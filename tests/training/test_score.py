@@ -14,7 +14,7 @@ from prunevis.model import Branch, Cylinder, StackedCircles, Tree, Trunk
 from prunevis.pruning.measure import measure_tree
 from prunevis.pruning.plan import make_plan, write_plan
 from prunevis.pruning.settings import Settings
-from prunevis.pruning.training import (
+from prunevis.training.score import (
     Reference,
     ReferenceSpec,
     ltr_factor,

@@ -10,7 +10,7 @@ import pytest
 from prunevis.cli import main
 from prunevis.model import write_tree_dir
 from prunevis.pruning.plan import make_plan, write_plan
-from tests.pruning.test_training import area_tree
+from tests.training.test_score import area_tree
 
 
 @pytest.fixture

@@ -11,10 +11,10 @@ import pytest
 from prunevis.errors import PrunevisError, PrunevisWarning
 from prunevis.model import write_tree_dir
 from prunevis.pruning.session import PruningSession
-from prunevis.pruning.training import ReferenceSpec, reference_cuts, score_cuts
-from prunevis.pruning.training_exercise import Exercise, ExerciseItem, read_exercise, write_exercise
-from prunevis.pruning.training_records import CutLog, make_record, read_record, write_record
-from prunevis.pruning.training_summary import (
+from prunevis.training.exercise import Exercise, ExerciseItem, read_exercise, write_exercise
+from prunevis.training.records import CutLog, make_record, read_record, write_record
+from prunevis.training.score import ReferenceSpec, reference_cuts, score_cuts
+from prunevis.training.summary import (
     ROW_COLUMNS,
     find_records,
     plot_summary,
@@ -22,7 +22,7 @@ from prunevis.pruning.training_summary import (
     rows_to_csv,
     summarize,
 )
-from tests.pruning.test_training import area_tree
+from tests.training.test_score import area_tree
 
 
 class Clock:
@@ -188,7 +188,7 @@ def test_bad_exercises(tmp_path, doc, message):
 
 
 def test_checked_session_reads_like_the_session_and_changes_nothing():
-    from prunevis.pruning.training_review import CheckedSession
+    from prunevis.training.review import CheckedSession
 
     record, log, session, _ = played(steps=((4,), (0,)))
     session.set_selection([1])

@@ -9,9 +9,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
-from .events import Emitter
-from .severity import Band
-from .training import TrainingScore
+from ..pruning.events import Emitter
+from ..pruning.severity import Band
+from .score import TrainingScore
 
 
 class CheckedSession:
