@@ -21,6 +21,7 @@ from prunevis.training.summary import (
     record_row,
     rows_to_csv,
     summarize,
+    summary_figure,
 )
 from tests.training.test_score import area_tree
 
@@ -138,6 +139,22 @@ def test_class_summary_rows_csv_and_plot(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 5000
     with pytest.raises(PrunevisError, match="no training records"):
         plot_summary([], tmp_path / "none.png")
+
+
+@pytest.mark.parametrize("per_trainee", [1, 2, 7])
+def test_the_session_axis_shows_whole_sessions_only(per_trainee):
+    """Session numbers are counts: no 0.96 ... 1.04 ticks when each trainee has one session, and every
+    session from the first to the last has room on the axis."""
+    records = [played(name, ((0,),))[0] for name in ("Ana", "Ben") for _ in range(per_trainee)]
+    fig = summary_figure(records)
+    fig.canvas.draw()
+    axis = fig.axes[0]
+    lo, hi = axis.get_xlim()
+    ticks = [t for t in axis.get_xticks() if lo <= t <= hi]
+    assert ticks and all(float(t).is_integer() for t in ticks), ticks
+    assert lo < 1 and hi > per_trainee
+    labels = [t.get_text() for t in axis.get_xticklabels() if t.get_text()]
+    assert labels and all(label.lstrip("−-").isdigit() for label in labels), labels
 
 
 def test_a_damaged_record_in_a_class_folder_is_an_error(tmp_path):

@@ -14,10 +14,14 @@ import statistics
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import PrunevisError, PrunevisWarning
 from ..model.atomic import write_bytes_atomic, write_text_atomic
 from .records import RECORD_FORMAT, read_record
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 ROW_COLUMNS = ("trainee", "tree", "reference", "target_ltr", "score", "agreement_pct", "cuts", "common", "missed",
                "extra", "ltr_before", "ltr_after", "band", "duration_s", "finished_at", "exercise", "file")
@@ -104,20 +108,38 @@ def write_summary_csv(rows: list[dict], path: Path | str) -> Path:
 
 def plot_summary(records: list[dict], path: Path | str) -> Path:
     """A figure (PNG/SVG/PDF by extension): each trainee's scores in time order, and the mean score per tree."""
+    if not records:
+        raise PrunevisError("no training records to plot")
+    p = Path(path)
+    fig = summary_figure(records)
+    buf = io.BytesIO()
+    fmt = (p.suffix.lstrip(".") or "png").lower()
+    try:
+        fig.savefig(buf, format=fmt, dpi=110)
+    except ValueError as exc:
+        raise PrunevisError(f"{p}: cannot write a plot in this format: {exc}") from None
+    write_bytes_atomic(p, buf.getvalue())
+    return p
+
+
+def summary_figure(records: list[dict]) -> Figure:
+    """The class summary's matplotlib Figure: left, scores by trainee against the session number (whole
+    numbers only); right, the mean score per tree."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
-    if not records:
-        raise PrunevisError("no training records to plot")
-    p = Path(path)
     fig = Figure(figsize=(10, 4.5), layout="constrained")
     left, right = fig.subplots(1, 2)
     summaries = summarize(records)
     for s in summaries:
         scores = [r["score"]["score"] for r in records if r["trainee"] == s.trainee]
         left.plot(range(1, len(scores) + 1), scores, marker="o", label=f"{s.trainee} (mean {s.mean_score:.0f})")
+    most = max(s.sessions for s in summaries)
+    left.set_xlim(0.5, most + 0.5)
+    left.xaxis.set_major_locator(MaxNLocator(integer=True, min_n_ticks=1))
     left.set_xlabel("session (in time order)")
     left.set_ylabel("score (0-100)")
     left.set_ylim(0, 105)
@@ -133,14 +155,7 @@ def plot_summary(records: list[dict], path: Path | str) -> Path:
     right.set_ylabel("mean score (0-100)")
     right.set_ylim(0, 105)
     right.set_title(f"Mean score by tree ({len(records)} sessions)")
-    buf = io.BytesIO()
-    fmt = (p.suffix.lstrip(".") or "png").lower()
-    try:
-        fig.savefig(buf, format=fmt, dpi=110)
-    except ValueError as exc:
-        raise PrunevisError(f"{p}: cannot write a plot in this format: {exc}") from None
-    write_bytes_atomic(p, buf.getvalue())
-    return p
+    return fig
 
 
 def summary_text(summaries: list[TraineeSummary]) -> str:
