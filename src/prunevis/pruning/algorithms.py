@@ -1,5 +1,6 @@
 """The two severity algorithms (paper section 3.3): LTR (cut the thickest until LTR <= target) and MLD
-(cut every branch thicker than MD = a + b TC + c LTR, TC in cm, MD in mm). Single-tree and batch forms."""
+(cut every branch thicker than MD = a + b TC + c LTR, TC in cm, MD in mm). Each rule is written once, for a
+batch of trees; the single-tree forms run it on the tree as a batch of one (``TreeMeasures.batch``)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from ..errors import PruningError
-from .measure import BatchMeasures, TreeMeasures, ltr
+from .measure import BatchMeasures, TreeMeasures, batch_ltr, require_tcsa
 from .settings import MldCoefficients
 
 
@@ -22,31 +23,26 @@ def check_target(target: float) -> float:
 
 def thickness_order(measures: TreeMeasures, cut_ids: Iterable[int] = ()) -> list[int]:
     """Ids of the remaining branches, thickest first (ties: smaller id first)."""
-    arr = measures.arrays
-    keep = arr.remaining_mask(cut_ids)
-    order = np.lexsort((arr.ids, -arr.diameter))
-    return [int(arr.ids[i]) for i in order if keep[i]]
+    cut = measures.cut_mask(cut_ids)
+    return in_thickness_order(measures, ~cut[0], cut)
+
+
+def in_thickness_order(measures: TreeMeasures, chosen: np.ndarray, cut: np.ndarray) -> list[int]:
+    """Ids of the branches marked in ``chosen`` ((n,) bool, tree order), thickest first (ties: smaller id);
+    ``cut`` is the (1, n) cut mask (``TreeMeasures.cut_mask``)."""
+    order = batch_thickness_rank(measures.batch, cut)[0]
+    return [int(b) for b in measures.arrays.ids[order[chosen[order]]]]
 
 
 def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: Iterable[int] = ()) -> list[int]:
     """Ids to cut, thickest first, so that LTR after them is <= ``target`` and LTR with the last of them kept
-    is > ``target`` (empty when LTR is already at or below the target). ``cut_ids`` are already gone."""
+    is > ``target`` (empty when LTR is already at or below the target). ``cut_ids`` are already gone.
+    ``batch_ltr_algorithm`` on the tree as a batch of one."""
     target = check_target(target)
-    cut = [int(c) for c in cut_ids]
-    order = thickness_order(measures, cut)
-    if not order:
-        return []
-    arr = measures.arrays
-    lcsa = arr.lcsa[arr.index_of(order)]
-    start = ltr(measures, cut) * measures.tcsa
-    remaining = start - np.concatenate([[0.0], np.cumsum(lcsa)])  # remaining[k]: after k removals
-    k = int(np.count_nonzero(remaining[:-1] > target * measures.tcsa))
-    # guard the floating-point edge against the exact definition of LTR
-    while k < len(order) and ltr(measures, cut + order[:k]) > target:
-        k += 1
-    while k > 0 and ltr(measures, cut + order[:k - 1]) <= target:
-        k -= 1
-    return order[:k]
+    cut = measures.cut_mask(cut_ids)
+    if not cut.all():
+        require_tcsa(measures)
+    return in_thickness_order(measures, batch_ltr_algorithm(measures.batch, target, cut)[0], cut)
 
 
 def _md_mm(tc_m: float | np.ndarray, target: float, coefficients: MldCoefficients | None) -> float | np.ndarray:
@@ -62,12 +58,10 @@ def max_diameter_mm(tc_m: float, target: float, coefficients: MldCoefficients | 
 
 def mld_algorithm(measures: TreeMeasures, target: float, coefficients: MldCoefficients | None = None,
                   cut_ids: Iterable[int] = ()) -> list[int]:
-    """Ids of every remaining branch thicker than MD (diameter in mm > MD), thickest first."""
-    md = max_diameter_mm(measures.tc, target, coefficients)
-    arr = measures.arrays
-    order = thickness_order(measures, cut_ids)
-    diam_mm = arr.diameter[arr.index_of(order)] * 1000.0
-    return [b for b, d in zip(order, diam_mm) if d > md]
+    """Ids of every remaining branch thicker than MD (diameter in mm > MD), thickest first;
+    ``batch_mld_algorithm`` on the tree as a batch of one."""
+    cut = measures.cut_mask(cut_ids)
+    return in_thickness_order(measures, batch_mld_algorithm(measures.batch, target, coefficients, cut)[0], cut)
 
 
 def batch_thickness_rank(bm: BatchMeasures, cut: np.ndarray | None = None) -> np.ndarray:
@@ -85,10 +79,28 @@ def batch_ltr_algorithm(bm: BatchMeasures, target: float, cut: np.ndarray | None
     lcsa = np.take_along_axis(np.where(keep, bm.lcsa, 0.0), order, axis=1)
     total = lcsa.sum(axis=1, keepdims=True)
     before = total - np.concatenate([np.zeros((len(lcsa), 1)), np.cumsum(lcsa, axis=1)[:, :-1]], axis=1)
-    need = before > (target * bm.tcsa)[:, None]  # still above the target before removing position j
-    chosen = np.zeros_like(keep)
-    np.put_along_axis(chosen, order, need, axis=1)
-    return chosen & keep
+    kept = np.take_along_axis(keep, order, axis=1)  # the remaining branches come first in ``order``
+    k = np.count_nonzero(kept & (before > (target * bm.tcsa)[:, None]), axis=1)  # cut the k thickest
+    rank = np.empty_like(order)
+    np.put_along_axis(rank, order, np.arange(order.shape[1])[None, :], axis=1)  # (T, B) place in ``order``
+    k = _exact_edge(bm, target, cut, rank, k, kept.sum(axis=1))
+    return keep & (rank < k[:, None])
+
+
+def _exact_edge(bm: BatchMeasures, target: float, cut: np.ndarray | None, rank: np.ndarray, k: np.ndarray,
+                n_kept: np.ndarray) -> np.ndarray:
+    """(T,) k moved to the exact definition of LTR (``batch_ltr``) where the running sums round across the
+    target: the fewest thickest branches whose removal leaves LTR <= target."""
+    gone = np.zeros(rank.shape, dtype=bool) if cut is None else cut
+
+    def after(j: np.ndarray) -> np.ndarray:  # (T,) LTR after cutting the j thickest remaining
+        return batch_ltr(bm, gone | (rank < j[:, None]))
+
+    while (more := (k < n_kept) & (after(k) > target)).any():
+        k = k + more
+    while (fewer := (k > 0) & (after(k - 1) <= target)).any():
+        k = k - fewer
+    return k
 
 
 def batch_mld_algorithm(bm: BatchMeasures, target: float, coefficients: MldCoefficients | None = None,

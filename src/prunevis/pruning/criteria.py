@@ -11,15 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import PruningError
-from .algorithms import (
-    batch_ltr_algorithm,
-    batch_mld_algorithm,
-    check_target,
-    ltr_algorithm,
-    mld_algorithm,
-    thickness_order,
-)
-from .measure import BatchMeasures, TreeMeasures
+from .algorithms import batch_ltr_algorithm, batch_mld_algorithm, check_target, in_thickness_order
+from .measure import BatchMeasures, TreeMeasures, require_tcsa
 from .settings import MldCoefficients
 
 ALGORITHMS = ("ltr", "mld")
@@ -113,27 +106,21 @@ def _combine(masks: list[np.ndarray], combine: str) -> np.ndarray:
 
 
 def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> np.ndarray:
-    """(n,) bool over ``measures.arrays`` (tree order): the remaining branches the criteria pick."""
-    arr = measures.arrays
-    cut = [int(c) for c in cut_ids]
-    keep = arr.remaining_mask(cut)
-    masks = _range_masks(criteria, arr.diameter, arr.angle, arr.ratio)
-    if criteria.ltr is not None:
-        rule = criteria.ltr
-        ids = (ltr_algorithm(measures, rule.target, cut) if rule.algorithm == "ltr"
-               else mld_algorithm(measures, rule.target, rule.coefficients, cut))
-        m = np.zeros(len(arr), dtype=bool)
-        m[arr.index_of(ids)] = True
-        masks.append(m)
-    return _combine(masks, criteria.combine) & keep
+    """(n,) bool over ``measures.arrays`` (tree order): the remaining branches the criteria pick;
+    ``batch_criteria_mask`` on the tree as a batch of one."""
+    return _one_tree(measures, criteria, measures.cut_mask(cut_ids))
 
 
 def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> list[int]:
     """Ids of the remaining branches the criteria pick, thickest first (ties: smaller id first)."""
-    cut = [int(c) for c in cut_ids]
-    mask = criteria_mask(measures, criteria, cut)
-    picked = {int(i) for i in measures.arrays.ids[mask]}
-    return [b for b in thickness_order(measures, cut) if b in picked]
+    cut = measures.cut_mask(cut_ids)
+    return in_thickness_order(measures, _one_tree(measures, criteria, cut), cut)
+
+
+def _one_tree(measures: TreeMeasures, criteria: Criteria, cut: np.ndarray) -> np.ndarray:
+    if criteria.ltr is not None and not cut.all():
+        require_tcsa(measures)  # one tree: a zero TCSA is an error, not a NaN LTR
+    return batch_criteria_mask(measures.batch, criteria, cut)[0]
 
 
 def batch_criteria_mask(bm: BatchMeasures, criteria: Criteria, cut: np.ndarray | None = None) -> np.ndarray:

@@ -25,8 +25,10 @@ and ``measure_tree`` is ``measure_batch`` on a batch of one, so both share one c
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cached_property
 from types import MappingProxyType
 
 import numpy as np
@@ -123,6 +125,21 @@ class TreeMeasures:
     @property
     def ids(self) -> list[int]:
         return [int(i) for i in self.arrays.ids]
+
+    @cached_property
+    def batch(self) -> BatchMeasures:
+        """The same measures as a batch of one tree ((1,) and (1, n) read-only views), so that the
+        single-tree rules run as the batch rules do."""
+        a = self.arrays
+        return BatchMeasures(
+            np.array([self.trunk_diameter_30cm]), np.array([self.tcsa]), np.array([self.tc]), a.ids[None],
+            np.ones((1, len(a)), dtype=bool), a.diameter[None], a.lcsa[None], a.angle[None], a.ratio[None],
+            a.union_point[None], a.union_height[None], a.direction[None], a.trunk_direction[None],
+            a.trunk_diameter_at_union[None], a.first_center[None])
+
+    def cut_mask(self, cut_ids: Iterable[int] = ()) -> np.ndarray:
+        """(1, n) bool cut mask of ``cut_ids`` for ``batch`` (unknown ids raise PruningError)."""
+        return ~self.arrays.remaining_mask(cut_ids)[None]
 
 
 @dataclass(frozen=True, eq=False)
@@ -389,8 +406,19 @@ def measure_batch(batch: TreeBatch) -> BatchMeasures:
                          union_height, n_unit, d_unit, trunk_d_union, first)
 
 
+_MEASURED: weakref.WeakKeyDictionary[Tree, TreeMeasures] = weakref.WeakKeyDictionary()
+
+
 def measure_tree(tree: Tree) -> TreeMeasures:
-    """Measure one tree (see the module docstring for the definitions)."""
+    """Measure one tree (see the module docstring for the definitions). ``Tree`` is frozen, so its measures
+    are kept while the tree lives: the loader, the sessions and the plan writer share one measurement."""
+    measures = _MEASURED.get(tree)
+    if measures is None:
+        measures = _MEASURED[tree] = _measure_one(tree)
+    return measures
+
+
+def _measure_one(tree: Tree) -> TreeMeasures:
     batch = stack_trees([tree])
     bm = measure_batch(batch)
     n = len(tree.branches)
@@ -410,15 +438,25 @@ def measure_tree(tree: Tree) -> TreeMeasures:
                         MappingProxyType(branches), arrays)
 
 
-def ltr(measures: TreeMeasures, cut_ids: Iterable[int] = ()) -> float:
-    """Limb-to-trunk ratio (equation 2): sum of the LCSA of the remaining branches over TCSA (unitless)."""
+def require_tcsa(measures: TreeMeasures) -> None:
+    """PruningError when the trunk cross-section is zero (LTR undefined)."""
     if measures.tcsa <= 0.0:
         raise PruningError("trunk cross-sectional area is zero: LTR is undefined")
-    mask = measures.arrays.remaining_mask(cut_ids)
-    return float(np.sum(measures.arrays.lcsa[mask]) / measures.tcsa)
+
+
+def ltr(measures: TreeMeasures, cut_ids: Iterable[int] = ()) -> float:
+    """Limb-to-trunk ratio (equation 2): sum of the LCSA of the remaining branches over TCSA (unitless);
+    ``batch_ltr`` on the tree as a batch of one."""
+    require_tcsa(measures)
+    return float(batch_ltr(measures.batch, measures.cut_mask(cut_ids))[0])
 
 
 def batch_ltr(bm: BatchMeasures, cut: np.ndarray | None = None) -> np.ndarray:
-    """(T,) LTR of each tree of a batch; ``cut`` : (T, B) bool marks cut branches."""
+    """(T,) LTR of each tree of a batch (NaN where TCSA is zero); ``cut`` : (T, B) bool marks cut branches.
+
+    The LCSA are added one after another in tree order (a running sum), so padding and cut slots add exact
+    zeros and a tree's LTR is the same number alone or in any batch."""
     keep = bm.remaining_mask(cut)
-    return np.sum(np.where(keep, bm.lcsa, 0.0), axis=1) / np.where(bm.tcsa > 0, bm.tcsa, np.nan)
+    lcsa = np.where(keep, bm.lcsa, 0.0)
+    total = np.cumsum(lcsa, axis=1)[:, -1] if lcsa.shape[1] else np.zeros(len(lcsa))
+    return total / np.where(bm.tcsa > 0, bm.tcsa, np.nan)
