@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,9 +15,9 @@ from hypothesis import strategies as st
 from prunevis.cli import main
 from prunevis.commands import synth as synth_cmd
 from prunevis.errors import PrunevisError
-from prunevis.model import load_tree, read_tree_dir
+from prunevis.model import load_tree, read_tree_dir, write_tree_dir
 from prunevis.resources import sample_tree_path
-from prunevis.synth.tree import LCSA_OFFSET_M, branch_to_trunk_angle, generate_tree, truth_of
+from prunevis.synth.tree import LCSA_OFFSET_M, generate_tree, truth_of
 
 FAST = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
@@ -137,11 +138,29 @@ def test_truth_equals_the_pruning_engine():
     for seed in (0, 7):
         tree = generate_tree(seed, sides=5)
         m = measure.measure_tree(tree)
-        assert m.trunk_diameter_30cm == pytest.approx(tree.truth.trunk_diameter_30cm, rel=1e-9)
+        assert m.trunk_diameter_30cm == tree.truth.trunk_diameter_30cm
         for bid, bt in tree.truth.branches.items():
-            assert m.branches[bid].angle == pytest.approx(bt.angle, abs=1e-9)
-            assert m.branches[bid].union_height == pytest.approx(bt.union_height, abs=1e-9)
-            assert m.branches[bid].diameter == pytest.approx(bt.diameter, rel=1e-12)
+            assert (m.branches[bid].angle, m.branches[bid].union_height) == (bt.angle, bt.union_height)
+            assert m.branches[bid].diameter == bt.diameter
+
+
+GOLDEN = json.loads((Path(__file__).parent / "truth_golden.json").read_text())
+
+
+@pytest.mark.parametrize("case", GOLDEN["trees"], ids=lambda c: f"seed{c['seed']}")
+def test_truth_is_what_it_was_for_the_same_seed(case, tmp_path):
+    """The truth of a seed, as written to truth.json, is the same as before: diameters and trunk diameter to
+    the bit, union heights and angles to rounding (1e-12 m, 1e-11 deg)."""
+    tree = generate_tree(case["seed"], sides=5, **case["kwargs"])
+    write_tree_dir(tree, tmp_path / "t")
+    now = json.loads((tmp_path / "t" / "truth.json").read_text())
+    before = case["truth"]
+    assert now["trunk_diameter_30cm_m"] == before["trunk_diameter_30cm_m"]
+    assert [b["id"] for b in now["branches"]] == [b["id"] for b in before["branches"]]
+    for b, a in zip(now["branches"], before["branches"]):
+        assert b["diameter_m"] == a["diameter_m"]
+        assert b["union_height_m"] == pytest.approx(a["union_height_m"], rel=0, abs=1e-12)
+        assert b["angle_deg"] == pytest.approx(a["angle_deg"], rel=0, abs=1e-11)
 
 
 @FAST
@@ -181,17 +200,6 @@ def test_lengths_grow_with_diameter_and_branches_keep_clear():
         rank = np.corrcoef(np.argsort(np.argsort(d)), np.argsort(np.argsort(length)))[0, 1]
         assert rank > 0.6
         assert _min_gap(tree) > 0.0, f"seed {seed}: branches touch"
-
-
-def test_angle_definition():
-    up = np.array([0.0, 0.0, 1.0])
-    u = np.zeros(3)
-    assert branch_to_trunk_angle(up, [1, 0, 0], u, [1, 0, 0]) == pytest.approx(np.pi / 2)
-    # the axis is oriented towards the far end, whichever way it is stored
-    assert branch_to_trunk_angle(up, [1, 0, 1], u, [1, 0, 1]) == pytest.approx(np.pi / 4)
-    assert branch_to_trunk_angle(up, [-1, 0, -1], u, [1, 0, 1]) == pytest.approx(np.pi / 4)
-    assert branch_to_trunk_angle(up, [1, 0, -1], u, [2, 0, -2]) == pytest.approx(3 * np.pi / 4)
-    assert branch_to_trunk_angle(2 * up, [0, 3, 3], u, [0, 1, 1]) == pytest.approx(np.pi / 4)
 
 
 @pytest.mark.parametrize("kwargs", [dict(seed=-1), dict(seed=1, n_branches=0), dict(seed=1, height_m=0.1),

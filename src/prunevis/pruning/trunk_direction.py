@@ -2,8 +2,7 @@
 
 d is the principal direction (largest-variance axis: the least-squares line) of the trunk circle centres
 within ``TRUNK_DIRECTION_WINDOW_M`` in height of the union, at least the ``TRUNK_DIRECTION_MIN_CIRCLES``
-nearest in height, pointing up. ``prunevis.synth._geometry.trunk_direction_near`` is the same definition
-for one point with ``np.linalg.svd`` (the synthetic ground truth).
+nearest in height, pointing up. The synthetic ground truth is measured with it too (``synth.tree.truth_of``).
 """
 
 from __future__ import annotations

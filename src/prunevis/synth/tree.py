@@ -4,7 +4,7 @@
 frame: metres, +z up, ground at z = 0, trunk base at the origin. Branch ids run 0..n-1 from the
 lowest union to the highest. Ground truth per branch (``GroundTruth.branches``): the diameter at the
 first circle (2.5 cm along the branch axis from the trunk surface), the union height above the ground,
-and the branch-to-trunk angle as the engine defines it (``branch_to_trunk_angle``), from the stored
+and the branch-to-trunk angle, measured by the pruning engine itself (``truth_of``) from the stored
 cylinder, the trunk circles and the mesh part; plus the trunk diameter 30 cm above the ground.
 """
 
@@ -15,18 +15,11 @@ import numpy as np
 from ..errors import PrunevisError
 from ..model.frustum import circles_to_mesh
 from ..model.tree import MEASURE_OFFSET_M, Branch, BranchTruth, GroundTruth, StackedCircles, Tree, Trunk
+from ..pruning.measure import measure_tree
 from ._branch import BranchShape, branch_mesh, centre_line, clearance, radius_profile, shoot_circles
-from ._geometry import (
-    branch_to_trunk_angle,
-    exit_distance,
-    fit_basal_cylinder,
-    perpendicular_frame,
-    trunk_axis_at,
-    trunk_diameter_at,
-    union_on_centreline,
-)
+from ._geometry import exit_distance, fit_basal_cylinder, perpendicular_frame, trunk_axis_at, trunk_diameter_at
 
-__all__ = ["branch_to_trunk_angle", "generate_tree", "truth_of", "LCSA_OFFSET_M"]
+__all__ = ["generate_tree", "truth_of", "LCSA_OFFSET_M"]
 
 LCSA_OFFSET_M = MEASURE_OFFSET_M  # the first circle sits this far along the branch axis from the trunk surface
 TRUNK_SPACING_M = 0.05
@@ -179,37 +172,18 @@ def generate_tree(seed: int, n_branches: int | None = None, height_m: float | No
     return Tree(tree.name, tree.trunk, tree.branches, tree.ground_z, tree.source, truth=truth_of(tree))
 
 
-def _axis_of(branch: Branch) -> np.ndarray | None:
-    """(3,) the branch direction the engine uses: the cylinder axis, else the first non-zero step between
-    circle centres, else the first circle normal; None when there is none."""
-    if branch.cylinder is not None:
-        return np.asarray(branch.cylinder.axis, dtype=np.float64)
-    steps = branch.circles.centers[1:] - branch.circles.centers[0]
-    good = np.flatnonzero(np.linalg.norm(steps, axis=1) > 1e-12)
-    if len(good):
-        return steps[good[0]]
-    return None if branch.circles.normals is None else np.asarray(branch.circles.normals[0], dtype=np.float64)
-
-
 def truth_of(tree: Tree) -> GroundTruth:
-    """Ground truth recomputed from a tree's stored geometry, each figure as the engine defines it
-    (``prunevis.pruning.measure``).
+    """Ground truth recomputed from a tree's stored geometry by the pruning engine itself
+    (``prunevis.pruning.measure.measure_tree``), so that a perfect reconstruction measures its truth exactly.
 
-    Per branch: diameter = 2 r of the first circle; union point u = where the branch axis (the line through
-    the first circle centre along the cylinder axis) meets the trunk centre line, i.e. the centre-line point
-    closest to that line (``union_on_centreline``; the point nearest the first circle centre where the axis
-    is within 10 deg of the trunk); union height = u_z - ground_z; angle from ``branch_to_trunk_angle``
-    with d the trunk direction at u (principal direction of the trunk circle centres within 10 cm of u's
-    height, at least the 3 nearest; ``trunk_direction_near``), N the cylinder axis and c the far end (mesh
-    centroid). Trunk diameter interpolated 30 cm above the ground.
+    Per branch: diameter = 2 r of the first circle; union height = u_z - ground_z with u where the branch
+    axis meets the trunk centre line; the branch-to-trunk angle (only for branches with a cylinder, whose
+    axis is the branch direction). Trunk diameter 30 cm above the ground. Definitions: docs/pruning.md.
     """
+    m = measure_tree(tree)
     out = {}
     for b in tree.branches:
-        union, trunk_dir = union_on_centreline(tree.trunk.circles, b.circles.centers[0], _axis_of(b))
-        if b.cylinder is None:
-            out[b.id] = BranchTruth(b.diameter, float(union[2] - tree.ground_z))
-            continue
-        angle = branch_to_trunk_angle(trunk_dir, b.cylinder.axis, union, b.far_end)
-        out[b.id] = BranchTruth(b.diameter, float(union[2] - tree.ground_z), angle)
-    d30 = trunk_diameter_at(tree.trunk.circles, 0.3, tree.ground_z)
-    return GroundTruth(d30, out)
+        bm = m.branches[b.id]
+        angle = None if b.cylinder is None else bm.angle
+        out[b.id] = BranchTruth(b.diameter, bm.union_height, angle)
+    return GroundTruth(m.trunk_diameter_30cm, out)
