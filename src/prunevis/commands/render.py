@@ -90,9 +90,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"{out}: {args.turntable} frames ({len(paths)} file{'s' if len(paths) != 1 else ''})")
         return 0
     from ..model.atomic import write_bytes_atomic
+    from ..model.images import encode_png
     from ..render.camera import default_camera
     from ..render.headless import render_image
-    from ..render.turntable import encode_png
 
     camera = default_camera(tree, args.azimuth, args.elevation)
     image = render_image(tree, camera, state, size, args.backend)
@@ -101,6 +101,6 @@ def run(args: argparse.Namespace) -> int:
 
         image = draw_labels(image, tree, camera, state)
     out.parent.mkdir(parents=True, exist_ok=True)
-    write_bytes_atomic(out, encode_png(image))
+    write_bytes_atomic(out, encode_png(image, compress_level=3))
     print(f"{out}: {size[0]}x{size[1]} ({tree.name}, {len(tree.branches)} branches)", file=sys.stdout)
     return 0

@@ -45,10 +45,11 @@ def write_picture(tree_path: str, picture: str | None) -> Path | None:
     except (PrunevisError, OSError, RuntimeError, ImportError) as exc:
         print(f"prunevis view: no off-screen OpenGL for a picture ({exc})", file=sys.stderr)
         return None
-    from PIL import Image
+    from ..model.atomic import write_bytes_atomic
+    from ..model.images import encode_png
 
     out.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(out)
+    write_bytes_atomic(out, encode_png(image, compress_level=3))
     return out
 
 

@@ -43,8 +43,9 @@ def _main(argv: list[str]) -> int:
 
     prepare_platform("auto")
     import numpy as np
-    from PIL import Image
 
+    from ..model.atomic import write_bytes_atomic
+    from ..model.images import encode_png
     from ..render.camera import OrbitCamera, tree_bounds
     from ..render.headless import render_image
     from ..render.state import ViewState
@@ -59,9 +60,7 @@ def _main(argv: list[str]) -> int:
     camera.fit(lo, hi)
     width, height = (int(v) for v in size.split("x"))
     image = render_image(recon, camera, ViewState(shadow=False, overlay=truth), (width, height))
-    tmp = Path(out).with_suffix(".tmp.png")
-    Image.fromarray(image).save(tmp)
-    os.replace(tmp, out)
+    write_bytes_atomic(Path(out), encode_png(image))
     return 0
 
 

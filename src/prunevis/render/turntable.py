@@ -1,31 +1,20 @@
-"""Turntables (frames all round a tree) and PNG encoding for headless output."""
+"""Turntables: frames all round a tree, as PNG files, a GIF or an MP4."""
 
 from __future__ import annotations
 
 import importlib.util
-import io
 import os
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import PrunevisError
 from ..model import Tree
 from ..model.atomic import write_bytes_atomic
+from ..model.images import encode_png
 from .camera import default_camera
 from .headless import HeadlessContext
 from .labels import draw_labels
 from .state import ViewState
-
-
-def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of an (h, w, 3) uint8 RGB image."""
-    from PIL import Image
-
-    buffer = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8)).save(buffer, format="PNG", compress_level=3)
-    return buffer.getvalue()
 
 
 def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400), state: ViewState | None = None,
@@ -67,7 +56,7 @@ def write_turntable(tree: Tree, out: Path, frames: int, size: tuple[int, int], s
     paths = []
     for k, image in enumerate(images):
         path = out / f"frame_{k:04d}.png"
-        write_bytes_atomic(path, encode_png(image))
+        write_bytes_atomic(path, encode_png(image, compress_level=3))
         paths.append(path)
     return paths
 

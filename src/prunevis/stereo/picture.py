@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
+from ..model.images import encode_png
 from .pipeline import StereoResult
 
 MASK_RGB = (70, 70, 70)
@@ -35,8 +34,4 @@ def centre_line_image(result: StereoResult) -> np.ndarray:
 
 def centre_line_picture(result: StereoResult) -> bytes:
     """``centre_line_image`` as PNG bytes."""
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(centre_line_image(result)).save(buf, format="PNG")
-    return buf.getvalue()
+    return encode_png(centre_line_image(result))

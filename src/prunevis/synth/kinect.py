@@ -10,7 +10,6 @@ is described in docs/capture-format.md.
 
 from __future__ import annotations
 
-import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 from ..errors import PrunevisError
 from ..model.atomic import atomic_directory
 from ..model.frustum import circles_to_mesh
+from ..model.images import encode_png
 from ..model.tree import Mesh, Tree
 from ._kinect_noise import apply_noise, noise_level
 
@@ -155,14 +155,6 @@ class _Scene:
         return depth, np.where(ok, theta, 0.0), part
 
 
-def _png_bytes(image: np.ndarray) -> bytes:
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(image).save(buf, format="PNG")
-    return buf.getvalue()
-
-
 def _label_image(part: np.ndarray) -> np.ndarray:
     """(h, w, 3) uint8 colour-labelled parts: trunk brown, branch k a fixed hue, background black."""
     hues = (np.arange(256) * 0.618034) % 1.0
@@ -227,13 +219,13 @@ def write_capture(tree: Tree, capture_dir: Path, views: list[str], fusion: int =
                                           intr, scene)
         files[f"{view}/intrinsics.json"] = json.dumps(intr.as_json(), indent=1).encode()
         files[f"{view}/pose.json"] = json.dumps({"camera_to_world": pose.tolist()}, indent=1).encode()
-        files[f"{view}/color.png"] = _png_bytes(_shaded_image(theta, depth))
-        files[f"{view}/labels.png"] = _png_bytes(_label_image(part))
+        files[f"{view}/color.png"] = encode_png(_shaded_image(theta, depth))
+        files[f"{view}/labels.png"] = encode_png(_label_image(part))
         if fusion > 1:
             fuse = FUSION_METHODS[fusion_method]
             files[f"{view}/cloud.ply"] = fuse(tree, scene, az, fusion, noise, [seed, vi], intr)
         else:
-            files[f"{view}/depth.png"] = _png_bytes(np.round(depth * 1000.0).astype(np.uint16))
+            files[f"{view}/depth.png"] = encode_png(np.round(depth * 1000.0).astype(np.uint16))
     meta = {"format": CAPTURE_FORMAT, "version": CAPTURE_VERSION, "sensor": "kinect-v2 (simulated)",
             "views": list(views), "noise": noise, "fusion": int(fusion),
             "fusion_method": fusion_method if fusion > 1 else None, "seed": int(seed), "units": "m",

@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import PrunevisError
 from ..model import Photo, Tree, read_tree_dir, write_tree_dir
 from ..model.atomic import TEMP_PREFIX, atomic_directory
+from ..model.images import encode_png
 from ..model.treedir import MANIFEST
 
 if TYPE_CHECKING:
@@ -147,7 +148,6 @@ def render_views(tree: Tree, folder: Path, azimuths: np.ndarray, labelled: list[
     from ..render.headless import HeadlessContext
     from ..render.renderer import TreeRenderer
     from ..render.state import ViewState
-    from ..render.turntable import encode_png
 
     folder = Path(folder)
     (folder / LABELS_DIR).mkdir(parents=True, exist_ok=True)
@@ -160,11 +160,11 @@ def render_views(tree: Tree, folder: Path, azimuths: np.ndarray, labelled: list[
             state = ViewState()
             for i, azimuth in enumerate(azimuths):
                 renderer.draw(ctx.width, ctx.height, photo_camera(tree, float(azimuth), size), state, ctx.fbo)
-                (folder / f"photo_{i:03d}.png").write_bytes(encode_png(ctx.read()))
+                (folder / f"photo_{i:03d}.png").write_bytes(encode_png(ctx.read(), compress_level=3))
                 if i in labelled:
                     name = f"label_{i:03d}.png"
                     picture = label_image(renderer.branch_id_image(), branch_ids)
-                    (folder / LABELS_DIR / name).write_bytes(encode_png(picture))
+                    (folder / LABELS_DIR / name).write_bytes(encode_png(picture, compress_level=3))
                     images.append({"file": name, "azimuth_deg": float(azimuth), "photo": f"photos/{i:03d}.png"})
         finally:
             renderer.release()

@@ -16,7 +16,6 @@ pair: 12 cm baseline.
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 
@@ -25,6 +24,7 @@ import numpy as np
 from ..model import Tree, write_tree_dir
 from ..model.atomic import atomic_directory
 from ..model.frustum import circles_to_mesh
+from ..model.images import encode_png
 
 BASELINE_M = 0.12
 BACKDROP_BEHIND_M = 3.5
@@ -34,14 +34,6 @@ FRUIT_RGB = np.array([0.98, 0.55, 0.08])  # citrus orange: a hue close to bark's
 FRUIT_RADIUS_M = 0.035
 LEAF_SIZE_M = (0.06, 0.025)
 LIGHT = np.array([0.45, -0.6, 0.66])
-
-
-def _png(image: np.ndarray) -> bytes:
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(image).save(buf, format="PNG")
-    return buf.getvalue()
 
 
 def _camera(tree: Tree, size: tuple[int, int], distance_m: float) -> tuple[dict, np.ndarray]:
@@ -198,12 +190,12 @@ def write_stereo_pair(tree: Tree, out_dir: Path, seed: int = 0, background: bool
     right, _, _ = _render(scene, tree, calib, c2t, BASELINE_M, texture, rng, len(parts))
     out_dir = Path(out_dir)
     with atomic_directory(out_dir) as tmp:
-        (tmp / "left.png").write_bytes(_png(left))
-        (tmp / "right.png").write_bytes(_png(right))
+        (tmp / "left.png").write_bytes(encode_png(left))
+        (tmp / "right.png").write_bytes(encode_png(right))
         (tmp / "calib.json").write_text(json.dumps(calib, indent=1) + "\n")
         (tmp / "truth").mkdir()
         depth_mm = np.where(np.isfinite(depth), np.clip(depth * 1000.0, 0, 65535), 0).astype(np.uint16)
-        (tmp / "truth" / "depth_left_mm.png").write_bytes(_png(depth_mm))
-        (tmp / "truth" / "mask_left.png").write_bytes(_png((mask * 255).astype(np.uint8)))
+        (tmp / "truth" / "depth_left_mm.png").write_bytes(encode_png(depth_mm))
+        (tmp / "truth" / "mask_left.png").write_bytes(encode_png((mask * 255).astype(np.uint8)))
         write_tree_dir(tree, tmp / "truth" / "tree")
     return out_dir
