@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -10,13 +11,26 @@ import pytest
 from prunevis.model import Branch, Cylinder, StackedCircles, Tree, Trunk
 
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "real"
+TREEVIZ_SMALL = Path(__file__).resolve().parent / "fixtures" / "treeviz-small"  # trimmed TreeViz tree1 (MIT)
 
 
 def real_path(*parts: str) -> Path:
+    """A path under ../shared/real, read in place. Missing: a skip on a clone of the repository alone, a
+    failure under CI (which has the data beside every checkout), so missing data never passes as skipped."""
     path = REAL.joinpath(*parts)
     if not path.exists():
-        pytest.skip(f"real data {path} is not present (it lives outside the repository, in shared/real)")
+        reason = f"real data {path} is not present (it lives outside the repository, in shared/real)"
+        if os.environ.get("CI"):
+            pytest.fail(f"{reason}; CI must have it")
+        pytest.skip(reason)
     return path
+
+
+@pytest.fixture
+def treeviz_small() -> Path:
+    """A TreeViz directory inside the repository (tests/fixtures/treeviz-small: tree1 trimmed, 15 branches
+    with circles, cylinders and decimated meshes, 3 photos), for tests that need any real TreeViz tree."""
+    return TREEVIZ_SMALL
 
 
 @pytest.fixture

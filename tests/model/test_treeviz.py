@@ -1,4 +1,5 @@
-"""The TreeViz reader on the real trees (read in place from shared/real)."""
+"""The TreeViz reader on the real trees: the trimmed tree1 inside the repository (tests/fixtures), and the full
+tree1 and tree4 read in place from shared/real."""
 
 from __future__ import annotations
 
@@ -55,6 +56,34 @@ def _one_frame(tree) -> None:
     for mesh in [tree.trunk.mesh] + [b.mesh for b in tree.branches]:
         assert ((mesh.vertices > lo) & (mesh.vertices < hi)).all()
         assert mesh.normals is not None and np.isfinite(mesh.normals).all()
+
+
+def test_the_trimmed_tree1_in_the_repository_loads_with_its_repairs_meshes_and_photos(treeviz_small):
+    assert detect(treeviz_small)
+    with pytest.warns(PrunevisWarning) as record:
+        tree = load_tree(treeviz_small)
+    messages = [str(w.message) for w in record]
+    assert any("layers10/paralayer_3.txt" in m and "non-finite" in m for m in messages)
+    assert any("layers9/paralayer_3.txt" in m and "6.39 m" in m for m in messages)
+    assert any("TrunkCircles/paralayer_39.txt" in m and "2.83 m" in m for m in messages)
+    assert any("no mesh for the trunk" in m for m in messages)
+    assert not any("file order" in m for m in messages), "tree1's meshes are matched by geometry"
+    assert tree.branch_ids == list(range(15))
+    assert [p.path.name for p in tree.photos] == ["new001.png", "new073.png", "new145.png"]
+    assert [p.azimuth_deg for p in tree.photos] == [0.0, 90.0, 180.0]
+    faces = [len(b.mesh.faces) for b in tree.branches if b.mesh is not None]
+    assert len(faces) == 15 and min(faces) > 100 and sum(faces) < 10_000  # decimated: about 400 a part
+    _one_frame(tree)
+
+
+def test_the_trimmed_tree1_has_the_circles_and_cylinders_of_the_full_one(treeviz_small, tree1):
+    with pytest.warns(PrunevisWarning):
+        small, full = read(treeviz_small), read(tree1)
+    np.testing.assert_array_equal(small.trunk.circles.centers, full.trunk.circles.centers)
+    for a, b in zip(small.branches, full.branches, strict=True):
+        np.testing.assert_array_equal(a.circles.centers, b.circles.centers)
+        np.testing.assert_array_equal(a.cylinder.axis, b.cylinder.axis)
+        assert np.linalg.norm(a.mesh.vertices.mean(0) - b.mesh.vertices.mean(0)) < 0.06  # the same part, decimated
 
 
 def test_tree4_trunk_layers_follow_the_trunk_mesh(tree4):
