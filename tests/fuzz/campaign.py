@@ -33,6 +33,11 @@ from pathlib import Path
 from prunevis.errors import PrunevisError
 
 REAL = Path(__file__).resolve().parents[2].parent / "shared" / "real"
+TREEVIZ_SMALL = Path(__file__).resolve().parents[1] / "fixtures" / "treeviz-small"  # when tree4 is absent
+# readers fuzzed only on real files, and the file or folder each needs (reported when it is missing)
+REAL_INPUTS = {"obj": REAL / "treeviz" / "tree4" / "tree.obj", "qsm": REAL / "qsm" / "Tree_1_TreeQSM.txt",
+               "capture": REAL / "datr-apple", "rgbd": REAL / "datr-apple", "cloud.ply": REAL / "datr-apple",
+               "cloud.pcd": REAL / "treeviz" / "tree1" / "BranchCircles" / "layers10" / "layer_0.pcd"}
 TIME_LIMIT_S = 10.0
 CONFIRM_START_S = 20.0  # a fresh interpreter imports numpy, Open3D, ... first
 MEMORY_LIMIT_BYTES = 8 * 1024**3
@@ -169,11 +174,11 @@ def build_targets(work: Path) -> list[Target]:
     targets.append(Target("canonical", canonical, _files(canonical), load_tree))
     plan = write_plan(make_plan(tree, [tree.branches[0].id]), work / "plan" / "plan.json")
     targets.append(Target("plan", plan.parent, [plan], lambda root: read_plan(root / "plan.json")))
+    tv = work / "treeviz"
+    shutil.copytree(REAL / "treeviz" / "tree4" if (REAL / "treeviz" / "tree4").is_dir() else TREEVIZ_SMALL, tv)
+    (tv / "tree.obj").unlink(missing_ok=True)  # meshes are fuzzed below, through the PLY parts and the OBJ target
+    targets.append(Target("treeviz", tv, _files(tv, 400_000), load_tree))
     if (REAL / "treeviz" / "tree4").is_dir():
-        tv = work / "treeviz"
-        shutil.copytree(REAL / "treeviz" / "tree4", tv)
-        (tv / "tree.obj").unlink()  # meshes are fuzzed below, through the PLY parts and the OBJ target
-        targets.append(Target("treeviz", tv, _files(tv, 400_000), load_tree))
         obj = work / "obj"
         obj.mkdir()
         shutil.copy(REAL / "treeviz" / "tree4" / "tree.obj", obj / "tree.obj")
@@ -332,6 +337,8 @@ def run_case(target: Target, rng: random.Random) -> tuple[str, str, str]:
 def campaign(cases: int, seed: int, only: str | None = None) -> tuple[Counter, list[str], float]:
     with tempfile.TemporaryDirectory(prefix="prunevis-fuzz-") as tmp:
         targets = [t for t in build_targets(Path(tmp)) if only is None or t.name == only]
+        if not targets:
+            raise SystemExit(f"no reader named {only!r} has inputs here (see --help)")
         counts: Counter = Counter()
         findings: list[str] = []
         start = time.perf_counter()
@@ -378,6 +385,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\n{sum(counts.values())} cases in {seconds:.1f} s, {len(findings)} findings")
     for line in findings[:50]:
         print(" -", line)
+    covered = sorted({name for name, _ in counts})
+    missing = {} if args.only else {n: p for n, p in REAL_INPUTS.items() if n not in covered}
+    print(f"readers covered ({len(covered)}): {', '.join(covered)}")
+    for name, path in sorted(missing.items()):
+        print(f"reader not covered: {name} (its real input {path} is missing)")
+    if missing and os.environ.get("CI"):
+        print("CI must cover every reader: the real data in shared/real is missing")
+        return 1
     return 1 if findings else 0
 
 

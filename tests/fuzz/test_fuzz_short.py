@@ -14,3 +14,6 @@ def test_short_campaign_finds_no_crash_hang_or_memory_blowup() -> None:
                           cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert "| all | 300 |" in done.stdout, done.stdout + done.stderr
     assert done.returncode == 0, done.stdout
+    covered = next(line for line in done.stdout.splitlines() if line.startswith("readers covered"))
+    for reader in ("canonical", "plan", "treeviz", "cloud.xyz"):  # these need nothing outside the repository
+        assert reader in covered, done.stdout
