@@ -100,11 +100,12 @@ def test_made_up_directory_meshes_land_on_their_cylinders(tmp_path: Path) -> Non
     np.testing.assert_allclose(tree.trunk.mesh.vertices, trunk.vertices, atol=0.01)
 
 
-@pytest.fixture(scope="module")
-def tree1_parts() -> tuple[list[np.ndarray], np.ndarray]:
-    from tests.conftest import real_path
+@pytest.fixture(scope="module", params=["trimmed", "full"])
+def tree1_parts(request) -> tuple[list[np.ndarray], np.ndarray]:  # noqa: ANN001
+    """tree1's mesh parts and cylinders: the trimmed copy in the repository, and the full one in shared/real."""
+    from tests.conftest import TREEVIZ_SMALL, real_path
 
-    root = real_path("treeviz", "tree1")
+    root = TREEVIZ_SMALL if request.param == "trimmed" else real_path("treeviz", "tree1")
     parts = read_mesh_parts(root)
     assert parts is not None and parts.trunk is None
     assert parts.branch_names == tuple(f"cluster_{i}_mesh" for i in range(15))
@@ -132,9 +133,10 @@ def test_tree1_parts_match_their_cylinders(tree1_parts) -> None:
     assert {i: 14 - again.assignment[i] for i in TREE1_CLEAR} == {i: i for i in TREE1_CLEAR}
 
 
-def test_tree1_meshes_sit_on_their_cylinders(tree1) -> None:
+@pytest.mark.parametrize("root", ["treeviz_small", "tree1"])
+def test_tree1_meshes_sit_on_their_cylinders(root, request) -> None:  # noqa: ANN001
     with pytest.warns(PrunevisWarning) as record:
-        tree = read(tree1)
+        tree = read(request.getfixturevalue(root))
     messages = [str(w.message) for w in record]
     assert not any("could not be matched" in m for m in messages)
     assert sum("no mesh for the trunk" in m for m in messages) == 1
