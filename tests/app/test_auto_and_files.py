@@ -15,11 +15,11 @@ from .conftest import open_and_wait
 from .test_manual import click_check
 
 
-def test_automatic_ltr_target_selects_what_the_engine_selects(qtbot, make_window, tree4, tmp_path) -> None:  # noqa: ANN001
+def test_automatic_ltr_target_selects_what_the_engine_selects(qtbot, make_window, treeviz_small, tmp_path) -> None:  # noqa: ANN001
     from prunevis.pruning.algorithms import ltr_algorithm
 
     window = make_window()
-    open_and_wait(qtbot, window, tree4)
+    open_and_wait(qtbot, window, treeviz_small)
     bar = window.tabs.tabBar()
     qtbot.mouseClick(bar, Qt.MouseButton.LeftButton, pos=bar.tabRect(1).center())
     assert window.active is window.auto and window.tables.currentWidget() is window.auto_table
@@ -79,10 +79,10 @@ def _accept_dialog_later(qtbot, edit) -> None:  # noqa: ANN001
     QTimer.singleShot(50, act)
 
 
-def test_severity_ranges_and_mld_persist_across_restart(qtbot, make_window, tmp_path, tree4) -> None:  # noqa: ANN001
+def test_severity_ranges_and_mld_persist_across_restart(qtbot, make_window, tmp_path, treeviz_small) -> None:  # noqa: ANN001
     settings = tmp_path / "config" / "settings.json"
     window = make_window(settings)
-    open_and_wait(qtbot, window, tree4)
+    open_and_wait(qtbot, window, treeviz_small)
     _accept_dialog_later(qtbot, lambda d: d.set_range(1.5, 0.9, 1.4))
     window.actions["severity"].trigger()
     assert json.loads(settings.read_text())["target_ltr"] == 1.5
@@ -99,7 +99,7 @@ def test_severity_ranges_and_mld_persist_across_restart(qtbot, make_window, tmp_
 
     again = make_window(settings)
     assert again.settings.target_ltr == 1.5 and again.settings.mld.a == -0.87
-    open_and_wait(qtbot, again, tree4)
+    open_and_wait(qtbot, again, treeviz_small)
     assert [t.text() for _, t in again.auto_panel.severity.band_labels] == texts
     assert again.auto_panel.target.value() == 1.5
     assert again.auto_panel.criteria().ltr is None
@@ -108,9 +108,9 @@ def test_severity_ranges_and_mld_persist_across_restart(qtbot, make_window, tmp_
 
 
 def test_broken_directory_shows_one_dialog_and_keeps_the_tree(qtbot, make_window, dialogs, tmp_path,
-                                                              tree4) -> None:  # noqa: ANN001
+                                                              treeviz_small) -> None:  # noqa: ANN001
     window = make_window()
-    tree = open_and_wait(qtbot, window, tree4)
+    tree = open_and_wait(qtbot, window, treeviz_small)
     window.manual.session.select(tree.branch_ids[0])
     broken = tmp_path / "broken"
     (broken / "trunk").mkdir(parents=True)
@@ -122,7 +122,7 @@ def test_broken_directory_shows_one_dialog_and_keeps_the_tree(qtbot, make_window
     assert window.tree is tree and window.manual.session.selected == (tree.branch_ids[0],)
     assert window.view.tree is tree and window.manual_table.model().rowCount() == len(tree.branches)
     assert str(broken.resolve()) not in window.recent()
-    assert window.recent()[0] == str(tree4.resolve())
+    assert window.recent()[0] == str(treeviz_small.resolve())
 
     empty = tmp_path / "empty"
     empty.mkdir()
@@ -131,11 +131,11 @@ def test_broken_directory_shows_one_dialog_and_keeps_the_tree(qtbot, make_window
     assert len(dialogs.calls) == 2 and window.tree is tree
 
 
-def test_plan_export_and_open_and_screenshot(qtbot, make_window, tmp_path, tree4) -> None:  # noqa: ANN001
+def test_plan_export_and_open_and_screenshot(qtbot, make_window, tmp_path, treeviz_small) -> None:  # noqa: ANN001
     from prunevis.pruning.plan import read_plan
 
     window = make_window()
-    open_and_wait(qtbot, window, tree4)
+    open_and_wait(qtbot, window, treeviz_small)
     session = window.manual.session
     ids = sorted(session.measures.branches)[:2]
     session.set_selection(ids)

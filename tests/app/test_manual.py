@@ -48,9 +48,9 @@ def label_background(label) -> tuple[int, int, int]:  # noqa: ANN001
     return c.red(), c.green(), c.blue()
 
 
-def test_click_ctrl_click_cut_undo_on_tree4(qtbot, make_window, tree4) -> None:  # noqa: ANN001
+def test_click_ctrl_click_cut_undo_on_a_treeviz_tree(qtbot, make_window, treeviz_small) -> None:  # noqa: ANN001
     window = make_window()
-    open_and_wait(qtbot, window, tree4)
+    open_and_wait(qtbot, window, treeviz_small)
     session = window.manual.session
     measures = session.measures.branches
     thick_first = sorted(measures, key=lambda b: -measures[b].diameter)
@@ -211,9 +211,9 @@ def test_synthetic_tree_click_hover_and_table(qtbot, make_window, tmp_path, seed
         table.source.ids.index(bid)}
 
 
-def test_show_ids_labels_the_drawn_branches(qtbot, make_window, tree4) -> None:  # noqa: ANN001
+def test_show_ids_labels_the_drawn_branches(qtbot, make_window, treeviz_small) -> None:  # noqa: ANN001
     window = make_window()
-    open_and_wait(qtbot, window, tree4)
+    open_and_wait(qtbot, window, treeviz_small)
     wait_frame(qtbot, window)
     plain = frame_array(window)
     click_check(qtbot, window.manual_panel.ids_box)

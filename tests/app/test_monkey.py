@@ -26,9 +26,9 @@ def _shown_ltr(window) -> float:  # noqa: ANN001
     return float(match.group(1))
 
 
-def test_three_hundred_random_actions(qtbot, make_window, dialogs, tree4, tmp_path) -> None:  # noqa: ANN001
+def test_three_hundred_random_actions(qtbot, make_window, dialogs, treeviz_small, tmp_path) -> None:  # noqa: ANN001
     window = make_window()
-    tree = open_and_wait(qtbot, window, tree4)
+    tree = open_and_wait(qtbot, window, treeviz_small)
     measures = measure_tree(tree)
     broken = tmp_path / "broken"
     broken.mkdir()
