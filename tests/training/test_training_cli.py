@@ -87,16 +87,16 @@ def test_make_and_show_exercise(capsys, tmp_path):
     assert main(["training", "make-exercise", str(tmp_path / "ex2"), str(tmp_path / "nope")]) == 2
 
 
-def test_score_on_a_real_treeviz_tree_agrees_with_prune(capsys, tree4):
-    assert main(["prune", str(tree4), "--json", "-"]) == 0
+def test_score_on_a_real_treeviz_tree_agrees_with_prune(capsys, treeviz_small):
+    assert main(["prune", str(treeviz_small), "--json", "-"]) == 0
     plan = json.loads(capsys.readouterr().out)
     rule_cuts = [c["branch"] for c in plan["cuts"]]
-    assert rule_cuts, "tree4 needs pruning at the default target"
-    assert main(["training", "score", str(tree4), "--cuts", ",".join(map(str, rule_cuts)), "--json", "-"]) == 0
+    assert rule_cuts, "tree1 needs pruning at the default target"
+    assert main(["training", "score", str(treeviz_small), "--cuts", ",".join(map(str, rule_cuts)), "--json", "-"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["reference"]["cuts"] == rule_cuts and doc["score"] == 100 and doc["band"] == "Well Pruned"
     assert doc["ltr_after"] == pytest.approx(plan["ltr_after"], abs=1e-6)
-    half = rule_cuts[: max(1, len(rule_cuts) // 2)]
-    assert main(["training", "score", str(tree4), "--cuts", ",".join(map(str, half)), "--json", "-"]) == 0
+    most = rule_cuts[:-1] or rule_cuts  # one short of the rule: the LTR just above the band
+    assert main(["training", "score", str(treeviz_small), "--cuts", ",".join(map(str, most)), "--json", "-"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["missed"] and 0 < doc["score"] < 100
