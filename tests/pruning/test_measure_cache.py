@@ -57,7 +57,8 @@ def test_cached_measures_cannot_be_changed_in_place():
     m = measure.measure_tree(simple_tree())
     with pytest.raises(ValueError):
         m.arrays.diameter[0] = 1.0
-    with pytest.raises(ValueError):
-        m.batch.lcsa[0, 0] = 1.0
+    for name in ("lcsa", "tcsa", "valid", "union_point"):
+        with pytest.raises(ValueError):
+            getattr(m.batch, name)[0] = 0
     with pytest.raises(TypeError):
         m.branches[0] = None  # type: ignore[index]

@@ -131,9 +131,12 @@ class TreeMeasures:
         """The same measures as a batch of one tree ((1,) and (1, n) read-only views), so that the
         single-tree rules run as the batch rules do."""
         a = self.arrays
+        d30, tcsa, tc = (np.array([v]) for v in (self.trunk_diameter_30cm, self.tcsa, self.tc))
+        valid = np.ones((1, len(a)), dtype=bool)
+        for arr in (d30, tcsa, tc, valid):
+            arr.setflags(write=False)
         return BatchMeasures(
-            np.array([self.trunk_diameter_30cm]), np.array([self.tcsa]), np.array([self.tc]), a.ids[None],
-            np.ones((1, len(a)), dtype=bool), a.diameter[None], a.lcsa[None], a.angle[None], a.ratio[None],
+            d30, tcsa, tc, a.ids[None], valid, a.diameter[None], a.lcsa[None], a.angle[None], a.ratio[None],
             a.union_point[None], a.union_height[None], a.direction[None], a.trunk_direction[None],
             a.trunk_diameter_at_union[None], a.first_center[None])
 
