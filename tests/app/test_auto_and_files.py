@@ -187,3 +187,39 @@ def test_photo_pane_follows_the_camera(qtbot, make_window, tmp_path, tree4) -> N
     assert abs(((camera.azimuth_deg - 185.0) + 180) % 360 - 180) < 1.0
     assert window.photo.current_index == 2 and "new002" in window.photo.caption.text()
     assert window.manual.session.selected == (), "a drag is not a click"
+
+
+def test_a_plan_claims_the_criteria_only_while_they_made_the_choice(qtbot, make_window, tmp_path) -> None:  # noqa: ANN001
+    from prunevis.model import write_tree_dir
+    from prunevis.pruning.plan import read_plan
+    from prunevis.synth.tree import generate_tree
+
+    first = write_tree_dir(generate_tree(5, n_branches=12), tmp_path / "a")
+    second = write_tree_dir(generate_tree(6, n_branches=10), tmp_path / "b")
+    window = make_window()
+    open_and_wait(qtbot, window, first)
+    window.tabs.setCurrentIndex(1)
+    panel = window.auto_panel
+    panel.ltr_check.setChecked(True)
+    panel.target.setValue(0.3)
+    qtbot.mouseClick(panel.apply_button, Qt.MouseButton.LeftButton)
+    session = window.auto.session
+    chosen = list(session.selected)
+    assert chosen and window.applied_criteria is not None
+    window.actions["cut_selected"].trigger()
+    assert window.export_plan(tmp_path / "criteria.json")
+    assert read_plan(tmp_path / "criteria.json").rule["kind"] == "criteria"
+
+    other = next(b for b in session.tree.branch_ids if b not in chosen)  # a cut by hand besides them
+    session.select(other)
+    window.actions["cut_current"].trigger()
+    assert window.export_plan(tmp_path / "by-hand.json")
+    assert read_plan(tmp_path / "by-hand.json").rule["kind"] == "manual"
+
+    window.actions["undo"].trigger()  # back to the criteria's cuts, but the criteria are gone
+    qtbot.mouseClick(panel.apply_button, Qt.MouseButton.LeftButton)
+    open_and_wait(qtbot, window, second)  # another tree: nothing of it was chosen by those criteria
+    window.auto.session.set_selection(window.auto.session.tree.branch_ids[:2])
+    assert window.applied_criteria is None
+    assert window.export_plan(tmp_path / "other-tree.json")
+    assert read_plan(tmp_path / "other-tree.json").rule["kind"] == "manual"

@@ -232,3 +232,21 @@ def test_show_ids_labels_the_drawn_branches(qtbot, make_window, tree4) -> None: 
     session = window.manual.session
     session.cut_branches([window.tree.branch_ids[0]])
     assert window.tree.branch_ids[0] not in window.view.label_points()
+
+
+def test_cutting_the_hovered_branch_clears_its_status_line(qtbot, make_window, tmp_path) -> None:  # noqa: ANN001
+    from prunevis.model import write_tree_dir
+    from prunevis.synth.tree import generate_tree
+
+    path = write_tree_dir(generate_tree(5, n_branches=12), tmp_path / "synthetic")
+    window = make_window()
+    tree = open_and_wait(qtbot, window, path)
+    bid, pos = next(iter(clear_points(window, tree.branch_ids, margin_px=1).items()))
+    qtbot.mouseMove(window.view, pos)
+    qtbot.waitUntil(lambda: window.hover_id == bid, timeout=5000)
+    assert window.statusBar().currentMessage().startswith(f"branch {bid}:")
+    click_view(qtbot, window, pos)
+    qtbot.keyClick(window.view, Qt.Key.Key_Delete)  # Cut Current Branch, the mouse still over it
+    assert window.manual.session.cut == frozenset({bid})
+    assert window.hover_id is None and window.view.state.hover is None
+    assert not window.statusBar().currentMessage().startswith(f"branch {bid}:")

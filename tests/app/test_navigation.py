@@ -110,29 +110,45 @@ def test_leak_check_catches_a_stray_window(qtbot) -> None:  # noqa: ANN001
 
 
 def test_slow_load_shows_progress_and_keeps_the_window_responsive(qtbot, make_window, monkeypatch,
-                                                                 tree4) -> None:  # noqa: ANN001
-    import time
+                                                                 tmp_path) -> None:  # noqa: ANN001
+    """The reader is held until the test lets it go: the event loop must run meanwhile (timer ticks, the
+    busy dialog appears) and a second load is refused; no wall-clock assumption."""
+    import threading
 
     from PySide6.QtWidgets import QProgressDialog
 
     import prunevis.model
+    from prunevis.model import write_tree_dir
+    from prunevis.synth.tree import generate_tree
 
+    path = write_tree_dir(generate_tree(2, n_branches=8), tmp_path / "tree")
     real_load = prunevis.model.load_tree
+    release = threading.Event()
 
-    def slow_load(path):  # noqa: ANN001, ANN202
-        time.sleep(1.5)  # a large mesh
+    def held_load(path):  # noqa: ANN001, ANN202
+        assert release.wait(30), "the test never released the load"
         return real_load(path)
 
-    monkeypatch.setattr(prunevis.model, "load_tree", slow_load)
+    monkeypatch.setattr(prunevis.model, "load_tree", held_load)
     window = make_window()
     ticks: list[bool] = []
     timer = QTimer(window)
-    timer.timeout.connect(lambda: ticks.append(any(d.isVisible() for d in window.findChildren(QProgressDialog))))
-    timer.start(50)
+    timer.timeout.connect(lambda: ticks.append(True))
+    timer.start(20)
+
+    def dialog_shown() -> bool:
+        return any(d.isVisible() for d in window.findChildren(QProgressDialog))
+
+    try:
+        assert window.open_tree(path)
+        assert not window.open_tree(path), "one load at a time"
+        qtbot.waitUntil(dialog_shown, timeout=10_000)  # shown by the event loop while the reader is held
+        ticks.clear()
+        qtbot.waitUntil(lambda: len(ticks) >= 3, timeout=10_000)
+        assert window.loader.busy and window.tree is None
+    finally:
+        release.set()
     with qtbot.waitSignal(window.treeLoaded, timeout=30_000):
-        window.open_tree(tree4)
-        assert not window.open_tree(tree4), "one load at a time"
+        pass
     timer.stop()
-    assert len(ticks) >= 15, "the event loop stalled while loading"
-    assert any(ticks), "no progress dialog during a long load"
-    assert not any(d.isVisible() for d in window.findChildren(QProgressDialog))
+    assert not dialog_shown()

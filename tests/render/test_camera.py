@@ -47,3 +47,28 @@ def test_zoom_pan_reset_and_fit():
     assert cam.target == pytest.approx(home[3])
     with pytest.raises(ValueError):
         cam.zoom(0.0)
+
+
+def box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+@pytest.mark.parametrize("size", [(320, 200), (200, 320), (1280, 800)])
+@pytest.mark.parametrize("view", [(-90.0, 15.0), (30.0, 40.0), (120.0, -10.0)])
+def test_fit_puts_every_corner_of_a_tall_box_in_the_picture_and_fills_it(size, view):
+    lo, hi = np.array([-0.4, -0.3, 0.0]), np.array([0.5, 0.2, 3.7])  # a 3.7 m spindle
+    w, h = size
+    cam = OrbitCamera(azimuth_deg=view[0], elevation_deg=view[1])
+    cam.fit(lo, hi, aspect=w / h)
+    px = cam.project(box_corners(lo, hi), w, h)
+    assert (px >= 0).all() and (px[:, 0] <= w).all() and (px[:, 1] <= h).all()
+    span = (px.max(axis=0) - px.min(axis=0)) / np.array([w, h])
+    assert span.max() > 0.8  # tight: the box fills the picture along one side (less the margin and perspective)
+
+
+def test_fit_of_a_one_sided_box_keeps_its_far_base_in_view():
+    lo, hi = np.array([0.0, -0.1, 0.0]), np.array([1.6, 0.1, 2.4])  # all branches to +x of the trunk
+    cam = OrbitCamera(azimuth_deg=-60.0, elevation_deg=25.0)
+    cam.fit(lo, hi, aspect=1.6)
+    px = cam.project(box_corners(lo, hi), 1280, 800)
+    assert (px >= 0).all() and (px[:, 0] <= 1280).all() and (px[:, 1] <= 800).all()

@@ -118,10 +118,9 @@ class CompareController(QObject):
         return self._rows.get(int(recon_id))
 
     def overlay(self) -> Any:
-        """The truth tree to draw over the reconstruction: when one is loaded and View > Show Ground
-        Truth is on, else None."""
-        action = self.window.actions.get("show_truth")
-        return self.truth_tree if action is not None and action.isChecked() else None
+        """The truth tree drawn over the reconstruction: when one is loaded and View > Show Ground Truth is
+        on, else None (the window model's overlay)."""
+        return self.window.model.overlay
 
     # ---- running ---------------------------------------------------------------------------------
     def start(self, path: Path | str, align: bool = False) -> bool:
@@ -163,11 +162,8 @@ class CompareController(QObject):
 
         self.result, self.truth, self.path = result, truth, path
         self._rows = rows_by_recon_id(result) if result is not None else {}
-        show = self.window.actions.get("show_truth")
-        if show is not None:
-            drawable = self.truth_tree is not None
-            show.setEnabled(drawable)
-            show.setChecked(drawable)
+        self.window.actions["show_truth"].setEnabled(self.truth_tree is not None)
+        self.window.model.set_truth(self.truth_tree)
         if result is None:
             self.label.clear()
             self.label.hide()

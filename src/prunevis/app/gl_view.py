@@ -74,7 +74,8 @@ class TreeGLView(QOpenGLWidget):
             self._tree_dirty = False
         else:
             self._tree_dirty = True
-        self.camera.fit(*tree_bounds(tree))
+        w, h = self.pixel_size()
+        self.camera.fit(*tree_bounds(tree), aspect=w / h)
         self.cameraChanged.emit(float(self.camera.azimuth_deg))
         self.update()
 

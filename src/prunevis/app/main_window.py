@@ -1,15 +1,17 @@
 """The main window: the 3D view and photo pane, the branch table, the manual and automatic tabs, menus.
 
-Each mode has its own PruningSession (own selection and cuts) behind a SessionBridge; the view, the table
-and the panels redraw on the active session's events.
+The window's state lives in a Qt-free ``WindowModel`` (app/window_model.py): each mode's PruningSession, the
+mode, the hover, the View switches, the overlay and the applied criteria. The widgets show the model and
+change it; the view, the tables and the panels redraw on its events (through one SessionBridge per mode).
 """
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-from PySide6.QtCore import QSettings, Qt, Signal
+from PySide6.QtCore import QSettings, QSignalBlocker, Qt, Signal
 from PySide6.QtGui import QCloseEvent
 from PySide6.QtWidgets import QFileDialog, QMainWindow, QMessageBox, QSplitter, QStackedWidget, QTabWidget, QWidget
 
@@ -27,6 +29,14 @@ from .menus import build_actions, build_menus, report_error
 from .photo_pane import PhotoPane
 from .session_bridge import SessionBridge
 from .training_panel import install_training
+from .window_model import MODES, PRUNING_MODES, SWITCHES, Session, WindowEvent, WindowModel
+
+if TYPE_CHECKING:
+    from ..model import Tree
+    from ..pruning.criteria import Criteria
+    from ..pruning.settings import Settings
+    from ..pruning.severity import Band
+    from ..render.renderer import TreeRenderer
 
 MAX_RECENT = 8
 
@@ -47,12 +57,10 @@ class MainWindow(QMainWindow):
         store = (self.settings_path or default_settings_path()).with_name("window.ini")
         self.qsettings = QSettings(str(store), QSettings.Format.IniFormat)
         self.settings = self._load_settings()
-        self.tree: Any = None
-        self.hover_id: int | None = None
-        self.applied_criteria: Any = None
-        self.manual = SessionBridge("manual", self)
-        self.auto = SessionBridge("automatic", self)
-        self.active = self.manual
+        self.tree: Tree | None = None
+        self.model = WindowModel()
+        self.bridges = {mode: SessionBridge(self.model, mode, self) for mode in MODES}
+        self.manual, self.auto = self.bridges["manual"], self.bridges["automatic"]
         self.loader = TreeLoader(self, prepare=TreeGLView.prepare_renderer)
         self.loader.loaded.connect(self._on_loaded)
         self.loader.failed.connect(self._on_load_failed)
@@ -61,18 +69,17 @@ class MainWindow(QMainWindow):
         self.compare = CompareController(self)  # File > Compare with Ground Truth (app/compare_*.py)
         self.view = TreeGLView(self)
         self.photo = PhotoPane(self)
-        self.manual_table = BranchTable(self.manual, self)
-        self.auto_table = BranchTable(self.auto, self)
-        self.tables = QStackedWidget(self)
-        self.tables.addWidget(self.manual_table)
-        self.tables.addWidget(self.auto_table)
+        self.tables = QStackedWidget(self)  # one page per mode, in MODES order
+        self.manual_table, self.auto_table, self.training_table = (BranchTable(self.bridges[m], self) for m in MODES)
+        for table in (self.manual_table, self.auto_table, self.training_table):
+            self.tables.addWidget(table)
         bands = self.settings_bands
         self.manual_panel = ManualPanel(self.manual, bands, self.actions, self)
         self.auto_panel = AutoPanel(self.auto, bands, self.actions, lambda: self.settings, self)
-        self.tabs = QTabWidget(self)
+        self.tabs = QTabWidget(self)  # one tab per pruning mode, in PRUNING_MODES order
         self.tabs.addTab(self.manual_panel, "Manual")
         self.tabs.addTab(self.auto_panel, "Automatic")
-        self.tabs.currentChanged.connect(self._on_mode_changed)
+        self.tabs.currentChanged.connect(lambda index: self.model.set_mode(PRUNING_MODES[index]))
 
         top = QSplitter(Qt.Orientation.Horizontal)
         top.addWidget(self.view)
@@ -96,21 +103,19 @@ class MainWindow(QMainWindow):
         self.training = install_training(self)  # Training menu and dock (app/training_*.py)
         self.compare_rows = CompareRows(self.manual_panel.info, self.compare)
         self.compare.changed.connect(self._update_view)
-        self.actions["show_truth"].toggled.connect(self._update_view)
 
+        for name in SWITCHES:  # the model holds the switches; the actions (and check boxes) show them
+            self.actions[name].toggled.connect(partial(self.model.set_switch, name))
+        self.model.events.connect(self._on_model_event)
         self.view.clicked.connect(self._on_view_clicked)
-        self.view.hovered.connect(self._on_hover)
+        self.view.hovered.connect(self.model.set_hover)
         self.view.cameraChanged.connect(self.photo.set_azimuth)
-        for bridge in (self.manual, self.auto):
-            bridge.changed.connect(lambda kind, b=bridge: self._on_session_changed(b, kind))
         self.auto_panel.applyRequested.connect(self.apply_criteria)
-        for name in ("analyze", "highlight_rank", "show_ids"):
-            self.actions[name].toggled.connect(self._update_view)
         self._update_actions()
         self.statusBar().showMessage("Open a tree directory (File > Open Directory)")
 
     # ---- settings --------------------------------------------------------------------------------
-    def _load_settings(self) -> Any:
+    def _load_settings(self) -> Settings:
         from ..pruning.settings import Settings, load_settings
 
         if self.settings_path is not None and not self.settings_path.exists():
@@ -121,10 +126,10 @@ class MainWindow(QMainWindow):
             QMessageBox.warning(self, "Settings", f"{exc}\nUsing the default settings.")
             return Settings()
 
-    def settings_bands(self) -> Any:
+    def settings_bands(self) -> list[Band]:
         return self.settings.bands()
 
-    def set_settings(self, settings: Any) -> None:
+    def set_settings(self, settings: Settings) -> None:
         """Use and save ``settings`` (engine Settings); both sessions and their panels follow."""
         from ..pruning.settings import save_settings
 
@@ -133,9 +138,10 @@ class MainWindow(QMainWindow):
             save_settings(settings, self.settings_path)
         except PrunevisError as exc:
             QMessageBox.warning(self, "Settings", str(exc))
-        for bridge in (self.manual, self.auto):
-            if bridge.session is not None:
-                bridge.session.set_settings(settings)  # the session's "settings" event redraws the panels
+        for mode in PRUNING_MODES:
+            session = self.model.session_of(mode)
+            if session is not None:
+                session.set_settings(settings)  # the session's "settings" event redraws the panels
 
     # ---- opening trees ---------------------------------------------------------------------------
     def open_tree(self, path: Path | str) -> bool:
@@ -144,7 +150,7 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"Loading {path} ..." if started else "Still loading the previous tree")
         return started
 
-    def _on_loaded(self, tree: Any, path: Path, renderer: Any) -> None:
+    def _on_loaded(self, tree: Tree, path: Path, renderer: TreeRenderer | None) -> None:
         self.set_tree(tree, renderer)
         self.add_recent(path)
         self.treeLoaded.emit(tree)
@@ -154,14 +160,13 @@ class MainWindow(QMainWindow):
         QMessageBox.critical(self, "Cannot open tree", message)
         self.loadFailed.emit(message)
 
-    def set_tree(self, tree: Any, renderer: Any = None) -> None:
-        """Show ``tree`` with a fresh session per mode (``renderer``: one prepared for it, or None)."""
+    def set_tree(self, tree: Tree, renderer: TreeRenderer | None = None) -> None:
+        """Show ``tree`` with a fresh session per pruning mode (``renderer``: one prepared for it, or None)."""
         from ..pruning.session import PruningSession
 
         self.tree = tree
-        self.hover_id = None
-        self.manual.set_session(PruningSession(tree, settings=self.settings))
-        self.auto.set_session(PruningSession(tree, settings=self.settings))
+        for mode in PRUNING_MODES:
+            self.model.set_session(mode, PruningSession(tree, settings=self.settings))
         self.view.set_tree(tree, renderer)
         self.photo.set_photos(tree.photos)
         self.photo.set_azimuth(self.view.camera.azimuth_deg)
@@ -188,16 +193,49 @@ class MainWindow(QMainWindow):
         if path:
             self.open_tree(path)
 
-    # ---- selection, view -------------------------------------------------------------------------
+    # ---- the model's state, shown ---------------------------------------------------------------
     @property
-    def session(self) -> Any:
-        return self.active.session
+    def session(self) -> Session | None:
+        return self.model.session
 
-    def _on_mode_changed(self, index: int) -> None:
-        self.active = self.manual if index == 0 else self.auto
-        self.tables.setCurrentIndex(index)
+    @property
+    def active(self) -> SessionBridge:
+        """The bridge of the active mode."""
+        return self.bridges[self.model.mode]
+
+    @property
+    def hover_id(self) -> int | None:
+        return self.model.hover
+
+    @property
+    def applied_criteria(self) -> Criteria | None:
+        return self.model.applied_criteria
+
+    def _on_model_event(self, event: WindowEvent) -> None:
+        kind, model = event.kind, self.model
+        if kind == "mode":
+            training = model.mode == "training"
+            self.tables.setCurrentIndex(MODES.index(model.mode))
+            self.tabs.setVisible(not training)
+            if not training:
+                with QSignalBlocker(self.tabs):
+                    self.tabs.setCurrentIndex(PRUNING_MODES.index(model.mode))
+            for name in ("manual_mode", "auto_mode"):
+                self.actions[name].setEnabled(not training)
+        elif kind == "switch":
+            self.actions[event.detail].setChecked(model.switch(event.detail))
+        elif kind == "hover":
+            if model.hover is not None:
+                self.statusBar().showMessage(branch_summary(self.active, model.hover))
+            else:
+                self.statusBar().clearMessage()
+        elif kind == "message":
+            self.statusBar().showMessage(event.detail)
+        elif kind == "session" and event.mode != model.mode:
+            return
+        if kind in ("mode", "session", "review"):
+            self._update_actions()
         self._update_view()
-        self._update_actions()
 
     def _on_view_clicked(self, branch_id: int | None, toggle: bool) -> None:
         session = self.session
@@ -211,48 +249,23 @@ class MainWindow(QMainWindow):
         else:
             session.select(branch_id)
 
-    def _on_hover(self, branch_id: int | None) -> None:
-        if branch_id == self.hover_id:
-            return
-        self.hover_id = branch_id
-        if branch_id is not None and self.session is not None:
-            self.statusBar().showMessage(branch_summary(self.active, branch_id))
-        else:
-            self.statusBar().clearMessage()
-        self._update_view()
-
-    def _on_session_changed(self, bridge: SessionBridge, kind: str) -> None:
-        if bridge is self.active:
-            self._update_view()
-            self._update_actions()
-
     def view_state(self) -> ViewState:
-        """What the view shows for the active session and the View switches."""
-        session = self.session
-        switches: dict[str, Any] = {name: self.actions[name].isChecked()
-                                    for name in ("analyze", "highlight_rank", "show_ids")}
-        switches["overlay"] = self.compare.overlay()
-        if session is None:
-            return ViewState(**switches)
-        if hasattr(self.active, "view_state"):  # the training bridge draws its own review
-            return self.active.view_state(hover=self.hover_id, **switches)
-        return ViewState(selected=tuple(session.selected), current=session.current, hover=self.hover_id,
-                         cut=frozenset(session.cut), **switches)
+        """What the view shows: the model's view state."""
+        return self.model.view_state()
 
-    def _update_view(self, *_: Any) -> None:
-        self.view.set_state(self.view_state())
+    def _update_view(self, *_: object) -> None:
+        self.view.set_state(self.model.view_state())
 
     def _update_actions(self) -> None:
         session = self.session
-        has = session is not None
         a = self.actions
-        a["cut_current"].setEnabled(has and session.current is not None)
-        a["cut_selected"].setEnabled(has and bool(session.selected))
-        a["reset"].setEnabled(has and bool(session.cut or session.selected))
-        a["undo"].setEnabled(has and session.can_undo)
-        a["redo"].setEnabled(has and session.can_redo)
+        a["cut_current"].setEnabled(session is not None and session.current is not None)
+        a["cut_selected"].setEnabled(session is not None and bool(session.selected))
+        a["reset"].setEnabled(session is not None and bool(session.cut or session.selected))
+        a["undo"].setEnabled(session is not None and session.can_undo)
+        a["redo"].setEnabled(session is not None and session.can_redo)
         for name in ("export_plan", "open_plan", "screenshot", "compare"):
-            a[name].setEnabled(has)
+            a[name].setEnabled(session is not None)
 
     # ---- pruning ---------------------------------------------------------------------------------
     def run_session(self, name: str) -> None:
@@ -266,17 +279,14 @@ class MainWindow(QMainWindow):
 
     def apply_criteria(self) -> None:
         """Select on the automatic session what the engine selects for the panel's criteria."""
-        session = self.auto.session
-        if session is None:
+        if self.model.session_of("automatic") is None:
             return
         try:
-            criteria = self.auto_panel.criteria()
-            ids = session.apply_criteria(criteria)
+            ids = self.model.apply_criteria(self.auto_panel.criteria())
         except PrunevisError as exc:
             self.statusBar().showMessage(str(exc))
             QMessageBox.information(self, "Apply Criteria", str(exc))
             return
-        self.applied_criteria = criteria
         self.statusBar().showMessage(f"{len(ids)} branch(es) meet the criteria")
 
     # ---- files -----------------------------------------------------------------------------------
@@ -301,9 +311,7 @@ class MainWindow(QMainWindow):
             return False
         chosen = set(session.cut) or set(session.selected)
         order = sorted(chosen, key=lambda b: (-session.measures.branches[b].diameter, b))
-        rule = None
-        if self.active is self.auto and self.applied_criteria is not None:
-            rule = {"kind": "criteria", **self.applied_criteria.to_dict()}
+        rule = self.model.plan_rule(chosen)
         try:
             plan = make_plan(session.tree, order, measures=session.measures, rule=rule, settings=self.settings)
             write_plan(plan, Path(path))

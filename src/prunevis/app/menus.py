@@ -58,8 +58,9 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
         "show_ids": _action(window, "Show Branch IDs", shortcut="I", checkable=True),
         "show_truth": _action(window, "Show Ground Truth", shortcut="G", checkable=True,
                               tip="Draw the compared true tree over this one as a translucent ghost"),
-        "manual_mode": _action(window, "Manual Mode", lambda: window.tabs.setCurrentIndex(0), "Ctrl+1"),
-        "auto_mode": _action(window, "Automatic Mode", lambda: window.tabs.setCurrentIndex(1), "Ctrl+2"),
+        "manual_mode": _action(window, "Manual Mode", partial(window.model.set_mode, "manual"), "Ctrl+1"),
+        "auto_mode": _action(window, "Automatic Mode", partial(window.model.set_mode, "automatic"),
+                             "Ctrl+2"),
         "shortcuts": _action(window, "&Keyboard Shortcuts", partial(show_shortcuts, window), "F1"),
     }
 

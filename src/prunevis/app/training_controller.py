@@ -1,10 +1,11 @@
 """Training mode in the window: plays an exercise tree by tree on its own session, checks, records.
 
-The controller owns a third session bridge ("training"). While training runs it is the window's active
-bridge, so clicks on the view, the cut shortcuts and buttons act on the trainee's session; the manual and
-automatic tabs are hidden so the rules' choices stay out of sight. "Check my pruning" scores the cuts
-(``prunevis.pruning.training``), writes the record, and swaps in a CheckedSession whose view state shows
-the tree whole with the trainee's cuts outlined cyan-blue, the reference's magenta, the shared ones green.
+The controller plays the window model's "training" mode: while training runs it is the active mode, so
+clicks on the view, the cut shortcuts and buttons act on the trainee's session, and the window hides the
+manual and automatic tabs so the rules' choices stay out of sight. "Check my pruning" scores the cuts
+(``prunevis.pruning.training``), writes the record, and installs a CheckedSession with the score as the
+model's review: the tree whole with the trainee's cuts outlined cyan-blue, the reference's magenta, the
+shared ones green.
 """
 
 from __future__ import annotations
@@ -15,23 +16,6 @@ from typing import Any
 from PySide6.QtCore import QObject, Signal
 
 from ..errors import PrunevisError
-from ..render.state import ViewState
-from .session_bridge import SessionBridge
-
-
-class TrainingBridge(SessionBridge):
-    """The training session's bridge; ``view_state`` is what the window draws while it is active."""
-
-    def view_state(self, hover: int | None = None, **switches: Any) -> ViewState:
-        session = self.session
-        result = getattr(session, "result", None)
-        if result is None:  # still pruning: like the manual mode
-            return ViewState(selected=tuple(session.selected), current=session.current, hover=hover,
-                             cut=frozenset(session.cut), **switches)
-        switches["highlight_rank"] = False  # rank colours would read as review colours
-        switches["analyze"] = False
-        return ViewState(selected=tuple(result.trainee), current=None, hover=hover, cut=frozenset(),
-                         reference=frozenset(result.reference), **switches)
 
 
 class TrainingController(QObject):
@@ -49,8 +33,8 @@ class TrainingController(QObject):
     def __init__(self, window: Any) -> None:
         super().__init__(window)
         self.window = window
-        self.bridge = TrainingBridge("training", window)
-        self.bridge.changed.connect(self._on_changed)
+        self.model = window.model
+        self.bridge = window.bridges["training"]
         self.exercise: Any = None
         self.trainee = ""
         self.records_dir: Path | None = None
@@ -63,8 +47,6 @@ class TrainingController(QObject):
         self.record_paths: list[Path] = []
         self.results: list[Any] = []
         self._waiting: Path | None = None
-        self._table: Any = None
-        self._saved_modes: tuple[bool, bool] = (True, True)
         window.treeLoaded.connect(self._on_tree_loaded)
         window.loadFailed.connect(self._on_load_failed)
 
@@ -85,11 +67,6 @@ class TrainingController(QObject):
     def is_checked(self) -> bool:
         return self.result is not None
 
-    def _on_changed(self, kind: str) -> None:
-        if self.window.active is self.bridge:
-            self.window._update_view()
-            self.window._update_actions()
-
     # ---- start and stop --------------------------------------------------------------------------
     def start(self, exercise: Any, trainee: str, records_dir: Path | None) -> None:
         """Play ``exercise`` (a pruning.training_exercise.Exercise) for ``trainee``; records go to
@@ -101,24 +78,8 @@ class TrainingController(QObject):
         self.exercise, self.trainee = exercise, trainee.strip()
         self.records_dir = None if records_dir is None else Path(records_dir)
         self.records, self.record_paths, self.results = [], [], []
-        self._enter()
+        self.model.set_mode("training")
         self.load(0)
-
-    def _enter(self) -> None:
-        w = self.window
-        if self._table is None:
-            from .branch_table import BranchTable
-
-            self._table = BranchTable(self.bridge, w)
-            w.tables.addWidget(self._table)
-        w.tables.setCurrentWidget(self._table)
-        w.tabs.hide()
-        self._saved_modes = (w.actions["manual_mode"].isEnabled(), w.actions["auto_mode"].isEnabled())
-        w.actions["manual_mode"].setEnabled(False)
-        w.actions["auto_mode"].setEnabled(False)
-        w.active = self.bridge
-        w._update_view()
-        w._update_actions()
 
     def stop(self) -> None:
         """Leave training: back to the manual or automatic tab as it was."""
@@ -127,15 +88,7 @@ class TrainingController(QObject):
         self._detach_log()
         self.exercise, self.index, self._waiting = None, -1, None
         self.reference = self.result = self.session = None
-        self.bridge.set_session(None)
-        w = self.window
-        w.tabs.show()
-        w.actions["manual_mode"].setEnabled(self._saved_modes[0])
-        w.actions["auto_mode"].setEnabled(self._saved_modes[1])
-        w.active = w.manual if w.tabs.currentIndex() == 0 else w.auto
-        w.tables.setCurrentIndex(w.tabs.currentIndex())
-        w._update_view()
-        w._update_actions()
+        self.model.leave_training()
         self.stopped.emit()
 
     def _detach_log(self) -> None:
@@ -149,7 +102,7 @@ class TrainingController(QObject):
         self._detach_log()
         self.index = index
         self.reference = self.result = self.session = None
-        self.bridge.set_session(None)
+        self.model.set_session("training", None)
         self.progressChanged.emit(index, self.total)
         item = self.item
         self._waiting = Path(item.tree)
@@ -162,7 +115,7 @@ class TrainingController(QObject):
             return
         if self._waiting is None:  # the trainee opened another tree: that ends the exercise
             self.stop()
-            self.window.statusBar().showMessage(f"Training stopped: {tree.name} was opened")
+            self.model.show_message(f"Training stopped: {tree.name} was opened")
             return
         self._waiting = None
         from ..pruning.session import PruningSession
@@ -179,7 +132,7 @@ class TrainingController(QObject):
         session.set_settings(settings.with_target(self.reference.target))
         self.session = session
         self.log = CutLog(session)
-        self.bridge.set_session(session)
+        self.model.set_session("training", session)
         self.treeReady.emit(tree)
 
     def _on_load_failed(self, message: str) -> None:
@@ -209,7 +162,7 @@ class TrainingController(QObject):
         self.records.append(record)
         self.results.append(result)
         self.result = result
-        self.bridge.set_session(CheckedSession(self.session, result))
+        self.model.set_session("training", CheckedSession(self.session, result), review=result)
         self.checked.emit(result)
         return result
 

@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     from ..render.headless import render_image
     from ..render.turntable import encode_png
 
-    camera = default_camera(tree, args.azimuth, args.elevation)
+    camera = default_camera(tree, args.azimuth, args.elevation, size[0] / size[1])
     image = render_image(tree, camera, state, size, args.backend)
     if state.show_ids:
         from ..render.labels import draw_labels

@@ -16,7 +16,8 @@ HELP = "open the pruning window on a tree (default: the bundled sample); headles
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("tree", nargs="?", help="tree directory (default: the bundled sample)")
-    parser.add_argument("--settings", default=None, metavar="FILE",
+    # SUPPRESS: with no --settings here, ``prunevis --settings FILE view`` keeps the FILE given before the verb
+    parser.add_argument("--settings", default=argparse.SUPPRESS, metavar="FILE",
                         help="pruning settings file (default: settings.json in the user's config folder)")
     parser.add_argument("--picture", default=None, metavar="PNG",
                         help="without a display: where to write the rendered view (default: ./<tree>-view.png)")
@@ -68,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     print("prunevis view: no display (or no window toolkit): showing the tree's summary instead", file=sys.stderr)
     from . import info
 
-    code = info.run(argparse.Namespace(tree=path, json=None))
+    code = info.run(argparse.Namespace(tree=path, json=None, settings=settings))
     written = write_picture(path, getattr(args, "picture", None))
     if written is not None:
         print(f"picture: {written}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import Generic, TypeVar
 
 
 @dataclass(frozen=True)
@@ -16,20 +17,23 @@ class SessionEvent:
     ids: frozenset[int] = field(default_factory=frozenset)
 
 
-class Emitter:
-    """Calls each connected callback with the event, in connection order, unless blocked."""
+E = TypeVar("E")
+
+
+class EventEmitter(Generic[E]):
+    """Calls each connected callback with the event (of type ``E``), in connection order, unless blocked."""
 
     def __init__(self) -> None:
-        self._callbacks: list[Callable[[SessionEvent], object]] = []
+        self._callbacks: list[Callable[[E], object]] = []
         self._blocked = 0
 
-    def connect(self, callback: Callable[[SessionEvent], object]) -> Callable[[SessionEvent], object]:
+    def connect(self, callback: Callable[[E], object]) -> Callable[[E], object]:
         """Add ``callback`` (once); returns it so that it can be used as a decorator."""
         if callback not in self._callbacks:
             self._callbacks.append(callback)
         return callback
 
-    def disconnect(self, callback: Callable[[SessionEvent], object] | None = None) -> None:
+    def disconnect(self, callback: Callable[[E], object] | None = None) -> None:
         """Remove ``callback`` (all callbacks when None); unknown callbacks are ignored."""
         if callback is None:
             self._callbacks.clear()
@@ -40,7 +44,7 @@ class Emitter:
     def blocked(self) -> bool:
         return self._blocked > 0
 
-    def emit(self, event: SessionEvent) -> None:
+    def emit(self, event: E) -> None:
         if self._blocked:
             return
         for callback in list(self._callbacks):
@@ -54,3 +58,7 @@ class Emitter:
             yield
         finally:
             self._blocked -= 1
+
+
+class Emitter(EventEmitter[SessionEvent]):
+    """A session's emitter: its events are ``SessionEvent``s."""

@@ -37,6 +37,9 @@ def perspective(fov_y_rad: float, aspect: float, near: float, far: float) -> np.
     return m
 
 
+FIT_MARGIN = 0.05  # fraction of the half-view left free round a fitted box
+
+
 @dataclass
 class OrbitCamera:
     """Looks at ``target`` (3,) metres from ``distance`` metres; azimuth counter-clockwise from +x about +z
@@ -81,12 +84,19 @@ class OrbitCamera:
         self.azimuth_deg, self.elevation_deg, self.distance, target, self.fov_deg = self._home
         self.target = target.copy()
 
-    def fit(self, bounds_min: np.ndarray, bounds_max: np.ndarray) -> None:
-        """Aim at the box centre from far enough that its bounding sphere fills the view; becomes the home."""
+    def fit(self, bounds_min: np.ndarray, bounds_max: np.ndarray, aspect: float = 1.0) -> None:
+        """Aim at the box centre from the nearest distance at which all eight corners of the box, seen from
+        this azimuth and elevation, lie inside a view of width / height ``aspect`` with ``FIT_MARGIN`` to
+        spare; this becomes the home view. bounds : (3,), (3,) metres."""
         lo, hi = np.asarray(bounds_min, np.float64), np.asarray(bounds_max, np.float64)
         self.target = (lo + hi) / 2.0
-        radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-3)
-        self.distance = radius / math.sin(math.radians(self.fov_deg) / 2.0) * 0.9
+        corners = np.array(np.meshgrid(*zip(lo, hi), indexing="ij")).reshape(3, -1).T - self.target  # (8, 3)
+        right, up, forward = self._basis()
+        tan_y = math.tan(math.radians(self.fov_deg) / 2.0) * (1.0 - FIT_MARGIN)
+        tan_x = tan_y * max(float(aspect), 1e-3)
+        depth = corners @ forward  # a corner's depth beyond the target; it must satisfy |x| <= tan * (d + depth)
+        need = np.maximum(np.abs(corners @ right) / tan_x, np.abs(corners @ up) / tan_y) - depth
+        self.distance = max(float(need.max()), 1e-3)
         self._home = self._snapshot()
 
     # -- matrices -------------------------------------------------------------------------------
@@ -132,12 +142,14 @@ def tree_bounds(tree: Tree) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def default_camera(tree: Tree, azimuth_deg: float | None = None, elevation_deg: float | None = None) -> OrbitCamera:
-    """A camera fitted to ``tree`` (its home view), turned to the given azimuth/elevation in degrees."""
+def default_camera(tree: Tree, azimuth_deg: float | None = None, elevation_deg: float | None = None,
+                   aspect: float = 1.0) -> OrbitCamera:
+    """A camera fitted to ``tree`` (its home view) for a view of width / height ``aspect``, turned to the
+    given azimuth/elevation in degrees."""
     camera = OrbitCamera()
     if azimuth_deg is not None:
         camera.azimuth_deg = float(azimuth_deg)
     if elevation_deg is not None:
         camera.elevation_deg = float(np.clip(elevation_deg, -89.0, 89.0))
-    camera.fit(*tree_bounds(tree))
+    camera.fit(*tree_bounds(tree), aspect=aspect)
     return camera

@@ -6,6 +6,10 @@ EGL or OSMesa headless).
 
 from __future__ import annotations
 
+import contextlib
+import re
+from collections.abc import Iterator
+
 import numpy as np
 from OpenGL import GL
 
@@ -40,11 +44,19 @@ def _compile(kind: int, name: str, defines: dict[str, int] | None = None) -> int
     return int(shader)
 
 
+_UNIFORM = re.compile(r"^\s*uniform\s+\w+\s+(\w+)", re.MULTILINE)
+
+
+def declared_uniforms(source: str) -> frozenset[str]:
+    """The names a GLSL source declares as ``uniform TYPE NAME``."""
+    return frozenset(_UNIFORM.findall(source))
+
+
 class Program:
     """One linked program of ``shaders/<name>.vert.glsl`` + ``shaders/<name>.frag.glsl``.
 
     ``defines`` (e.g. ``{"RADIUS": 3}``) are set in both stages. Uniform locations are looked up once and
-    cached; ``set`` takes numpy-friendly values.
+    cached; ``set`` takes numpy-friendly values and raises on a name neither stage declares (``uniforms``).
     """
 
     def __init__(self, name: str, defines: dict[str, int] | None = None) -> None:
@@ -64,6 +76,7 @@ class Program:
             GL.glDeleteProgram(prog)
             raise PrunevisError(f"shaders/{name}.*.glsl: does not link: {log.splitlines()[0] if log else '?'}")
         self.id = int(prog)
+        self.uniforms = declared_uniforms(shader_source(f"{name}.vert.glsl") + shader_source(f"{name}.frag.glsl"))
         self._locations: dict[str, int] = {}
 
     def validate(self) -> None:
@@ -84,7 +97,11 @@ class Program:
         return loc
 
     def set(self, uniform: str, value: object) -> None:
-        """Set a uniform of the program in use: int, float, vec2..4 or mat4 (numpy, row-major in)."""
+        """Set a uniform of the program in use: int, float, vec2..4 or mat4 (numpy, row-major in).
+        Raises ValueError for a name the program's sources do not declare; a declared uniform that the
+        compiler optimised away is skipped."""
+        if uniform not in self.uniforms:
+            raise ValueError(f"shaders/{self.name}.*.glsl: no uniform {uniform!r} is declared")
         loc = self.location(uniform)
         if loc < 0:
             return  # optimised away by the compiler
@@ -110,6 +127,29 @@ class Program:
         if self.id:
             GL.glDeleteProgram(self.id)
             self.id = 0
+
+
+@contextlib.contextmanager
+def gl_state(enable: tuple[int, ...] = (), disable: tuple[int, ...] = (), depth_write: bool | None = None
+             ) -> Iterator[None]:
+    """Within the block the capabilities ``enable`` are on, ``disable`` off and (unless None) depth writes
+    as ``depth_write``; afterwards each is as it was before."""
+    caps = (*enable, *disable)
+    before = [bool(GL.glIsEnabled(cap)) for cap in caps]
+    mask = bool(GL.glGetBooleanv(GL.GL_DEPTH_WRITEMASK)) if depth_write is not None else None
+    for cap in enable:
+        GL.glEnable(cap)
+    for cap in disable:
+        GL.glDisable(cap)
+    if depth_write is not None:
+        GL.glDepthMask(GL.GL_TRUE if depth_write else GL.GL_FALSE)
+    try:
+        yield
+    finally:
+        for cap, was in zip(caps, before):
+            (GL.glEnable if was else GL.glDisable)(cap)
+        if mask is not None:
+            GL.glDepthMask(GL.GL_TRUE if mask else GL.GL_FALSE)
 
 
 def texture_2d(image: np.ndarray, *, mipmap: bool = True, repeat: bool = True) -> int:

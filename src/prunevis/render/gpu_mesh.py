@@ -26,12 +26,14 @@ class GpuMesh:
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.ibo)
         GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, geometry.indices.nbytes, geometry.indices, GL.GL_STATIC_DRAW)
         stride = VERTEX_DTYPE.itemsize
+        fields = VERTEX_DTYPE.fields
+        assert fields is not None
         for loc, name, size in ((0, "position", 3), (1, "normal", 3), (2, "uv", 2)):
             GL.glEnableVertexAttribArray(loc)
             GL.glVertexAttribPointer(loc, size, GL.GL_FLOAT, GL.GL_FALSE, stride,
-                                     ctypes.c_void_p(VERTEX_DTYPE.fields[name][1]))
+                                     ctypes.c_void_p(fields[name][1]))
         GL.glEnableVertexAttribArray(4)
-        GL.glVertexAttribIPointer(4, 1, GL.GL_INT, stride, ctypes.c_void_p(VERTEX_DTYPE.fields["part"][1]))
+        GL.glVertexAttribIPointer(4, 1, GL.GL_INT, stride, ctypes.c_void_p(fields["part"][1]))
         GL.glBindVertexArray(0)
         self.parts = texture_2d(np.zeros((2, max(len(geometry.part_ids), 1), 4), np.float32), mipmap=False,
                                 repeat=False)
@@ -54,8 +56,8 @@ class GpuMesh:
         what is written)."""
         runs = self.runs
         if only is not None:
-            first, count = visible_runs(self.geometry.index_ranges, only)
-            runs = [(int(f) * 4, int(n)) for f, n in zip(first, count)]
+            first, counts = visible_runs(self.geometry.index_ranges, only)
+            runs = [(int(f) * 4, int(n)) for f, n in zip(first, counts)]
         GL.glBindVertexArray(self.vao)
         for offset, count in runs:
             GL.glDrawElements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(offset))

@@ -13,7 +13,7 @@ import ctypes
 import ctypes.util
 import os
 import sys
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -116,7 +116,7 @@ class HeadlessContext:
     def _make_egl(self) -> None:
         from OpenGL import EGL
 
-        get_display = EGL.eglGetPlatformDisplayEXT if hasattr(EGL, "eglGetPlatformDisplayEXT") else None
+        get_display: Any = EGL.eglGetPlatformDisplayEXT if hasattr(EGL, "eglGetPlatformDisplayEXT") else None
         if get_display is None:
             from OpenGL.EGL.EXT.platform_base import eglGetPlatformDisplayEXT as get_display
         display = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL.EGL_DEFAULT_DISPLAY, None)
@@ -236,7 +236,7 @@ def render_image(tree: Tree, camera: OrbitCamera | None = None, state: ViewState
         from .state import ViewState
 
         if camera is None:
-            camera = default_camera(tree)
+            camera = default_camera(tree, aspect=ctx.width / ctx.height)
         renderer = TreeRenderer()
         try:
             renderer.set_tree(tree)

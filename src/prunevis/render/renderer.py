@@ -23,7 +23,7 @@ from ..model import Tree
 from . import colors
 from .camera import OrbitCamera
 from .geometry import TRIPLANAR_SCALE, TreeGeometry, build_geometry, part_screen_boxes, screen_rect
-from .gl import Program, cube_map, texture_2d
+from .gl import Program, cube_map, gl_state, texture_2d
 from .gpu_mesh import GpuMesh
 from .lightspace import light_view_proj, shadow_rect
 from .state import ViewState, part_table
@@ -34,7 +34,9 @@ PASSES = ("background", "shadow", "tree")
 _ONES3, _ONES4 = np.ones(3), np.ones(4)
 _ZERO1 = np.zeros(1, np.int32)
 _GROUND = np.array(colors.GROUND)
-UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS, UNIT_SKY_IMAGE = range(7)
+UNIT_BARK, UNIT_SKY, UNIT_PARTS, UNIT_SHADOW, UNIT_COLOR, UNIT_IDS = range(6)
+SAMPLERS = (("u_bark", UNIT_BARK), ("u_sky", UNIT_SKY), ("u_parts", UNIT_PARTS), ("u_shadow_map", UNIT_SHADOW),
+            ("u_scene_color", UNIT_COLOR), ("u_ids", UNIT_IDS))
 
 
 class TreeRenderer:
@@ -100,10 +102,9 @@ class TreeRenderer:
             prog = self._programs[key] = Program(name, defines)
             GL.glBindVertexArray(self._empty_vao)
             prog.use()
-            for uniform, unit in (("u_bark", UNIT_BARK), ("u_sky", UNIT_SKY), ("u_parts", UNIT_PARTS),
-                                  ("u_shadow_map", UNIT_SHADOW), ("u_scene_color", UNIT_COLOR), ("u_ids", UNIT_IDS),
-                                  ("u_sky_image", UNIT_SKY_IMAGE)):
-                prog.set(uniform, unit)
+            for uniform, unit in SAMPLERS:
+                if uniform in prog.uniforms:
+                    prog.set(uniform, unit)
             prog.validate()
         return prog
 
@@ -147,8 +148,6 @@ class TreeRenderer:
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._bark)
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SKY)
         GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, self._sky)
-        GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SKY_IMAGE)
-        GL.glBindTexture(GL.GL_TEXTURE_2D, self._sky_image.color)
         if self._mesh is not None:
             GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_PARTS)
             GL.glBindTexture(GL.GL_TEXTURE_2D, self._mesh.parts)
@@ -174,12 +173,11 @@ class TreeRenderer:
         self.redraws["shadow"] += 1
         self._shadow.bind()
         GL.glEnable(GL.GL_DEPTH_TEST)
-        GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
         GL.glPolygonOffset(1.5, 2.0)
-        prog = self._program("shadow").use()
-        prog.set("u_light_view_proj", light_vp)
-        self._mesh.draw()
-        GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
+        with gl_state(enable=(GL.GL_POLYGON_OFFSET_FILL,)):
+            prog = self._program("shadow").use()
+            prog.set("u_light_view_proj", light_vp)
+            self._mesh.draw()
 
     def _draw_sky(self, view: np.ndarray, proj: np.ndarray) -> None:
         """Copy the sky image into the scene's colour, redrawing it first when the view ray of some pixel
@@ -223,16 +221,13 @@ class TreeRenderer:
             self._mesh.draw(only)
         self._draw_ground(view_proj, light_vp, state.shadow and self._mesh is not None)
         if overlay and self._overlay is not None:
-            GL.glDepthMask(GL.GL_FALSE)
-            GL.glEnable(GL.GL_BLEND)
-            GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
-            GL.glColorMaski(1, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE)
-            prog = self._program("tree").use()
-            prog.set("u_tint", np.array([0.7, 1.3, 0.7, 0.35]))
-            self._overlay.draw()
-            GL.glColorMaski(1, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
-            GL.glDisable(GL.GL_BLEND)
-            GL.glDepthMask(GL.GL_TRUE)
+            with gl_state(enable=(GL.GL_BLEND,), depth_write=False):
+                GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+                GL.glColorMaski(1, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE, GL.GL_FALSE)  # the ghost has no part IDs
+                prog = self._program("tree").use()
+                prog.set("u_tint", np.array([0.7, 1.3, 0.7, 0.35]))
+                self._overlay.draw()
+                GL.glColorMaski(1, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
 
     def _shadow_rect(self, square: np.ndarray) -> np.ndarray | None:
         """(x0, y0, x1, y1) metres of ground inside ``square`` the tree's shadow can fall on (see shadow_rect)."""
@@ -247,13 +242,16 @@ class TreeRenderer:
         center, half = self._ground()
         square = np.concatenate([center[:2] - half, center[:2] + half])
         rect = self._shadow_rect(square) if shadow else None
-        GL.glEnable(GL.GL_BLEND)
+        with gl_state(enable=(GL.GL_BLEND, *((GL.GL_STENCIL_TEST,) if rect is not None else ()))):
+            self._draw_ground_squares(view_proj, light_vp, center, half, square, rect)
+
+    def _draw_ground_squares(self, view_proj: np.ndarray, light_vp: np.ndarray, center: np.ndarray, half: float,
+                             square: np.ndarray, rect: np.ndarray | None) -> None:
         GL.glBlendFuncSeparate(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE)
         GL.glBindVertexArray(self._empty_vao)
         GL.glActiveTexture(GL.GL_TEXTURE0 + UNIT_SHADOW)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._shadow.depth if self._shadow else 0)
         if rect is not None:
-            GL.glEnable(GL.GL_STENCIL_TEST)
             GL.glStencilFunc(GL.GL_ALWAYS, 1, 0xFF)
             GL.glStencilOp(GL.GL_KEEP, GL.GL_KEEP, GL.GL_REPLACE)
         diffuse = 0.9 * max(float(self.light_direction[2]), 0.0)  # the ground is flat: one light level
@@ -269,8 +267,6 @@ class TreeRenderer:
             if rect is not None:  # the rest of the square: where the shadow pass did not draw
                 GL.glStencilFunc(GL.GL_NOTEQUAL, 1, 0xFF)
                 GL.glStencilOp(GL.GL_KEEP, GL.GL_KEEP, GL.GL_KEEP)
-        GL.glDisable(GL.GL_STENCIL_TEST)
-        GL.glDisable(GL.GL_BLEND)
 
     def _outline_rect(self, view_proj: np.ndarray, width: int, height: int) -> tuple[float, float, float, float]:
         """GL pixel rectangle holding every visible outlined part (the edge search runs only there)."""
@@ -380,16 +376,16 @@ class TreeRenderer:
         view_proj = camera.projection_matrix(width / height) @ camera.view_matrix()
         if self._frame_key(width, height, view_proj) != self._ids_key:  # the last frame's IDs are stale
             self._scene.bind()
-            GL.glEnable(GL.GL_SCISSOR_TEST)
-            GL.glScissor(px, py, 1, 1)
-            self._scene.clear()
-            g = self._geometry
-            boxes = part_screen_boxes(g.part_lo, g.part_hi, view_proj, width, height)
-            with np.errstate(invalid="ignore"):
-                under = (boxes[:, 0] <= px + 1) & (boxes[:, 2] >= px) & (boxes[:, 1] <= py + 1) & (boxes[:, 3] >= py)
-            only = under & (self._mesh.table[0, :, 0] > 0.5) if self._mesh is not None else None
-            self._draw_scene(camera, view_proj, replace(state, shadow=False), np.eye(4), overlay=False, only=only)
-            GL.glDisable(GL.GL_SCISSOR_TEST)
+            with gl_state(enable=(GL.GL_SCISSOR_TEST,)):
+                GL.glScissor(px, py, 1, 1)
+                self._scene.clear()
+                g = self._geometry
+                boxes = part_screen_boxes(g.part_lo, g.part_hi, view_proj, width, height)
+                with np.errstate(invalid="ignore"):
+                    under = ((boxes[:, 0] <= px + 1) & (boxes[:, 2] >= px) & (boxes[:, 1] <= py + 1)
+                             & (boxes[:, 3] >= py))
+                only = under & (self._mesh.table[0, :, 0] > 0.5) if self._mesh is not None else None
+                self._draw_scene(camera, view_proj, replace(state, shadow=False), np.eye(4), overlay=False, only=only)
             self._ids_key = None
         part = self._scene.read_id(px, py) - 1
         GL.glBindVertexArray(0)

@@ -36,7 +36,7 @@ def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400)
 
     if frames < 1:
         raise PrunevisError("a turntable needs at least one frame")
-    camera = default_camera(tree, -90.0 if azimuth_deg is None else azimuth_deg, elevation_deg)
+    camera = default_camera(tree, -90.0 if azimuth_deg is None else azimuth_deg, elevation_deg, size[0] / size[1])
     with HeadlessContext(size, backend) as ctx:
         renderer = TreeRenderer()
         try:
