@@ -11,18 +11,19 @@ import pytest
 from prunevis.errors import PrunevisError, PrunevisWarning
 from prunevis.model import write_tree_dir
 from prunevis.pruning.session import PruningSession
-from prunevis.pruning.training import ReferenceSpec, reference_cuts, score_cuts
-from prunevis.pruning.training_exercise import Exercise, ExerciseItem, read_exercise, write_exercise
-from prunevis.pruning.training_records import CutLog, make_record, read_record, write_record
-from prunevis.pruning.training_summary import (
+from prunevis.training.exercise import Exercise, ExerciseItem, read_exercise, write_exercise
+from prunevis.training.records import CutLog, make_record, read_record, write_record
+from prunevis.training.score import ReferenceSpec, reference_cuts, score_cuts
+from prunevis.training.summary import (
     ROW_COLUMNS,
     find_records,
     plot_summary,
     record_row,
     rows_to_csv,
     summarize,
+    summary_figure,
 )
-from tests.pruning.test_training import area_tree
+from tests.training.test_score import area_tree
 
 
 class Clock:
@@ -140,6 +141,22 @@ def test_class_summary_rows_csv_and_plot(tmp_path):
         plot_summary([], tmp_path / "none.png")
 
 
+@pytest.mark.parametrize("per_trainee", [1, 2, 7])
+def test_the_session_axis_shows_whole_sessions_only(per_trainee):
+    """Session numbers are counts: no 0.96 ... 1.04 ticks when each trainee has one session, and every
+    session from the first to the last has room on the axis."""
+    records = [played(name, ((0,),))[0] for name in ("Ana", "Ben") for _ in range(per_trainee)]
+    fig = summary_figure(records)
+    fig.canvas.draw()
+    axis = fig.axes[0]
+    lo, hi = axis.get_xlim()
+    ticks = [t for t in axis.get_xticks() if lo <= t <= hi]
+    assert ticks and all(float(t).is_integer() for t in ticks), ticks
+    assert lo < 1 and hi > per_trainee
+    labels = [t.get_text() for t in axis.get_xticklabels() if t.get_text()]
+    assert labels and all(label.lstrip("−-").isdigit() for label in labels), labels
+
+
 def test_a_damaged_record_in_a_class_folder_is_an_error(tmp_path):
     write_record(played()[0], tmp_path)
     (tmp_path / "half.json").write_text('{"format": "prunevis-training-record", "trainee": "x"')
@@ -188,7 +205,7 @@ def test_bad_exercises(tmp_path, doc, message):
 
 
 def test_checked_session_reads_like_the_session_and_changes_nothing():
-    from prunevis.pruning.training_review import CheckedSession
+    from prunevis.training.review import CheckedSession
 
     record, log, session, _ = played(steps=((4,), (0,)))
     session.set_selection([1])
