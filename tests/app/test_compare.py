@@ -140,7 +140,12 @@ def test_compare_with_the_true_tree(qtbot, make_window, dialogs, tmp_path, monke
 
     # click branches in the view: the thickened, thinned, tilted and turned ones, and one left alone
     wanted = [*SCALED, TILTED, TURNED, 0, 2]
-    points = clear_points(window, wanted, margin_px=1)
+    for turn in (0.0, 20.0, -40.0, 60.0, -80.0):  # turn the view, as a person would, until they all show
+        window.view.camera.orbit(turn, 0.0)
+        wait_frame(qtbot, window)
+        points = clear_points(window, wanted, margin_px=1)
+        if {TURNED, TILTED} <= set(points) and len(set(points) & set(SCALED)) >= 1:
+            break
     assert {TURNED, TILTED} <= set(points) and len(set(points) & set(SCALED)) >= 1, sorted(points)
     for bid, pos in points.items():
         click_view(qtbot, window, pos)

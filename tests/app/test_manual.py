@@ -242,6 +242,7 @@ def test_cutting_the_hovered_branch_clears_its_status_line(qtbot, make_window, t
     window = make_window()
     tree = open_and_wait(qtbot, window, path)
     bid, pos = next(iter(clear_points(window, tree.branch_ids, margin_px=1).items()))
+    qtbot.mouseMove(window.view, QPoint(2, 2))  # the pointer may already rest on ``pos`` from an earlier test
     qtbot.mouseMove(window.view, pos)
     qtbot.waitUntil(lambda: window.hover_id == bid, timeout=5000)
     assert window.statusBar().currentMessage().startswith(f"branch {bid}:")

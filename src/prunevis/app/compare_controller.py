@@ -10,14 +10,19 @@ shown (if any) in place.
 from __future__ import annotations
 
 import math
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from PySide6.QtCore import QObject, Qt, QThread, Signal
-from PySide6.QtWidgets import QLabel, QMessageBox, QProgressDialog
+from PySide6.QtCore import QObject, Signal
+from PySide6.QtWidgets import QLabel, QMessageBox
 
 from ..errors import PrunevisError
-from .widgets import busy_dialog, close_busy_dialog
+from .worker import Worker
+
+if TYPE_CHECKING:
+    from ..model import Tree
+    from ..pruning.settings import Settings
 
 
 def read_truth(path: Path) -> Any:
@@ -28,42 +33,21 @@ def read_truth(path: Path) -> Any:
     return read_caliper_csv(path) if is_caliper_csv(path) else load_tree(path)
 
 
-class CompareThread(QThread):
-    """Reads the truth at ``path`` and evaluates ``recon`` against it; emits ``done(result, truth)``
-    (an ``Evaluation`` and the Tree or CaliperTruth read) or ``failed(message)``. With ``align`` a truth
-    tree is first moved so that its trunk base lies on the reconstruction's (the window keeps showing the
-    reconstruction where it is; the overlay follows)."""
+def compare_with_truth(recon: Tree, path: Path, settings: Settings, align: bool = False) -> tuple[object, object]:
+    """Read the truth at ``path`` and evaluate ``recon`` against it: (``Evaluation``, the Tree or CaliperTruth
+    read). With ``align`` a truth tree is first moved so that its trunk base lies on the reconstruction's
+    (the window keeps showing the reconstruction where it is; the overlay follows). Any thread."""
+    from ..evaluate.metrics import evaluate
+    from ..model.tree import Tree
 
-    done = Signal(object, object)
-    failed = Signal(str)
+    truth = read_truth(path)
+    if isinstance(truth, Tree) and not truth.branches:
+        raise PrunevisError(f"{path}: the truth tree has no primary branches")
+    if align and isinstance(truth, Tree):
+        from ..evaluate.align import translate_tree, trunk_base
 
-    def __init__(self, recon: Any, path: Path, settings: Any, parent: QObject | None = None,
-                 align: bool = False) -> None:
-        super().__init__(parent)
-        self.recon = recon
-        self.path = Path(path)
-        self.settings = settings
-        self.align = align
-
-    def run(self) -> None:
-        from ..evaluate.metrics import evaluate
-        from ..model.tree import Tree
-
-        try:
-            truth = read_truth(self.path)
-            if isinstance(truth, Tree) and not truth.branches:
-                raise PrunevisError(f"{self.path}: the truth tree has no primary branches")
-            if self.align and isinstance(truth, Tree):
-                from ..evaluate.align import translate_tree, trunk_base
-
-                truth = translate_tree(truth, trunk_base(self.recon) - trunk_base(truth))
-            result = evaluate(self.recon, truth, self.settings.target_ltr, self.settings.mld)
-        except PrunevisError as exc:
-            self.failed.emit(str(exc))
-        except Exception as exc:  # noqa: BLE001 - a reader's bug must not leave the window waiting forever
-            self.failed.emit(f"{self.path}: cannot compare with this truth: {type(exc).__name__}: {exc}")
-        else:
-            self.done.emit(result, truth)
+        truth = translate_tree(truth, trunk_base(recon) - trunk_base(truth))
+    return evaluate(recon, truth, settings.target_ltr, settings.mld), truth
 
 
 def _fmt(value: float | None, spec: str, scale: float = 1.0, suffix: str = "") -> str:
@@ -94,8 +78,9 @@ class CompareController(QObject):
         self.truth: Any = None
         self.path: Path | None = None
         self._rows: dict[int, Any] = {}
-        self.thread: CompareThread | None = None
-        self.progress: QProgressDialog | None = None
+        self.worker = Worker(window, delay_ms)
+        self.worker.done.connect(self._finish)
+        self.worker.failed.connect(self._failed)
         self.label = QLabel()
         self.label.setObjectName("compareSummary")
         self.label.hide()
@@ -105,7 +90,7 @@ class CompareController(QObject):
     # ---- state -----------------------------------------------------------------------------------
     @property
     def busy(self) -> bool:
-        return self.thread is not None
+        return self.worker.busy
 
     @property
     def truth_tree(self) -> Any:
@@ -125,37 +110,29 @@ class CompareController(QObject):
     # ---- running ---------------------------------------------------------------------------------
     def start(self, path: Path | str, align: bool = False) -> bool:
         """Compare the open tree with the truth at ``path`` in the background (``align``: trunk bases
-        first, see ``CompareThread``); False when no tree is open or a comparison is already running."""
+        first, see ``compare_with_truth``); False when no tree is open or a comparison is already running."""
         recon = self.window.tree
-        if recon is None or self.thread is not None:
+        if recon is None or self.worker.busy:
             return False
-        thread = CompareThread(recon, Path(path), self.window.settings, self, align)
-        thread.done.connect(lambda result, truth: self._finish(thread, (result, truth), None),
-                            Qt.ConnectionType.QueuedConnection)
-        thread.failed.connect(lambda message: self._finish(thread, None, message), Qt.ConnectionType.QueuedConnection)
-        self.thread = thread
-        self.progress = busy_dialog(f"Comparing with {Path(path).name} ...", "Compare with Ground Truth",
-                                    self.window, self.delay_ms)
+        path = Path(path)
+        job = partial(compare_with_truth, recon, path, self.window.settings, align)
+        self.worker.start(job, f"Comparing with {path.name} ...", "Compare with Ground Truth", (recon, path),
+                          bug=lambda exc: f"{path}: cannot compare with this truth: {type(exc).__name__}: {exc}")
         self.window.statusBar().showMessage(f"Comparing with {path} ...")
-        thread.start()
         return True
 
-    def _finish(self, thread: CompareThread, done: tuple[Any, Any] | None, message: str | None) -> None:
-        thread.wait()
-        self.thread = None
-        close_busy_dialog(self.progress)
-        self.progress = None
-        thread.deleteLater()
-        if message is not None:
-            self.window.statusBar().showMessage(f"Could not compare with {thread.path}")
-            QMessageBox.critical(self.window, "Compare with Ground Truth", message)
-            self.failed.emit(message)
+    def _failed(self, message: str, tag: tuple[Tree, Path]) -> None:
+        self.window.statusBar().showMessage(f"Could not compare with {tag[1]}")
+        QMessageBox.critical(self.window, "Compare with Ground Truth", message)
+        self.failed.emit(message)
+
+    def _finish(self, done: tuple[object, object], tag: tuple[Tree, Path]) -> None:
+        recon, path = tag
+        if recon is not self.window.tree:  # another tree was opened meanwhile: the result is stale
+            self.window.statusBar().showMessage(f"Comparison with {path} dropped: another tree is open")
             return
-        if thread.recon is not self.window.tree:  # another tree was opened meanwhile: the result is stale
-            self.window.statusBar().showMessage(f"Comparison with {thread.path} dropped: another tree is open")
-            return
-        result, truth = done  # type: ignore[misc]
-        self._install(result, truth, thread.path)
+        result, truth = done
+        self._install(result, truth, path)
 
     def _install(self, result: Any, truth: Any, path: Path | None) -> None:
         from ..evaluate.metrics import rows_by_recon_id
@@ -181,5 +158,4 @@ class CompareController(QObject):
             self._install(None, None, None)
 
     def wait(self) -> None:
-        if self.thread is not None:
-            self.thread.wait()
+        self.worker.wait()

@@ -1,92 +1,60 @@
-"""Loading a tree off the GUI thread, with a progress dialog while it takes long."""
+"""Loading a tree off the GUI thread (through the window's Worker), with a progress dialog while it takes long."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-from PySide6.QtCore import QObject, Qt, QThread, Signal
-from PySide6.QtWidgets import QProgressDialog, QWidget
+from PySide6.QtCore import QObject, Signal
+from PySide6.QtWidgets import QWidget
 
 from ..errors import PrunevisError
-from .widgets import busy_dialog, close_busy_dialog
+from .worker import Worker
+
+if TYPE_CHECKING:
+    from ..model import Tree
 
 
-class LoadThread(QThread):
-    """Reads ``path`` with ``load_tree``, measures it and runs ``prepare(tree)`` (e.g. building the GPU-ready
-    geometry); emits ``loaded(tree, prepared)`` or ``failed(message)``."""
+def load_and_prepare(path: Path, prepare: Callable[[Tree], object] | None) -> tuple[Tree, object]:
+    """Read ``path`` with ``load_tree``, measure it and run ``prepare(tree)`` (e.g. building the GPU-ready
+    geometry); returns (tree, prepared). Any thread."""
+    from ..model import load_tree
+    from ..pruning.measure import measure_tree
 
-    loaded = Signal(object, object)
-    failed = Signal(str)
-
-    def __init__(self, path: Path, prepare: Callable[[Any], Any] | None = None,
-                 parent: QObject | None = None) -> None:
-        super().__init__(parent)
-        self.path = Path(path)
-        self.prepare = prepare
-
-    def run(self) -> None:
-        from ..model import load_tree
-        from ..pruning.measure import measure_tree
-
-        try:
-            tree = load_tree(self.path)
-            if not tree.branches:
-                raise PrunevisError(f"{self.path}: the tree has no primary branches to prune")
-            measure_tree(tree)  # fails here, off the GUI thread, rather than in the session
-            prepared = self.prepare(tree) if self.prepare is not None else None
-        except PrunevisError as exc:
-            self.failed.emit(str(exc))
-        except Exception as exc:  # noqa: BLE001 - a reader's bug must not leave the window waiting forever
-            self.failed.emit(f"{self.path}: cannot read the tree: {type(exc).__name__}: {exc}")
-        else:
-            self.loaded.emit(tree, prepared)
+    tree = load_tree(path)
+    if not tree.branches:
+        raise PrunevisError(f"{path}: the tree has no primary branches to prune")
+    measure_tree(tree)  # fails here, off the GUI thread, rather than in the session
+    return tree, prepare(tree) if prepare is not None else None
 
 
 class TreeLoader(QObject):
-    """Runs one LoadThread at a time; shows a busy progress dialog after ``delay_ms``."""
+    """Loads one tree at a time; ``loaded(tree, path, prepared)`` or ``failed(message, path)``."""
 
     loaded = Signal(object, object, object)  # tree, path, prepared
     failed = Signal(str, object)  # message, path
 
-    def __init__(self, parent_widget: QWidget, prepare: Callable[[Any], Any] | None = None,
+    def __init__(self, parent_widget: QWidget, prepare: Callable[[Tree], object] | None = None,
                  delay_ms: int = 400) -> None:
         super().__init__(parent_widget)
         self.prepare = prepare
-        self.parent_widget = parent_widget
-        self.delay_ms = delay_ms
-        self.thread: LoadThread | None = None
-        self.progress: QProgressDialog | None = None
+        self.worker = Worker(parent_widget, delay_ms)
+        self.worker.done.connect(lambda result, path: self.loaded.emit(result[0], path, result[1]))
+        self.worker.failed.connect(self.failed.emit)
 
     @property
     def busy(self) -> bool:
-        return self.thread is not None
+        return self.worker.busy
 
     def start(self, path: Path) -> bool:
         """Start loading ``path``; False when a load is already running."""
-        if self.thread is not None:
-            return False
-        thread = LoadThread(Path(path), self.prepare, self)
-        thread.loaded.connect(lambda tree, prepared: self._done(thread, (tree, prepared), None),
-                              Qt.ConnectionType.QueuedConnection)
-        thread.failed.connect(lambda msg: self._done(thread, None, msg), Qt.ConnectionType.QueuedConnection)
-        self.thread = thread
-        self.progress = busy_dialog(f"Loading {Path(path).name} ...", "Opening tree", self.parent_widget, self.delay_ms)
-        thread.start()
-        return True
-
-    def _done(self, thread: LoadThread, result: Any, message: str | None) -> None:
-        thread.wait()
-        self.thread = None
-        close_busy_dialog(self.progress)
-        self.progress = None
-        thread.deleteLater()
-        if message is None:
-            self.loaded.emit(result[0], thread.path, result[1])
-        else:
-            self.failed.emit(message, thread.path)
+        path = Path(path)
+        job = partial(load_and_prepare, path, self.prepare)
+        return self.worker.start(job, f"Loading {path.name} ...", "Opening tree", path,
+                                 bug=lambda exc: f"{path}: cannot read the tree: {type(exc).__name__}: {exc}")
 
     def wait(self) -> None:
-        if self.thread is not None:
-            self.thread.wait()
+        self.worker.wait()
+

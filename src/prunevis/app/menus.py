@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import QDialog, QFileDialog, QMessageBox
+from PySide6.QtWidgets import QDialog, QFileDialog, QMessageBox, QWidget
 
 from ..errors import PrunevisError
 
@@ -17,8 +18,11 @@ if TYPE_CHECKING:
 Key = QKeySequence.StandardKey
 
 
-def _action(window: MainWindow, text: str, slot: Any = None, shortcut: Any = None, checkable: bool = False,
-            tip: str = "") -> QAction:
+def make_action(window: QWidget, text: str, slot: Callable[[], object] | None = None,
+                shortcut: str | QKeySequence.StandardKey | None = None, checkable: bool = False,
+                tip: str = "") -> QAction:
+    """The one way the window makes an action: a QAction on ``window`` (so its shortcut works everywhere in
+    it) calling ``slot()`` when triggered, with an optional shortcut, check state and tip."""
     action = QAction(text, window)
     if shortcut is not None:
         action.setShortcut(QKeySequence(shortcut))
@@ -36,32 +40,32 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
     """Every action of the window by name; the panels' buttons and check boxes trigger these."""
     run = window.run_session
     return {
-        "open": _action(window, "&Open Directory...", window.choose_directory, Key.Open),
-        "open_plan": _action(window, "Open &Pruning Plan...", partial(choose_plan, window)),
-        "export_plan": _action(window, "&Export Pruning Plan...", partial(choose_export, window), "Ctrl+E"),
-        "screenshot": _action(window, "Save &Screenshot...", partial(choose_screenshot, window), "Ctrl+Shift+S"),
-        "compare": _action(window, "&Compare with Ground Truth...", partial(choose_truth, window),
+        "open": make_action(window, "&Open Directory...", window.choose_directory, Key.Open),
+        "open_plan": make_action(window, "Open &Pruning Plan...", partial(choose_plan, window)),
+        "export_plan": make_action(window, "&Export Pruning Plan...", partial(choose_export, window), "Ctrl+E"),
+        "screenshot": make_action(window, "Save &Screenshot...", partial(choose_screenshot, window), "Ctrl+Shift+S"),
+        "compare": make_action(window, "&Compare with Ground Truth...", partial(choose_truth, window),
                            tip="Measure the open tree against a true tree or a caliper CSV"),
-        "quit": _action(window, "&Quit", window.close, Key.Quit),
-        "undo": _action(window, "Undo", partial(run, "undo"), "Ctrl+Z"),
-        "redo": _action(window, "Redo", partial(run, "redo"), "Ctrl+Shift+Z"),
-        "severity": _action(window, "Severity ranges...", partial(edit_severity, window)),
-        "mld": _action(window, "MLD coefficients...", partial(edit_mld, window)),
-        "cut_current": _action(window, "Cut Current Branch", partial(run, "cut_current"), "Delete"),
-        "cut_selected": _action(window, "Cut All Selected Branch(es)", partial(run, "cut_selected"),
+        "quit": make_action(window, "&Quit", window.close, Key.Quit),
+        "undo": make_action(window, "Undo", partial(run, "undo"), "Ctrl+Z"),
+        "redo": make_action(window, "Redo", partial(run, "redo"), "Ctrl+Shift+Z"),
+        "severity": make_action(window, "Severity ranges...", partial(edit_severity, window)),
+        "mld": make_action(window, "MLD coefficients...", partial(edit_mld, window)),
+        "cut_current": make_action(window, "Cut Current Branch", partial(run, "cut_current"), "Delete"),
+        "cut_selected": make_action(window, "Cut All Selected Branch(es)", partial(run, "cut_selected"),
                                 "Shift+Delete"),
-        "reset": _action(window, "Reset", partial(run, "reset"), "Ctrl+R", tip="Restore every cut branch"),
-        "reset_view": _action(window, "Reset View", window.view_reset, "Home"),
-        "analyze": _action(window, "Analyze", shortcut="A", checkable=True, tip="Show only the selected branches"),
-        "highlight_rank": _action(window, "Highlight Diameter Rank", shortcut="H", checkable=True,
+        "reset": make_action(window, "Reset", partial(run, "reset"), "Ctrl+R", tip="Restore every cut branch"),
+        "reset_view": make_action(window, "Reset View", window.view_reset, "Home"),
+        "analyze": make_action(window, "Analyze", shortcut="A", checkable=True, tip="Show only the selected branches"),
+        "highlight_rank": make_action(window, "Highlight Diameter Rank", shortcut="H", checkable=True,
                                   tip="Contours from red (thickest) to green (thinnest)"),
-        "show_ids": _action(window, "Show Branch IDs", shortcut="I", checkable=True),
-        "show_truth": _action(window, "Show Ground Truth", shortcut="G", checkable=True,
+        "show_ids": make_action(window, "Show Branch IDs", shortcut="I", checkable=True),
+        "show_truth": make_action(window, "Show Ground Truth", shortcut="G", checkable=True,
                               tip="Draw the compared true tree over this one as a translucent ghost"),
-        "manual_mode": _action(window, "Manual Mode", partial(window.model.set_mode, "manual"), "Ctrl+1"),
-        "auto_mode": _action(window, "Automatic Mode", partial(window.model.set_mode, "automatic"),
+        "manual_mode": make_action(window, "Manual Mode", partial(window.model.set_mode, "manual"), "Ctrl+1"),
+        "auto_mode": make_action(window, "Automatic Mode", partial(window.model.set_mode, "automatic"),
                              "Ctrl+2"),
-        "shortcuts": _action(window, "&Keyboard Shortcuts", partial(show_shortcuts, window), "F1"),
+        "shortcuts": make_action(window, "&Keyboard Shortcuts", partial(show_shortcuts, window), "F1"),
     }
 
 

@@ -5,10 +5,11 @@ dock and the Training menu to a MainWindow."""
 from __future__ import annotations
 
 import html
+from collections.abc import Callable
 from typing import Any
 
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (
     QDockWidget,
     QGroupBox,
@@ -24,6 +25,7 @@ from PySide6.QtWidgets import (
 )
 
 from ..render import colors
+from .menus import make_action
 from .severity_box import SeverityBox, css_color
 from .training_controller import TrainingController
 from .widgets import cut_buttons
@@ -166,13 +168,8 @@ def install_training(window: Any) -> TrainingController:
     dock.hide()
     controller.panel, controller.dock = panel, dock  # type: ignore[attr-defined]
 
-    def make(text: str, slot: Any, shortcut: str | None = None) -> QAction:
-        action = QAction(text, window)
-        if shortcut:
-            action.setShortcut(QKeySequence(shortcut))
-        action.triggered.connect(lambda *_: slot())
-        window.addAction(action)
-        return action
+    def make(text: str, slot: Callable[[], object], shortcut: str | None = None) -> QAction:
+        return make_action(window, text, slot, shortcut)
 
     actions = {
         "training_start": make("Start &Exercise...", partial(dialogs.start_training, window, controller)),

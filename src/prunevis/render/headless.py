@@ -9,10 +9,12 @@ window).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import os
 import sys
+from collections.abc import Generator, Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -22,6 +24,7 @@ from ..errors import PrunevisError
 if TYPE_CHECKING:
     from ..model import Tree
     from .camera import OrbitCamera
+    from .renderer import TreeRenderer
     from .state import ViewState
 
 BACKENDS = ("auto", "egl", "osmesa")
@@ -227,20 +230,33 @@ class HeadlessContext:
         self.release()
 
 
-def render_image(tree: Tree, camera: OrbitCamera | None = None, state: ViewState | None = None,
-                 size: tuple[int, int] = (1280, 800), backend: str = "auto") -> np.ndarray:
-    """Render ``tree`` off-screen: (h, w, 3) uint8 RGB. The camera defaults to one fitted to the tree."""
-    with HeadlessContext(size, backend) as ctx:
-        from .camera import default_camera
-        from .renderer import TreeRenderer
-        from .state import ViewState
+def render_frames(tree: Tree, cameras: Iterable[OrbitCamera], state: ViewState | None = None,
+                  size: tuple[int, int] = (1280, 800), backend: str = "auto"
+                  ) -> Generator[tuple[np.ndarray, TreeRenderer], None, None]:
+    """The one headless frame loop: draw ``tree`` through each camera in turn (a camera may be changed
+    between frames) in one off-screen context; yields the (h, w, 3) uint8 RGB image and the renderer that
+    drew it (its ``branch_id_image()`` reads that frame's ids). Close the generator to free the context."""
+    from .renderer import TreeRenderer
+    from .state import ViewState
 
-        if camera is None:
-            camera = default_camera(tree, aspect=ctx.width / ctx.height)
+    with HeadlessContext(size, backend) as ctx:
         renderer = TreeRenderer()
         try:
             renderer.set_tree(tree)
-            renderer.draw(ctx.width, ctx.height, camera, state or ViewState(), framebuffer=ctx.fbo)
-            return ctx.read()
+            state = state or ViewState()
+            for camera in cameras:
+                renderer.draw(ctx.width, ctx.height, camera, state, framebuffer=ctx.fbo)
+                yield ctx.read(), renderer
         finally:
             renderer.release()
+
+
+def render_image(tree: Tree, camera: OrbitCamera | None = None, state: ViewState | None = None,
+                 size: tuple[int, int] = (1280, 800), backend: str = "auto") -> np.ndarray:
+    """Render ``tree`` off-screen: (h, w, 3) uint8 RGB. The camera defaults to one fitted to the tree."""
+    from .camera import default_camera
+
+    if camera is None:
+        camera = default_camera(tree, aspect=size[0] / size[1])
+    with contextlib.closing(render_frames(tree, [camera], state, size, backend)) as frames:
+        return next(frames)[0]

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import io
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +15,8 @@ import numpy as np
 from ..errors import PrunevisError
 from ..model import Tree
 from ..model.atomic import write_bytes_atomic
-from .camera import default_camera
-from .headless import HeadlessContext
+from .camera import OrbitCamera, default_camera
+from .headless import render_frames
 from .labels import draw_labels
 from .state import ViewState
 
@@ -32,23 +34,19 @@ def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400)
                      elevation_deg: float | None = None, backend: str = "auto", azimuth_deg: float | None = None):
     """Yield ``frames`` (h, w, 3) uint8 images, the camera turning 360/frames degrees counter-clockwise
     each, starting at ``azimuth_deg`` (default -90: seen from -y)."""
-    from .renderer import TreeRenderer
-
     if frames < 1:
         raise PrunevisError("a turntable needs at least one frame")
     camera = default_camera(tree, -90.0 if azimuth_deg is None else azimuth_deg, elevation_deg, size[0] / size[1])
-    with HeadlessContext(size, backend) as ctx:
-        renderer = TreeRenderer()
-        try:
-            renderer.set_tree(tree)
-            state = state or ViewState()
-            for _ in range(frames):
-                renderer.draw(ctx.width, ctx.height, camera, state, ctx.fbo)
-                image = ctx.read()
-                yield draw_labels(image, tree, camera, state) if state.show_ids else image
-                camera.orbit(360.0 / frames, 0.0)
-        finally:
-            renderer.release()
+    state = state or ViewState()
+
+    def turns() -> Iterator[OrbitCamera]:
+        for _ in range(frames):
+            yield camera
+            camera.orbit(360.0 / frames, 0.0)
+
+    with contextlib.closing(render_frames(tree, turns(), state, size, backend)) as images:
+        for image, _ in images:
+            yield draw_labels(image, tree, camera, state) if state.show_ids else image
 
 
 def write_turntable(tree: Tree, out: Path, frames: int, size: tuple[int, int], state: ViewState | None = None,

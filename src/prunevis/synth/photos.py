@@ -15,6 +15,7 @@ else OSMesa). This module imports the renderer only inside that child.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shutil
@@ -144,30 +145,22 @@ def render_views(tree: Tree, folder: Path, azimuths: np.ndarray, labelled: list[
     """Render photo_NNN.png for each azimuth (degrees) into ``folder``, and label_NNN.png for the
     indices in ``labelled``, with labels.json. Needs a headless GL platform chosen before OpenGL is
     imported (the ``__main__`` entry does that)."""
-    from ..render.headless import HeadlessContext
-    from ..render.renderer import TreeRenderer
-    from ..render.state import ViewState
+    from ..render.headless import render_frames
     from ..render.turntable import encode_png
 
     folder = Path(folder)
     (folder / LABELS_DIR).mkdir(parents=True, exist_ok=True)
     branch_ids = tree.branch_ids
     images = []
-    with HeadlessContext(size, backend) as ctx:
-        renderer = TreeRenderer()
-        try:
-            renderer.set_tree(tree)
-            state = ViewState()
-            for i, azimuth in enumerate(azimuths):
-                renderer.draw(ctx.width, ctx.height, photo_camera(tree, float(azimuth), size), state, ctx.fbo)
-                (folder / f"photo_{i:03d}.png").write_bytes(encode_png(ctx.read()))
-                if i in labelled:
-                    name = f"label_{i:03d}.png"
-                    picture = label_image(renderer.branch_id_image(), branch_ids)
-                    (folder / LABELS_DIR / name).write_bytes(encode_png(picture))
-                    images.append({"file": name, "azimuth_deg": float(azimuth), "photo": f"photos/{i:03d}.png"})
-        finally:
-            renderer.release()
+    cameras = (photo_camera(tree, float(azimuth), size) for azimuth in azimuths)
+    with contextlib.closing(render_frames(tree, cameras, size=size, backend=backend)) as frames:
+        for i, (azimuth, (image, renderer)) in enumerate(zip(azimuths, frames)):
+            (folder / f"photo_{i:03d}.png").write_bytes(encode_png(image))
+            if i in labelled:
+                name = f"label_{i:03d}.png"
+                picture = label_image(renderer.branch_id_image(), branch_ids)
+                (folder / LABELS_DIR / name).write_bytes(encode_png(picture))
+                images.append({"file": name, "azimuth_deg": float(azimuth), "photo": f"photos/{i:03d}.png"})
     meta = {"background": _hex(BACKGROUND_RGB), "trunk": _hex(TRUNK_RGB),
             "colors": {_hex(c): b for c, b in zip(label_palette(len(branch_ids)), branch_ids)},
             "size": list(size), "fov_deg": FOV_DEG, "images": images}
