@@ -7,7 +7,7 @@ Left drag orbits, right or middle drag pans, the wheel zooms; a left click witho
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from PySide6.QtCore import QPoint, Qt, QTimer, Signal
@@ -19,6 +19,12 @@ from ..render.camera import OrbitCamera, tree_bounds
 from ..render.colors import LABEL
 from ..render.labels import label_anchor
 from ..render.state import ViewState
+
+if TYPE_CHECKING:
+    from PySide6.QtCore import QEvent
+
+    from ..model import Tree
+    from ..render.renderer import TreeRenderer
 
 DRAG_THRESHOLD_PX = 4
 ORBIT_DEG_PER_PX = 0.4
@@ -37,8 +43,8 @@ class TreeGLView(QOpenGLWidget):
         super().__init__(parent)
         self.camera = OrbitCamera()
         self.state = ViewState()
-        self.tree: Any = None
-        self.renderer: Any = None
+        self.tree: Tree | None = None
+        self.renderer: TreeRenderer | None = None
         self.last_frame_ms = 0.0
         self.frame_count = 0
         self._tree_dirty = False
@@ -56,7 +62,7 @@ class TreeGLView(QOpenGLWidget):
 
     # ---- data ------------------------------------------------------------------------------------
     @staticmethod
-    def prepare_renderer(tree: Any) -> Any:
+    def prepare_renderer(tree: Tree) -> TreeRenderer:
         """A TreeRenderer already holding ``tree``'s geometry (CPU work only: safe on a worker thread)."""
         from ..render.renderer import TreeRenderer
 
@@ -64,7 +70,7 @@ class TreeGLView(QOpenGLWidget):
         renderer.set_tree(tree)
         return renderer
 
-    def set_tree(self, tree: Any, renderer: Any = None) -> None:
+    def set_tree(self, tree: Tree, renderer: TreeRenderer | None = None) -> None:
         """Show ``tree`` and fit the camera round it; ``renderer`` from ``prepare_renderer(tree)`` (or None)."""
         self.tree = tree
         self._anchors = {b.id: label_anchor(b) for b in tree.branches}
@@ -224,7 +230,7 @@ class TreeGLView(QOpenGLWidget):
             self.update()
         event.accept()
 
-    def leaveEvent(self, event: Any) -> None:
+    def leaveEvent(self, event: QEvent) -> None:
         self._hover_timer.stop()
         self._hover_pos = None
         self.hovered.emit(None)

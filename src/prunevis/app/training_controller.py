@@ -11,11 +11,19 @@ shared ones green.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QObject, Signal
 
 from ..errors import PrunevisError
+
+if TYPE_CHECKING:
+    from ..model import Tree
+    from ..pruning.session import PruningSession
+    from ..training.exercise import Exercise, ExerciseItem
+    from ..training.records import CutLog
+    from ..training.score import Reference, TrainingScore
+    from .main_window import MainWindow
 
 
 class TrainingController(QObject):
@@ -30,22 +38,22 @@ class TrainingController(QObject):
     finished = Signal(list)
     stopped = Signal()
 
-    def __init__(self, window: Any) -> None:
+    def __init__(self, window: MainWindow) -> None:
         super().__init__(window)
         self.window = window
         self.model = window.model
         self.bridge = window.bridges["training"]
-        self.exercise: Any = None
+        self.exercise: Exercise | None = None
         self.trainee = ""
         self.records_dir: Path | None = None
         self.index = -1
-        self.reference: Any = None
-        self.result: Any = None
-        self.log: Any = None
-        self.session: Any = None
+        self.reference: Reference | None = None
+        self.result: TrainingScore | None = None
+        self.log: CutLog | None = None
+        self.session: PruningSession | None = None
         self.records: list[dict] = []
         self.record_paths: list[Path] = []
-        self.results: list[Any] = []
+        self.results: list[TrainingScore] = []
         self._waiting: Path | None = None
         window.treeLoaded.connect(self._on_tree_loaded)
         window.loadFailed.connect(self._on_load_failed)
@@ -60,7 +68,7 @@ class TrainingController(QObject):
         return 0 if self.exercise is None else len(self.exercise)
 
     @property
-    def item(self) -> Any:
+    def item(self) -> ExerciseItem | None:
         return None if self.exercise is None or not 0 <= self.index < self.total else self.exercise.items[self.index]
 
     @property
@@ -68,7 +76,7 @@ class TrainingController(QObject):
         return self.result is not None
 
     # ---- start and stop --------------------------------------------------------------------------
-    def start(self, exercise: Any, trainee: str, records_dir: Path | None) -> None:
+    def start(self, exercise: Exercise, trainee: str, records_dir: Path | None) -> None:
         """Play ``exercise`` (a training.exercise.Exercise) for ``trainee``; records go to
         ``records_dir`` (None: kept in memory only)."""
         if not trainee.strip():
@@ -110,7 +118,7 @@ class TrainingController(QObject):
             self._waiting = None
             self.failed.emit("another tree is still loading; try again")
 
-    def _on_tree_loaded(self, tree: Any) -> None:
+    def _on_tree_loaded(self, tree: Tree) -> None:
         if not self.active:
             return
         if self._waiting is None:  # the trainee opened another tree: that ends the exercise
@@ -141,7 +149,7 @@ class TrainingController(QObject):
             self.failed.emit(message)
 
     # ---- check, next -----------------------------------------------------------------------------
-    def check(self) -> Any:
+    def check(self) -> TrainingScore | None:
         """Score the cuts, write the record, show the review; returns the TrainingScore (None when not ready)."""
         if self.session is None or self.result is not None:
             return self.result
