@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import PrunevisError
 from ..model import Photo, Tree, read_tree_dir, write_tree_dir
 from ..model.atomic import TEMP_PREFIX, atomic_directory
+from ..model.images import encode_png
 from ..model.treedir import MANIFEST
 
 if TYPE_CHECKING:
@@ -146,7 +147,6 @@ def render_views(tree: Tree, folder: Path, azimuths: np.ndarray, labelled: list[
     indices in ``labelled``, with labels.json. Needs a headless GL platform chosen before OpenGL is
     imported (the ``__main__`` entry does that)."""
     from ..render.headless import render_frames
-    from ..render.turntable import encode_png
 
     folder = Path(folder)
     (folder / LABELS_DIR).mkdir(parents=True, exist_ok=True)
@@ -155,11 +155,11 @@ def render_views(tree: Tree, folder: Path, azimuths: np.ndarray, labelled: list[
     cameras = (photo_camera(tree, float(azimuth), size) for azimuth in azimuths)
     with contextlib.closing(render_frames(tree, cameras, size=size, backend=backend)) as frames:
         for i, (azimuth, (image, renderer)) in enumerate(zip(azimuths, frames)):
-            (folder / f"photo_{i:03d}.png").write_bytes(encode_png(image))
+            (folder / f"photo_{i:03d}.png").write_bytes(encode_png(image, compress_level=3))
             if i in labelled:
                 name = f"label_{i:03d}.png"
                 picture = label_image(renderer.branch_id_image(), branch_ids)
-                (folder / LABELS_DIR / name).write_bytes(encode_png(picture))
+                (folder / LABELS_DIR / name).write_bytes(encode_png(picture, compress_level=3))
                 images.append({"file": name, "azimuth_deg": float(azimuth), "photo": f"photos/{i:03d}.png"})
     meta = {"background": _hex(BACKGROUND_RGB), "trunk": _hex(TRUNK_RGB),
             "colors": {_hex(c): b for c, b in zip(label_palette(len(branch_ids)), branch_ids)},
