@@ -276,7 +276,10 @@ def test_a_comparison_finishing_after_another_tree_opened_is_dropped(qtbot, make
     monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": (truth_path, False))
     window.actions["compare"].trigger()
     assert window.compare.busy
-    open_and_wait(qtbot, window, truth_path)  # another tree while the comparison still runs
+    # another tree while the comparison still runs; its window-modal busy dialog keeps the main window from
+    # becoming active, so wait for the tree only
+    with qtbot.waitSignal(window.treeLoaded, timeout=LOAD_TIMEOUT_MS):
+        assert window.open_tree(truth_path)
     release.set()
     qtbot.waitUntil(lambda: not window.compare.busy, timeout=LOAD_TIMEOUT_MS)
     assert window.compare.result is None and window.view.state.overlay is None and not rows_visible(window)
