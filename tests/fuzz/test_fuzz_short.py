@@ -16,3 +16,6 @@ def test_short_campaign_finds_no_crash_hang_or_memory_blowup() -> None:
     for reader in ("treeqsm-mat", "simpleforest", "archi", "appleqsm"):  # the QSM readers' generated seeds
         assert f"| {reader}.generated |" in done.stdout, done.stdout
     assert done.returncode == 0, done.stdout
+    covered = next(line for line in done.stdout.splitlines() if line.startswith("readers covered"))
+    for reader in ("canonical", "plan", "treeviz", "cloud.xyz"):  # these need nothing outside the repository
+        assert reader in covered, done.stdout

@@ -12,6 +12,7 @@ branch-ID buffer (each branch's own pixels, widened by ``MARK_WIDEN_PX`` so that
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import subprocess
 import sys
@@ -115,11 +116,11 @@ def _main(argv: list[str]) -> int:
     from ..render.headless import prepare_platform
 
     prepare_platform("auto")
-    from PIL import Image
 
+    from ..model.atomic import write_bytes_atomic
+    from ..model.images import encode_png
     from ..render.camera import OrbitCamera, tree_bounds
-    from ..render.headless import HeadlessContext
-    from ..render.renderer import TreeRenderer
+    from ..render.headless import render_frames
     from ..render.state import ViewState
 
     recon = load_tree(args.recon)
@@ -132,29 +133,23 @@ def _main(argv: list[str]) -> int:
     camera.fit(lo, hi)
     width, height = (int(v) for v in args.size.split("x"))
     missed = [i for i in args.missed if truth is not None and any(b.id == i for b in truth.branches)]
-    with HeadlessContext((width, height)) as ctx:
-        renderer = TreeRenderer()
-        try:
-            renderer.set_tree(recon)
-            renderer.draw(width, height, camera, ViewState(shadow=False, overlay=truth), framebuffer=ctx.fbo)
-            image = ctx.read()
-            spurious_mask = np.isin(renderer.branch_id_image(), args.spurious)
-            missed_mask = np.zeros_like(spurious_mask)
-            if truth is not None and missed:  # the missed branches alone, from the same camera
-                hidden = frozenset(b.id for b in truth.branches if b.id not in missed)
-                renderer.set_tree(truth)
-                renderer.draw(width, height, camera, ViewState(shadow=False, cut=hidden), framebuffer=ctx.fbo)
-                missed_mask = np.isin(renderer.branch_id_image(), missed)
-        finally:
-            renderer.release()
+    with contextlib.closing(render_frames(recon, [camera], ViewState(shadow=False, overlay=truth),
+                                          (width, height))) as frames:
+        image, renderer = next(frames)
+        spurious_mask = np.isin(renderer.branch_id_image(), args.spurious)
+    missed_mask = np.zeros_like(spurious_mask)
+    if truth is not None and missed:  # the missed branches alone, from the same camera
+        hidden = frozenset(b.id for b in truth.branches if b.id not in missed)
+        with contextlib.closing(render_frames(truth, [camera], ViewState(shadow=False, cut=hidden),
+                                              (width, height))) as frames:
+            missed_mask = np.isin(next(frames)[1].branch_id_image(), missed)
+    image = image.copy()
     paint(image, spurious_mask, SPURIOUS_RGB)
     paint(image, missed_mask, MISSED_RGB)
     if truth is not None or args.missed or args.spurious:
         image = draw_legend(image, legend_entries(truth is not None, len(args.missed), len(args.spurious),
                                                   missed_drawn=truth is not None))
-    tmp = Path(args.out).with_suffix(".tmp.png")
-    Image.fromarray(image).save(tmp)
-    os.replace(tmp, args.out)
+    write_bytes_atomic(Path(args.out), encode_png(image))
     return 0
 
 
