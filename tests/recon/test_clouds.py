@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -38,9 +38,9 @@ def test_bad_clouds_name_the_file(tmp_path) -> None:
         read_cloud(tmp_path / "a.obj")
 
 
-@pytest.mark.skipif(importlib.util.find_spec("laspy") is not None, reason="laspy is installed")
-def test_las_without_laspy_is_one_clear_error(tmp_path) -> None:
+def test_las_without_laspy_is_one_clear_error(tmp_path, monkeypatch) -> None:
     (tmp_path / "a.las").write_bytes(b"LASF")
+    monkeypatch.setitem(sys.modules, "laspy", None)  # as on an install without the recon extra
     with pytest.raises(PrunevisError, match="needs the laspy package"):
         read_cloud(tmp_path / "a.las")
 

@@ -1,7 +1,8 @@
 """Point-cloud files: readers keyed by extension, and the conversion to metres with +z up.
 
-PLY and PCD go through Open3D, XYZ (and .txt/.pts: the first three numbers of each line) through
-numpy, LAS/LAZ through laspy when it is installed. A directory is read as the union of the cloud
+PLY and PCD go through Open3D (fields other than x y z are ignored), XYZ, TXT, PTS and CSV through
+numpy (recon/cloud_text.py: header lines, comments and extra columns are skipped), LAS/LAZ through laspy
+with its lazrs backend (both in the ``recon`` extra). A directory is read as the union of the cloud
 files directly inside it (names starting with ``outlier`` are skipped: TreeViz keeps copies of its
 slices under that name).
 """
@@ -15,6 +16,7 @@ import numpy as np
 
 from ..errors import PrunevisError, TreeFormatError
 from ..model.cloud_header import check_pcd, check_ply
+from .cloud_text import read_text_cloud
 
 MAX_CLOUD_BYTES = 8 * 1024**3
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
@@ -32,38 +34,27 @@ def _read_open3d(path: Path) -> np.ndarray:
     return pts
 
 
-def _read_xyz(path: Path) -> np.ndarray:
-    rows = []
-    with open(path, encoding="utf-8", errors="replace") as handle:
-        for lineno, line in enumerate(handle, 1):
-            text = line.split("#", 1)[0].replace(",", " ").split()
-            if not text:
-                continue
-            try:
-                rows.append([float(v) for v in text[:3]])
-            except ValueError:
-                raise TreeFormatError(path, f"expected numbers x y z, found {line.strip()[:40]!r}", lineno) from None
-            if len(rows[-1]) < 3:
-                raise TreeFormatError(path, "expected at least three numbers x y z", lineno)
-    if not rows:
-        raise TreeFormatError(path, "no points")
-    return np.asarray(rows, dtype=np.float64)
-
-
 def _read_las(path: Path) -> np.ndarray:
     try:
         import laspy
     except ModuleNotFoundError:
-        raise PrunevisError(f"{path}: reading LAS/LAZ needs the laspy package (pip install laspy)") from None
+        raise PrunevisError(f"{path}: reading LAS/LAZ needs the laspy package (pip install 'laspy[lazrs]', "
+                            "part of prunevis[recon])") from None
     try:
         las = laspy.read(str(path))
+    except laspy.errors.LazError as exc:
+        raise PrunevisError(f"{path}: reading LAZ needs a LAZ backend (pip install lazrs): {exc}") from None
     except Exception as exc:  # laspy raises its own error types
-        raise TreeFormatError(path, f"not a readable LAS file: {exc}") from None
-    return np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)]).astype(np.float64)
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise TreeFormatError(path, f"not a readable LAS/LAZ file: {reason}") from None
+    if len(las.points) == 0:
+        raise TreeFormatError(path, "no points")
+    return np.column_stack([las.x, las.y, las.z]).astype(np.float64)  # scaled and offset: metres
 
 
 READERS: dict[str, Callable[[Path], np.ndarray]] = {
-    ".ply": _read_open3d, ".pcd": _read_open3d, ".xyz": _read_xyz, ".txt": _read_xyz, ".pts": _read_xyz,
+    ".ply": _read_open3d, ".pcd": _read_open3d, ".xyz": read_text_cloud, ".txt": read_text_cloud,
+    ".pts": read_text_cloud, ".csv": read_text_cloud,
     ".las": _read_las, ".laz": _read_las,
 }
 
