@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .fit import TreeFit
+
 # Where a primary branch is measured: this far along its axis from the trunk surface (horticulture's LCSA
 # point, 2.5 cm from the union). Synthetic trees put their first circle there, reconstructions cut their
 # stacks there, the QSM reader interpolates there and the evaluation compares diameters there.
@@ -210,6 +212,7 @@ class Tree:
     truth: GroundTruth | None = None
     path: Path | None = None
     warnings: tuple[str, ...] = ()
+    fit: TreeFit | None = None  # how well it explains the cloud it was made from (model/fit.py)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "branches", tuple(self.branches))

@@ -7,6 +7,7 @@
     tree.obj                 one object per part: ``trunk`` and ``branch_<id>``
     photos/                  optional photos, listed with their azimuths in the manifest
     truth.json               optional ground truth
+    fit.json                 optional fit to the cloud it was made from (model/fit.py)
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from ..errors import TreeFormatError
 from .atomic import atomic_directory, repair_interrupted_swap
+from .fit import FIT_FILE, fit_json, read_fit
 from .frustum import circles_to_mesh
 from .obj import obj_text, read_obj
 from .textio import read_circles, read_json, read_keyed
@@ -117,8 +119,10 @@ def read_tree_dir(root: Path) -> Tree:
         photos.append(Photo(photo, _finite(entry.get("azimuth_deg"), manifest_path, f"photos[{i}].azimuth_deg")))
     truth_path = root / "truth.json"
     truth = _read_truth(truth_path) if truth_path.exists() else None
+    fit_path = root / FIT_FILE
+    fit = read_fit(read_json(fit_path), fit_path, ids) if fit_path.exists() else None
     return Tree(str(manifest.get("name", root.name)), trunk, tuple(branches), ground_z,
-                str(manifest.get("source", "")), tuple(photos), truth, root)
+                str(manifest.get("source", "")), tuple(photos), truth, root, fit=fit)
 
 
 def _read_truth(path: Path) -> GroundTruth:
@@ -199,6 +203,8 @@ def write_tree_dir(tree: Tree, root: Path, sides: int = 16, extra: dict[str, byt
             photos.append({"file": name, "azimuth_deg": p.azimuth_deg})
         if tree.truth is not None:
             (tmp / "truth.json").write_text(json.dumps(_truth_json(tree.truth), indent=1))
+        if tree.fit is not None:
+            (tmp / FIT_FILE).write_text(json.dumps(fit_json(tree.fit, tree.branch_ids), indent=1) + "\n")
         for rel, data in (extra or {}).items():
             target = confined(tmp, rel, tmp / MANIFEST, "extra file")
             target.parent.mkdir(parents=True, exist_ok=True)

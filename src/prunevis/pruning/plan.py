@@ -32,7 +32,7 @@ PLAN_FORMAT = "prunevis-plan"
 PLAN_VERSION = 1
 CSV_COLUMNS = ("branch", "diameter_cm", "lcsa_cm2", "angle_deg", "ratio", "union_height_m",
                "cut_point_x_m", "cut_point_y_m", "cut_point_z_m", "cut_normal_x", "cut_normal_y", "cut_normal_z",
-               "approach_x", "approach_y", "approach_z")
+               "approach_x", "approach_y", "approach_z", "low_support")
 
 
 @dataclass(frozen=True)
@@ -156,6 +156,7 @@ def make_plan(tree: Tree, cut_ids: Iterable[int], *, measures: TreeMeasures | No
     after = ltr(measures, base + ids)
     rule = dict(rule or {"kind": "manual"})
     rule.setdefault("cut_distance_m", cut_distance_m)
+    cuts = _flag_low_support(cuts, tree)
     trunk = {"diameter_cm": round(measures.trunk_diameter_30cm * 100, 4),
              "tcsa_cm2": round(measures.tcsa * 1e4, 4), "circumference_cm": round(measures.tc * 100, 4)}
     return Plan(tree=tree.name, ltr_before=round(ltr(measures, base), 6), ltr_after=round(after, 6), rule=rule,
@@ -163,19 +164,27 @@ def make_plan(tree: Tree, cut_ids: Iterable[int], *, measures: TreeMeasures | No
                 tree_path=None if tree.path is None else str(tree.path), band_after=settings.band(after).name)
 
 
+def _flag_low_support(cuts: tuple[dict, ...], tree: Tree) -> tuple[dict, ...]:
+    """The cuts, those of branches the tree's fit marks low-support (``Tree.fit``, model/fit.py) with
+    ``"low_support": true`` (few cloud points in their first 10 cm: their diameter is uncertain)."""
+    low = set() if tree.fit is None else set(tree.fit.low_support_ids)
+    return tuple(c | {"low_support": True} if c["branch"] in low else c for c in cuts)
+
+
 def plan_to_json(plan: Plan) -> str:
     return json.dumps(plan.to_dict(), indent=2) + "\n"
 
 
 def plan_to_csv(plan: Plan) -> str:
-    """One row per cut, the columns of ``CSV_COLUMNS`` (the rest of the plan is in the JSON form)."""
+    """One row per cut, the columns of ``CSV_COLUMNS`` (the rest of the plan is in the JSON form);
+    low_support is "true" or empty."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
     for c in plan.cuts:
         writer.writerow([c["branch"], c["diameter_cm"], c.get("lcsa_cm2", ""), c.get("angle_deg", ""),
                          c.get("ratio", ""), c.get("union_height_m", ""), *c["cut_point_m"], *c["cut_normal"],
-                         *c["approach"]])
+                         *c["approach"], "true" if c.get("low_support") else ""])
     return buf.getvalue()
 
 

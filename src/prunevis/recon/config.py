@@ -16,13 +16,13 @@ from ..errors import PrunevisError
 class ReconConfig:
     """Parameters of ``prunevis.recon.pipeline.reconstruct``.
 
-    Clouds (recon/depth.py): depth outside [min_depth_m, max_depth_m] is background; clouds are thinned
-    to ``voxel_m``; points farther than ``outlier_std`` standard deviations from their
-    ``outlier_neighbors`` nearest neighbours are flying pixels and dropped; the floor is the largest
-    plane within ``floor_tilt_deg`` of horizontal, points within ``floor_distance_m`` of it (or below)
-    are removed; so are up to four near-vertical planes (normal within ``wall_tilt_deg`` of horizontal)
-    holding at least ``wall_min_fraction`` of the points (walls, a backdrop); points farther than
-    ``max_radius_m`` from the trunk axis are background.
+    Clouds (recon/depth.py): depth outside [min_depth_m, max_depth_m] is background; clouds are thinned to
+    ``voxel_m``, or a voxel grown until at most ``max_points`` remain (a large scan); points farther than
+    ``outlier_std`` standard deviations from their ``outlier_neighbors`` nearest neighbours are flying pixels
+    and dropped; the floor is the largest plane within ``floor_tilt_deg`` of horizontal, points within
+    ``floor_distance_m`` of it (or below) are removed; so are up to four near-vertical planes (normal within
+    ``wall_tilt_deg`` of horizontal) holding at least ``wall_min_fraction`` of the points (walls, a backdrop);
+    points farther than ``max_radius_m`` from the trunk axis are background.
 
     Merge (recon/merge.py): ``merge_initial`` "auto" uses the views' poses when every view has one,
     else the skeleton features; "skeleton" always uses the features; "poses" requires poses. ICP on
@@ -62,11 +62,17 @@ class ReconConfig:
     direction) starts the stack; layers of ``branch_layer_m`` along it (or ``branch_spacing_factor`` x the point
     spacing when that is larger); radii are smoothed with a running median of
     ``radius_median`` circles.
+
+    Fit (recon/fit_figures.py): the share of the points within ``fit_within_m`` of the model surface and
+    their median distance to it; a branch's support is the points nearer to it than to any other part and
+    within ``support_distance_m`` of its surface; it is low-support when fewer than ``low_support_points``
+    of them lie in its first ``support_length_m`` from its first circle.
     """
 
     min_depth_m: float = 0.5
     max_depth_m: float = 4.5
     voxel_m: float = 0.003
+    max_points: int = 400_000
     outlier_neighbors: int = 12
     outlier_std: float = 2.5
     floor_distance_m: float = 0.02
@@ -106,6 +112,10 @@ class ReconConfig:
     branch_layer_m: float = 0.01
     branch_spacing_factor: float = 2.5
     radius_median: int = 5
+    fit_within_m: float = 0.01
+    support_distance_m: float = 0.02
+    support_length_m: float = 0.10
+    low_support_points: int = 30
     seed: int = 0
 
     def replace(self, **changes: Any) -> ReconConfig:

@@ -36,14 +36,27 @@ def clip_range(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
     return points[(z >= cfg.min_depth_m) & (z <= cfg.max_depth_m)]
 
 
-def thin(points: np.ndarray, voxel_m: float) -> np.ndarray:
-    """Voxel-thin (n, 3) points to one (the mean) per ``voxel_m`` cube (Open3D)."""
+def voxel_means(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """One point, the mean, per occupied ``voxel_m`` cube of points (n, 3): (m, 3). Open3D's voxel grid
+    (twice as fast as a numpy sort here), about the cloud's own corner so UTM-sized coordinates keep
+    their millimetres."""
     import open3d as o3d
 
+    origin = points.min(axis=0)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points - origin))
+    return np.asarray(cloud.voxel_down_sample(voxel_m).points) + origin
+
+
+def thin(points: np.ndarray, voxel_m: float, max_points: int | None = None) -> np.ndarray:
+    """Voxel-thin (n, 3) points to one (the mean) per ``voxel_m`` cube; where more than ``max_points``
+    remain, the voxel grows with the cloud (a surface's voxel count falls as 1/size^2) until they fit."""
     if len(points) == 0 or voxel_m <= 0:
         return points
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    return np.asarray(cloud.voxel_down_sample(voxel_m).points)
+    out = voxel_means(points, voxel_m)
+    while max_points is not None and len(out) > max_points:
+        voxel_m *= 1.05 * np.sqrt(len(out) / max_points)
+        out = voxel_means(points, voxel_m)
+    return out
 
 
 def denoise(points: np.ndarray, cfg: ReconConfig, std: float | None = None) -> np.ndarray:

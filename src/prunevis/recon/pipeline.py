@@ -22,8 +22,10 @@ from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
 from .cylinders import model_branch
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
+from .fit_figures import reconstruction_fit
 from .merge import merge_views, skeleton
 from .segment import noise_scaled, segment_tree
+from .woody import require_woody
 
 STAGES = ("load", "clouds", "merge", "segment", "branches")
 Progress = Callable[[int, int, str], None]
@@ -126,7 +128,7 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
             ground = float(pts[:, 2].min()) - 0.5 * spacing - cfg.trunk_start_m
             lv = LevelledCloud(pts, ground, False, np.eye(4))
         else:
-            lv = level_cloud(thin(pts, cfg.voxel_m), v.pose, camera_up if v.camera else np.eye(3), cfg)
+            lv = level_cloud(thin(pts, cfg.voxel_m, cfg.max_points), v.pose, camera_up if v.camera else np.eye(3), cfg)
         if len(lv.points) < 50:
             raise PrunevisError(f"view {v.name!r}: only {len(lv.points)} points left after removing the "
                                 "background, floor and walls")
@@ -155,6 +157,8 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
         merged = thin_and_denoise(np.concatenate(parts), cfg, std=4.0)
     inter["merged"] = merged
     timings["merge"] = time.perf_counter() - t
+    if spacing is None:  # pre-cut slices are one part already; a house or a wall gets one line here
+        require_woody(merged, source, cfg.seed)
 
     t = stage(3)
     if spacing is not None:  # one layer per slice
@@ -194,4 +198,5 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
         "result": {"trunk_circles": len(trunk.circles), "branch_pieces": len(seg.branch_points),
                    "branches": len(branches), "merged_points": int(len(merged))},
     }
+    tree, provenance["fit"] = reconstruction_fit(tree, views, levelled, merged, cfg)
     return ReconResult(tree, provenance, inter)
