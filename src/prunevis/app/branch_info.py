@@ -1,4 +1,5 @@
-"""Current Branch Info: id, diameter (cm), branch-to-trunk angle (deg) and diameter ratio of the current branch."""
+"""Current Branch Info: id, diameter (cm), branch-to-trunk angle (deg), diameter ratio and point support of
+the current branch."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import math
 
 from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QWidget
 
+from .branch_table import support_of
 from .session_bridge import SessionBridge
 
 
@@ -26,11 +28,13 @@ class BranchInfoBox(QGroupBox):
         self.diameter_label = QLabel()
         self.angle_label = QLabel()
         self.ratio_label = QLabel()
+        self.support_label = QLabel()
         self.form = form = QFormLayout(self)  # more rows may follow (app/compare_info.py)
         form.addRow("Branch id", self.id_label)
         form.addRow("Diameter (cm)", self.diameter_label)
         form.addRow("Branch to trunk angle (deg)", self.angle_label)
         form.addRow("Branch to trunk diameter ratio", self.ratio_label)
+        form.addRow("Point support", self.support_label)
         bridge.changed.connect(self.refresh)
         self.refresh()
 
@@ -38,7 +42,8 @@ class BranchInfoBox(QGroupBox):
         session = self.bridge.session
         current = None if session is None else session.current
         if current is None:
-            for label in (self.id_label, self.diameter_label, self.angle_label, self.ratio_label):
+            for label in (self.id_label, self.diameter_label, self.angle_label, self.ratio_label,
+                          self.support_label):
                 label.setText("-")
             return
         m = self.bridge.measure(current)
@@ -46,3 +51,12 @@ class BranchInfoBox(QGroupBox):
         self.diameter_label.setText(f"{m.diameter * 100:.2f}")
         self.angle_label.setText(f"{math.degrees(m.angle):.1f}")
         self.ratio_label.setText(f"{m.ratio:.3f}")
+        self.support_label.setText(support_text(support_of(self.bridge.tree, current)))
+
+
+def support_text(support: object) -> str:
+    """"N points (M in the first 10 cm)", with "low support" when under the fit's threshold; "-" without."""
+    if support is None:
+        return "-"
+    first, total, low = (getattr(support, k) for k in ("first_points", "points", "low"))
+    return f"{total} points ({first} in the first 10 cm){': low support' if low else ''}"

@@ -1,4 +1,6 @@
-"""The sortable table of all branches (id, diameter, angle, ratio, selected, cut), in step with the view.
+"""The sortable table of all branches (id, diameter, angle, ratio, selected, cut, point support), in step
+with the view. Support is the cloud points in a branch's first 10 cm (``Tree.fit``, model/fit.py), "low"
+when under the fit's threshold; "-" for a tree that carries no fit.
 
 The model reads the session's measures; selecting rows selects branches in the session (the current
 branch is the row clicked last) and the session's selection events select the rows back, without echo.
@@ -23,7 +25,8 @@ from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QTableView, QWidge
 
 from .session_bridge import SessionBridge
 
-COLUMNS = ("id", "diameter (cm)", "angle (deg)", "ratio", "selected", "cut")
+COLUMNS = ("id", "diameter (cm)", "angle (deg)", "ratio", "selected", "cut", "support (pts)")
+SUPPORT_COLUMN = 6
 SORT_ROLE = Qt.ItemDataRole.UserRole + 1
 _Index = QModelIndex | QPersistentModelIndex
 
@@ -68,6 +71,8 @@ class BranchTableModel(QAbstractTableModel):
             return bid in session.selected
         if column == 5:
             return bid in session.cut
+        if column == SUPPORT_COLUMN:
+            return support_of(self.bridge.tree, bid)
         m = session.measures.branches[bid]
         return (m.diameter * 100.0, math.degrees(m.angle), m.ratio)[column - 1]
 
@@ -75,6 +80,8 @@ class BranchTableModel(QAbstractTableModel):
         if not index.isValid():
             return None
         value = self.value(index.row(), index.column())
+        if index.column() == SUPPORT_COLUMN:
+            return _support_data(value, role)
         if role == SORT_ROLE:
             return float(value)
         if role == Qt.ItemDataRole.DisplayRole:
@@ -86,6 +93,29 @@ class BranchTableModel(QAbstractTableModel):
         if role == Qt.ItemDataRole.TextAlignmentRole:
             return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
         return None
+
+
+def support_of(tree: Any, branch_id: int) -> Any:
+    """The branch's BranchSupport from the tree's fit, or None."""
+    fit = None if tree is None else getattr(tree, "fit", None)
+    return None if fit is None else fit.branches.get(branch_id)
+
+
+def _support_data(support: Any, role: int) -> Any:
+    if role == SORT_ROLE:
+        return -1.0 if support is None else float(support.first_points)
+    if role == Qt.ItemDataRole.DisplayRole:
+        return "-" if support is None else f"{support.first_points}{' low' if support.low else ''}"
+    if role == Qt.ItemDataRole.ToolTipRole and support is not None:
+        return (f"{support.first_points} cloud points in the first 10 cm, {support.points} in all"
+                + ("; low support: the diameter rests on few points" if support.low else ""))
+    if role == Qt.ItemDataRole.ForegroundRole and support is not None and support.low:
+        from PySide6.QtGui import QColor
+
+        return QColor(200, 90, 0)
+    if role == Qt.ItemDataRole.TextAlignmentRole:
+        return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+    return None
 
 
 class BranchTable(QTableView):
