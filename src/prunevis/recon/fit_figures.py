@@ -28,9 +28,11 @@ from ..model.fit import BranchSupport, TreeFit, fit_json
 from ..model.tree import Tree
 from .config import ReconConfig
 
-CANDIDATES = 8
+CANDIDATES = 16
 EXACT_WITHIN_M = 0.25
-RADIUS_CLASSES = (0.0, 0.01, 0.03, 0.1, 0.3, np.inf)  # metres: candidates are searched per class
+# metres; candidates are searched per class of radius, a factor 2 wide, so a class's reach (radius + half
+# sample step) spans few of its samples and CANDIDATES of them nearly always suffice
+RADIUS_CLASSES = (0.0, 0.005, 0.01, 0.02, 0.04, 0.08, 0.16, 0.32, np.inf)
 CHUNK = 500_000
 TRUNK = -1
 
@@ -82,7 +84,7 @@ def cylinder_frusta(starts: np.ndarray, axes: np.ndarray, lengths: np.ndarray, r
 def _axis_samples(f: Frusta, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Points along every frustum's axis (recentred), spaced by its radius (0.5 to 5 cm), and their owners."""
     length = np.linalg.norm(f.ends - f.starts, axis=1)
-    step = np.clip(np.minimum(f.r0, f.r1), 0.005, 0.05)
+    step = np.clip(np.maximum(f.r0, f.r1), 0.005, 0.05)
     count = np.ceil(length / step).astype(np.int64) + 1
     owner = np.repeat(np.arange(len(f)), count)
     local = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
@@ -178,7 +180,9 @@ def distances(points: np.ndarray, frusta: Frusta, exact_within_m: float = EXACT_
                 continue
             k = min(CANDIDATES, tree.n)
             dk, near = tree.query(p[rows], k=k, workers=-1)
-            _improve(p, np.repeat(rows, k), owner[near.reshape(-1)], ax, d, i, s)
+            dd, fr, ss = _nearest(p[rows], owner[near.reshape(len(rows), k)], ax)
+            better = dd < d[rows]
+            d[rows[better]], i[rows[better]], s[rows[better]] = dd[better], fr[better], ss[better]
             wide = rows[(dk[:, -1] <= np.minimum(d[rows], exact_within_m) + reach) & (tree.n > k)]
             if len(wide):
                 balls = tree.query_ball_point(p[wide], np.minimum(d[wide], exact_within_m) + reach, workers=-1)
