@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,7 +12,16 @@ from prunevis.cli import main
 from prunevis.errors import TreeFormatError
 from prunevis.model import load_tree, read_tree_dir, write_tree_dir
 from prunevis.model.fit import TreeFit
-from prunevis.recon.fit_figures import _Axes, _side_distance, cylinder_frusta, distances, tree_fit, tree_frusta
+from prunevis.recon.fit_figures import (
+    _Axes,
+    _side_distance,
+    _stack_frusta,
+    concat,
+    cylinder_frusta,
+    distances,
+    tree_fit,
+    tree_frusta,
+)
 from tests.conftest import real_path, simple_tree
 
 
@@ -70,6 +80,43 @@ def test_distances_do_not_move_with_the_tree() -> None:
     assert np.allclose(d0[close], _brute(pts[close], cylinder_frusta(starts, axes, lengths, radii)), atol=1e-12)
 
 
+def test_fast_path_equals_brute_force_on_a_random_model() -> None:
+    """Random tapering cone chains (trunk-thick to twig-thin) and a cloud on, near and far from them, at
+    UTM-sized coordinates: every distance, nearest frustum and arc position as the all-pairs minimum."""
+    rng = np.random.default_rng(7)
+    chains = []
+    for part in range(-1, 12):
+        m = int(rng.integers(1, 9))
+        start, step = rng.uniform(-0.6, 0.6, 3), rng.normal(size=3)
+        centers = start + np.cumsum(rng.normal(step / np.linalg.norm(step), 0.3, (m, 3)) * rng.uniform(0.01, 0.3),
+                                    axis=0)
+        radii = np.sort(rng.uniform(0.001, 0.25, m))[::-1]
+        chains.append(_stack_frusta(centers, radii, part))
+    frusta = concat(chains)
+    ax = _Axes.of(frusta, np.zeros(3))
+    pick = rng.integers(0, len(frusta), 6000)
+    t = rng.uniform(0, 1, (6000, 1))
+    near = (ax.a[pick] + t * (ax.length[pick, None] * ax.u[pick]) + rng.normal(0, 0.02, (6000, 3))
+            + rng.normal(size=(6000, 3)) * (ax.r0[pick] + t[:, 0] * ax.dr[pick])[:, None] / np.sqrt(3))
+    pts = np.vstack([near, rng.uniform(-1.5, 1.5, (2000, 3)), rng.uniform(-30, 30, (50, 3))])
+    every = np.array([_side_distance(pts, ax, np.full(len(pts), i)) for i in range(len(frusta))])
+    brute, who = every[:, 0].min(axis=0), every[:, 0].argmin(axis=0)
+    arc = every[who, 1, np.arange(len(pts))] + frusta.s0[who]
+    shift = np.array([512_345.0, 5_432_100.0, 250.0])
+    moved = replace(frusta, starts=frusta.starts + shift, ends=frusta.ends + shift)
+    for exact_within in (0.25, np.inf):
+        d, i, s = distances(pts + shift, moved, exact_within)
+        close = brute <= exact_within
+        assert np.allclose(d[close], brute[close], atol=1e-6) and np.all(d >= brute - 1e-6)
+        assert np.mean(i[close] == who[close]) > 0.999  # ties aside (rounding at UTM coordinates)
+        assert np.allclose(s[close][i[close] == who[close]], arc[close][i[close] == who[close]], atol=1e-6)
+    d, i, s = distances(pts, frusta, np.inf)  # at the origin: to the last bit, ties to the lowest index
+    assert np.allclose(d, brute, atol=1e-12) and np.array_equal(i, who) and np.allclose(s, arc, atol=1e-12)
+    assert all(len(x) == 0 for x in distances(np.empty((0, 3)), frusta))
+    one = distances(pts[:1], frusta)
+    assert one[0][0] == pytest.approx(brute[0], abs=1e-12) and one[1][0] == who[0]
+
+
 def test_support_counts_the_first_10_cm_and_flags_low_support() -> None:
     tree = simple_tree(n_branches=2)
     b0, b1 = tree.branches
@@ -94,8 +141,6 @@ def test_support_counts_the_first_10_cm_and_flags_low_support() -> None:
 
 
 def test_fit_travels_with_the_tree_directory(tmp_path) -> None:
-    from dataclasses import replace
-
     tree = simple_tree(n_branches=3)
     pts, _ = _on_surface(tree, 30, 0.002, np.random.default_rng(3))
     tree = replace(tree, fit=tree_fit(pts, tree))

@@ -5,11 +5,10 @@ trunk and of every branch, or one per cylinder of a QSM table. The distance of a
 its exact distance to the nearest cone's lateral surface, in float64 (analytic: in the plane through
 the axis a frustum's side is the segment from (0, r0) to (L, r1)). That is exact where a mesh is
 faceted (a 16-sided trunk of 25 cm radius is 4.8 mm inside its circles between vertices) and keeps
-millimetres at UTM-sized coordinates (everything is recentred first). Candidate frusta per point are
-the owners of its ``CANDIDATES`` nearest samples on the model's centre lines (cKDTree; spaced by the
-radius, so a thick trunk's few samples are not outnumbered by a thin branch's); the nearest of them is
-taken. (Samples on the surfaces were tried: a kd-tree query from a point far off a broad surface visits
-most of it, 400 us per point.)
+millimetres at UTM-sized coordinates (everything is recentred first). Candidates: an octree over the
+points, from one cell down to ``LEAF_M`` cells; a cell keeps those of its parent's frusta that may be nearest
+to some point in it (the distance is 1-Lipschitz, so its value at the cell's centre bounds it over the cell),
+and every point is then measured against its cell's few candidates at once. Exact, and linear in the points.
 
 Figures: the fraction of points within ``within_m`` (1 cm) of the model, the median distance, and per
 branch its support: the points nearer to it than to any other part and within ``support_distance_m`` of
@@ -28,12 +27,10 @@ from ..model.fit import BranchSupport, TreeFit, fit_json
 from ..model.tree import Tree
 from .config import ReconConfig
 
-CANDIDATES = 16
 EXACT_WITHIN_M = 0.25
-# metres; candidates are searched per class of radius, a factor 2 wide, so a class's reach (radius + half
-# sample step) spans few of its samples and CANDIDATES of them nearly always suffice
-RADIUS_CLASSES = (0.0, 0.005, 0.01, 0.02, 0.04, 0.08, 0.16, 0.32, np.inf)
-CHUNK = 500_000
+LEAF_M = 0.0025  # metres; the octree's smallest cells
+FEW_POINTS = 4  # a cell of this many points or fewer is not divided further
+PAIRS = 2_000_000  # point-frustum pairs measured at once (about 150 MB of temporaries)
 TRUNK = -1
 
 
@@ -81,17 +78,6 @@ def cylinder_frusta(starts: np.ndarray, axes: np.ndarray, lengths: np.ndarray, r
     return Frusta(starts, starts + axes * lengths[:, None], radii, radii, part, np.zeros(len(radii)))
 
 
-def _axis_samples(f: Frusta, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points along every frustum's axis (recentred), spaced by its radius (0.5 to 5 cm), and their owners."""
-    length = np.linalg.norm(f.ends - f.starts, axis=1)
-    step = np.clip(np.maximum(f.r0, f.r1), 0.005, 0.05)
-    count = np.ceil(length / step).astype(np.int64) + 1
-    owner = np.repeat(np.arange(len(f)), count)
-    local = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
-    t = (local / np.maximum(count[owner] - 1, 1))[:, None]
-    return f.starts[owner] - centre + (f.ends - f.starts)[owner] * t, owner
-
-
 @dataclass(frozen=True, eq=False)
 class _Axes:
     """Per frustum, recentred: start a (m, 3), unit axis u (m, 3), length (m,), r0 (m,), dr = r1 - r0 (m,)."""
@@ -123,24 +109,73 @@ def _side_distance(p: np.ndarray, ax: _Axes, idx: np.ndarray) -> tuple[np.ndarra
     return np.hypot(t - s * e_t, rho - (r0 + s * e_r)), s * e_t
 
 
-def _nearest(p: np.ndarray, cand: np.ndarray, ax: _Axes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Of candidate frusta cand (n, k) per point p (n, 3): the least distance, its frustum and arc position."""
-    d, s = _side_distance(p, ax, cand)
-    best = np.argmin(d, axis=1)
-    rows = np.arange(len(p))
-    return d[rows, best], cand[rows, best], s[rows, best]
+def _cells(p: np.ndarray) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray], list[np.ndarray],
+                                     np.ndarray, float, int]:
+    """The octree of the points p (n, 3), recentred metres, down to leaf cells of ``LEAF_M`` (more where the
+    cloud spans over 2 km): each point's leaf (n,); per level l = 0..L the cells' integer corners (c_l, 3) in
+    leaf units, each cell's parent (c_l,) at level l - 1 and its number of points (c_l,); the grid origin
+    (3,), the leaf size (m) and L. Level 0 is one cell."""
+    origin = p.min(axis=0)
+    leaf = max(LEAF_M, float(np.ptp(p, axis=0).max()) / 2**20)  # 21 bits a coordinate in one int64 key
+    q = np.floor((p - origin) / leaf).astype(np.int64)
+    depth = max(int(np.ceil(np.log2(q.max() + 1))), 0)
+    bits = max(depth, 1)
+    mask = (1 << bits) - 1
+    key = (q[:, 0] << (2 * bits)) | (q[:, 1] << bits) | q[:, 2]
+    del q
+    keys, leaf_of, held = np.unique(key, return_inverse=True, return_counts=True)
+    cells = np.column_stack([keys >> (2 * bits), (keys >> bits) & mask, keys & mask])
+    corners, parents, points = [cells << 0], [], [held.astype(np.float64)]
+    for level in range(depth - 1, -1, -1):  # bottom up: each level's cells are its children's, halved
+        up = cells >> 1
+        keys, first, inv = np.unique((up[:, 0] << (2 * bits)) | (up[:, 1] << bits) | up[:, 2],
+                                     return_index=True, return_inverse=True)
+        cells = up[first]
+        parents.append(inv.ravel())
+        corners.append(cells << (depth - level))
+        points.append(np.bincount(inv.ravel(), weights=points[-1], minlength=len(first)))
+    parents.append(np.zeros(1, np.int64))
+    return leaf_of.ravel(), corners[::-1], parents[::-1], points[::-1], origin, leaf, depth
 
 
-def _improve(p: np.ndarray, who: np.ndarray, fr: np.ndarray, ax: _Axes, d: np.ndarray, i: np.ndarray,
-             s: np.ndarray) -> None:
-    """Lower d, i, s (n,) in place where frustum fr[j] is nearer to point who[j] than its current best."""
-    if len(who) == 0:
-        return
-    dd, ss = _side_distance(p[who], ax, fr)
-    order = np.lexsort((dd, who))
-    first = order[np.r_[True, who[order][1:] != who[order][:-1]]]
-    better = first[dd[first] < d[who[first]]]
-    d[who[better]], i[who[better]], s[who[better]] = dd[better], fr[better], ss[better]
+def _candidates(corners: list[np.ndarray], parents: list[np.ndarray], points: list[np.ndarray],
+                origin: np.ndarray, leaf: float, depth: int, ax: _Axes, exact_within_m: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Per leaf cell the frusta that may be nearest to a point in it, as pairs (leaf, frustum) sorted by
+    leaf then frustum. From the root down, a cell keeps the frusta of its parent whose distance from its
+    centre, less its half diagonal e, is within the least such distance plus e (or within ``exact_within_m``):
+    the distance being 1-Lipschitz, the nearest frustum of each point within that is among them. A cell with
+    one candidate or at most ``FEW_POINTS`` points is settled: its leaves inherit its candidates."""
+    cell, frustum = np.zeros(len(ax.r0), np.int64), np.arange(len(ax.r0))
+    settled = np.zeros(len(cell), bool)
+    for level in range(depth + 1):
+        if level:  # each pair of the parent level, for each of the parent's children
+            par = parents[level]
+            order = np.argsort(par, kind="stable")
+            count = np.bincount(par, minlength=len(corners[level - 1]))
+            begin = np.cumsum(count) - count
+            rep = count[cell]
+            pair = np.repeat(np.arange(len(cell)), rep)
+            within = np.arange(len(pair)) - np.repeat(np.cumsum(rep) - rep, rep)
+            cell, frustum, settled = order[begin[cell[pair]] + within], frustum[pair], settled[pair]
+        live = np.flatnonzero(~settled)
+        if len(live) == 0:
+            continue
+        scale = 2 ** (depth - level)
+        c = cell[live]
+        centre = origin + (corners[level][c] + 0.5 * scale) * leaf
+        half = 0.5 * np.sqrt(3.0) * scale * leaf + 1e-9
+        d, _ = _side_distance(centre, ax, frustum[live])
+        best = np.full(len(corners[level]), np.inf)
+        np.minimum.at(best, c, d + half)
+        drop = live[(d - half > np.minimum(best[c], exact_within_m)) & (d + half > best[c])]
+        keep = np.ones(len(cell), bool)
+        keep[drop] = False
+        cell, frustum, settled = cell[keep], frustum[keep], settled[keep]
+        few = (np.bincount(cell, minlength=len(corners[level])) == 1) | (points[level] <= FEW_POINTS)
+        settled |= few[cell]
+    order = np.lexsort((frustum, cell))
+    return cell[order], frustum[order]
 
 
 def distances(points: np.ndarray, frusta: Frusta, exact_within_m: float = EXACT_WITHIN_M
@@ -149,47 +184,37 @@ def distances(points: np.ndarray, frusta: Frusta, exact_within_m: float = EXACT_
     the arc position (n,) of the nearest surface point along that frustum's part, metres. Exact for every
     point within ``exact_within_m`` of the model; beyond, an upper bound (the nearest of the candidates).
 
-    Per radius class of frusta: the nearest axis sample gives a first distance d; a frustum nearer than
-    c = min(d, exact_within_m) has an axis sample within c + reach (its class's radius and half sample
-    step), so the classes that can hold one are searched again, ``CANDIDATES`` samples deep, and where the
-    last of those is not beyond c + reach either, the whole ball.
+    Candidates per leaf cell of an octree over the points (``_candidates``), then every point against its
+    cell's candidates at once, ``PAIRS`` pairs at a time. Ties go to the lowest frustum index.
     """
-    from scipy.spatial import cKDTree
-
     centre = 0.5 * (frusta.starts.min(axis=0) + frusta.starts.max(axis=0))
     ax = _Axes.of(frusta, centre)
-    rmax = np.maximum(frusta.r0, frusta.r1)
-    classes = []  # (kd-tree of axis samples, their frusta, reach)
-    for lo, hi in zip(RADIUS_CLASSES[:-1], RADIUS_CLASSES[1:]):
-        members = np.flatnonzero((rmax >= lo) & (rmax < hi))
-        if len(members):
-            sub = Frusta(frusta.starts[members], frusta.ends[members], frusta.r0[members], frusta.r1[members],
-                         frusta.part[members], frusta.s0[members])
-            samples, owner = _axis_samples(sub, centre)
-            reach = float(rmax[members].max() + 0.5 * np.clip(rmax[members], 0.005, 0.05).max())
-            classes.append((cKDTree(samples), members[owner], reach))
-    out_d, out_i, out_s = (np.empty(len(points)), np.empty(len(points), np.int64), np.empty(len(points)))
-    for lo in range(0, len(points), CHUNK):
-        p = np.asarray(points[lo:lo + CHUNK], dtype=np.float64) - centre
-        first = [tree.query(p, k=1, workers=-1) for tree, _, _ in classes]
-        cand = np.column_stack([owner[near] for (_, near), (_, owner, _) in zip(first, classes)])
-        d, i, s = _nearest(p, cand, ax)
-        for (dist1, _), (tree, owner, reach) in zip(first, classes):
-            rows = np.flatnonzero(dist1 <= np.minimum(d, exact_within_m) + reach)
-            if len(rows) == 0 or tree.n == 1:
-                continue
-            k = min(CANDIDATES, tree.n)
-            dk, near = tree.query(p[rows], k=k, workers=-1)
-            dd, fr, ss = _nearest(p[rows], owner[near.reshape(len(rows), k)], ax)
-            better = dd < d[rows]
-            d[rows[better]], i[rows[better]], s[rows[better]] = dd[better], fr[better], ss[better]
-            wide = rows[(dk[:, -1] <= np.minimum(d[rows], exact_within_m) + reach) & (tree.n > k)]
-            if len(wide):
-                balls = tree.query_ball_point(p[wide], np.minimum(d[wide], exact_within_m) + reach, workers=-1)
-                sizes = np.fromiter((len(x) for x in balls), np.int64, len(balls))
-                _improve(p, np.repeat(wide, sizes), owner[np.concatenate([np.asarray(x, np.int64) for x in balls])],
-                         ax, d, i, s)
-        out_d[lo:lo + CHUNK], out_i[lo:lo + CHUNK], out_s[lo:lo + CHUNK] = d, i, s + frusta.s0[i]
+    p = np.asarray(points, dtype=np.float64) - centre
+    n = len(p)
+    out_d, out_i, out_s = np.empty(n), np.empty(n, np.int64), np.empty(n)
+    if n == 0:
+        return out_d, out_i, out_s
+    leaf_of, corners, parents, held, origin, leaf, depth = _cells(p)
+    cell, frustum = _candidates(corners, parents, held, origin, leaf, depth, ax, exact_within_m)
+    count = np.bincount(cell, minlength=len(corners[-1]))
+    begin = np.cumsum(count) - count
+    per_point = count[leaf_of]
+    ends = np.cumsum(per_point)
+    lo = 0
+    while lo < n:
+        hi = max(int(np.searchsorted(ends, (ends[lo - 1] if lo else 0) + PAIRS, side="right")), lo + 1)
+        rep = per_point[lo:hi]
+        who = np.repeat(np.arange(lo, hi), rep)
+        within = np.arange(len(who)) - np.repeat(np.cumsum(rep) - rep, rep)
+        fr = frustum[begin[leaf_of[who]] + within]
+        dd, ss = _side_distance(p[who], ax, fr)
+        groups = np.cumsum(rep) - rep
+        least = np.minimum.reduceat(dd, groups)
+        hit = np.flatnonzero(dd == np.repeat(least, rep))
+        first = hit[np.r_[True, who[hit][1:] != who[hit][:-1]]]
+        out_d[lo:hi], out_i[lo:hi], out_s[lo:hi] = least, fr[first], ss[first]
+        lo = hi
+    out_s += frusta.s0[out_i]
     return out_d, out_i, out_s
 
 
