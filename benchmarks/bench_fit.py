@@ -124,8 +124,8 @@ def distance_child(data: str, out: str) -> int:
 
 def against_revision(rev: str, sizes: list[int], rounds: int = 2) -> None:
     """Distance times of this tree and of revision ``rev`` on synthetic clouds, fresh processes taking turns."""
-    print(f"\ndistances against {rev} (fresh processes taking turns, {rounds} each, best; load average "
-          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
+    print(f"\ndistances against {rev} (fresh processes taking turns, {rounds} each (10^7 and more once), best; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
     print(f"{'points':>10} {'frusta':>6} {rev[:10] + '_cpu_s':>14} {'cpu_s':>7} {'x_cpu':>6} "
           f"{rev[:10] + '_wall_s':>15} {'wall_s':>7} {'x_wall':>6} {'max_diff_m':>10} {'within_1cm':>10} "
           f"{'median_mm':>9}")
@@ -139,7 +139,7 @@ def against_revision(rev: str, sizes: list[int], rounds: int = 2) -> None:
             np.savez(data, points=pts, frusta=frusta)
             del pts
             times: dict[str, list[tuple[float, float]]] = {"old": [], "new": []}
-            for _ in range(rounds):
+            for _ in range(rounds if n < 5_000_000 else 1):  # 10^7: once
                 for who, path in (("new", None), ("old", Path(tmp) / "src")):
                     env = dict(os.environ)
                     if path is not None:
