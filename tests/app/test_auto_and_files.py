@@ -84,7 +84,7 @@ def test_severity_ranges_and_mld_persist_across_restart(qtbot, make_window, tmp_
     window = make_window(settings)
     open_and_wait(qtbot, window, treeviz_small)
     _accept_dialog_later(qtbot, lambda d: d.set_range(1.5, 0.9, 1.4))
-    window.actions["severity"].trigger()
+    window.action["severity"].trigger()
     assert json.loads(settings.read_text())["target_ltr"] == 1.5
     session = window.manual.session
     assert session.settings.target_ltr == 1.5
@@ -94,7 +94,7 @@ def test_severity_ranges_and_mld_persist_across_restart(qtbot, make_window, tmp_
     assert session.band().name in window.manual_panel.severity.ltr_label.text()
 
     _accept_dialog_later(qtbot, lambda d: d.spins["a"].setValue(-0.87))
-    window.actions["mld"].trigger()
+    window.action["mld"].trigger()
     window.close()
 
     again = make_window(settings)
@@ -139,18 +139,18 @@ def test_plan_export_and_open_and_screenshot(qtbot, make_window, tmp_path, treev
     session = window.manual.session
     ids = sorted(session.measures.branches)[:2]
     session.set_selection(ids)
-    window.actions["cut_selected"].trigger()
+    window.action["cut_selected"].trigger()
     plan_path = tmp_path / "plan.json"
     assert window.export_plan(plan_path)
     plan = read_plan(plan_path)
     assert sorted(plan.branch_ids) == ids and plan.rule["kind"] == "manual"
     assert abs(plan.ltr_after - session.ltr()) < 1e-5
 
-    window.actions["reset"].trigger()
+    window.action["reset"].trigger()
     assert session.cut == frozenset()
     assert window.open_plan(plan_path)
     assert session.cut == frozenset(ids)
-    window.actions["undo"].trigger()
+    window.action["undo"].trigger()
     assert session.cut == frozenset()
 
     shot = tmp_path / "shot.png"
@@ -206,17 +206,17 @@ def test_a_plan_claims_the_criteria_only_while_they_made_the_choice(qtbot, make_
     session = window.auto.session
     chosen = list(session.selected)
     assert chosen and window.applied_criteria is not None
-    window.actions["cut_selected"].trigger()
+    window.action["cut_selected"].trigger()
     assert window.export_plan(tmp_path / "criteria.json")
     assert read_plan(tmp_path / "criteria.json").rule["kind"] == "criteria"
 
     other = next(b for b in session.tree.branch_ids if b not in chosen)  # a cut by hand besides them
     session.select(other)
-    window.actions["cut_current"].trigger()
+    window.action["cut_current"].trigger()
     assert window.export_plan(tmp_path / "by-hand.json")
     assert read_plan(tmp_path / "by-hand.json").rule["kind"] == "manual"
 
-    window.actions["undo"].trigger()  # back to the criteria's cuts, but the criteria are gone
+    window.action["undo"].trigger()  # back to the criteria's cuts, but the criteria are gone
     qtbot.mouseClick(panel.apply_button, Qt.MouseButton.LeftButton)
     open_and_wait(qtbot, window, second)  # another tree: nothing of it was chosen by those criteria
     window.auto.session.set_selection(window.auto.session.tree.branch_ids[:2])

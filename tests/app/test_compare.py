@@ -274,7 +274,7 @@ def test_a_comparison_finishing_after_another_tree_opened_is_dropped(qtbot, make
 
     monkeypatch.setattr(metrics, "evaluate", held_evaluate)
     monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": (truth_path, False))
-    window.actions["compare"].trigger()
+    window.action["compare"].trigger()
     assert window.compare.busy
     # another tree while the comparison still runs; its window-modal busy dialog keeps the main window from
     # becoming active, so wait for the tree only

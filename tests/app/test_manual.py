@@ -217,7 +217,7 @@ def test_show_ids_labels_the_drawn_branches(qtbot, make_window, treeviz_small) -
     wait_frame(qtbot, window)
     plain = frame_array(window)
     click_check(qtbot, window.manual_panel.ids_box)
-    assert window.actions["show_ids"].isChecked() and window.view.state.show_ids
+    assert window.action["show_ids"].isChecked() and window.view.state.show_ids
     wait_frame(qtbot, window)
     labelled = frame_array(window)
     points = window.view.label_points()

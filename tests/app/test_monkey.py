@@ -35,7 +35,7 @@ def test_three_hundred_random_actions(qtbot, make_window, dialogs, treeviz_small
     (broken / "tree.json").write_text("{ half a manifest")
     rng = random.Random(SEED)
     view = window.view
-    acts = window.actions
+    acts = window.action
     auto = window.auto_panel
     done: list[str] = []
     most_cut = 0

@@ -96,7 +96,7 @@ def test_a_whole_exercise(qtbot, make_window, dialogs, exercise_dir, tmp_path) -
 
     QTimer.singleShot(0, lambda: fill_start_dialog(qtbot, "Ana", str(exercise_dir), str(records)))
     with qtbot.waitSignal(training.treeReady, timeout=LOAD_TIMEOUT_MS):
-        window.actions["training_start"].trigger()
+        window.action["training_start"].trigger()
     window.activateWindow()
     qtbot.waitUntil(window.isActiveWindow, timeout=5000)
     wait_frame(qtbot, window)
@@ -177,7 +177,7 @@ def test_a_whole_exercise(qtbot, make_window, dialogs, exercise_dir, tmp_path) -
     assert panel.progress.value() == 2 and panel.progress_label.text().startswith("Tree 2 of 2: orchard-b")
     assert panel.reference_label.text() == "Checked against: expert plan b.json"
     assert training.session.cut == frozenset() and window.tree.name == "orchard-b"
-    window.actions["training_check"].trigger()
+    window.action["training_check"].trigger()
     assert training.result.missed and training.result.common == ()
     assert panel.next_button.text() == "Finish"
     qtbot.mouseClick(panel.next_button, Qt.MouseButton.LeftButton)
@@ -225,9 +225,9 @@ def test_train_on_the_open_tree_and_stop(qtbot, make_window, dialogs, tmp_path) 
         training.start(exercise, trainee, records)
     window.activateWindow()
     assert training.reference.label.startswith("MLD rule")
-    assert not window.actions["manual_mode"].isEnabled()
+    assert not window.action["manual_mode"].isEnabled()
     qtbot.mouseClick(training.panel.stop_button, Qt.MouseButton.LeftButton)
-    assert not training.active and window.actions["manual_mode"].isEnabled()
+    assert not training.active and window.action["manual_mode"].isEnabled()
     assert window.active is window.manual and window.tables.currentIndex() == 0
     assert not (tmp_path / "rec").exists()  # nothing checked, nothing recorded
 

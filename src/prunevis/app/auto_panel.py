@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from PySide6.QtCore import QSignalBlocker, Qt, Signal
+from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -30,6 +31,11 @@ from superqt import QLabeledDoubleRangeSlider
 from .session_bridge import SessionBridge
 from .severity_box import SeverityBox
 from .widgets import action_button
+
+if TYPE_CHECKING:
+    from ..pruning.criteria import Criteria
+    from ..pruning.settings import Settings
+    from ..pruning.severity import Band
 
 ALGORITHMS = (("LTR", "ltr"), ("MLD", "mld"))
 
@@ -54,7 +60,8 @@ class RangeCriterion(QWidget):
         if not high > low:
             high = low + 1.0
         with QSignalBlocker(self.slider):
-            self.slider.setRange(low, high)
+            # superqt annotates the range slider's setRange with ints; the double slider takes floats
+            self.slider.setRange(cast(int, low), cast(int, high))
             self.slider.setValue((low, high))
 
     def set_values(self, low: float, high: float) -> None:
@@ -81,8 +88,8 @@ class AutoPanel(QWidget):
 
     applyRequested = Signal()
 
-    def __init__(self, bridge: SessionBridge, bands_of: Callable[[], Sequence[Any]], actions: dict[str, Any],
-                 settings_of: Callable[[], Any], parent: QWidget | None = None) -> None:
+    def __init__(self, bridge: SessionBridge, bands_of: Callable[[], Sequence[Band]], actions: dict[str, QAction],
+                 settings_of: Callable[[], Settings], parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
         self.settings_of = settings_of
@@ -148,7 +155,7 @@ class AutoPanel(QWidget):
         n = len(session.selected)
         self.selected_label.setText(f"{n} branch{'es' if n != 1 else ''} selected, {len(session.cut)} cut")
 
-    def criteria(self) -> Any:
+    def criteria(self) -> Criteria:
         """The engine's Criteria for the switched-on rows (ranges in cm, deg, unitless)."""
         from ..pruning.criteria import Criteria, LtrRule
 

@@ -9,7 +9,7 @@ branch is the row clicked last) and the session's selection events select the ro
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from PySide6.QtCore import (
     QAbstractTableModel,
@@ -24,6 +24,10 @@ from PySide6.QtCore import (
 from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QTableView, QWidget
 
 from .session_bridge import SessionBridge
+
+if TYPE_CHECKING:
+    from ..model import Tree
+    from ..model.fit import BranchSupport
 
 COLUMNS = ("id", "diameter (cm)", "angle (deg)", "ratio", "selected", "cut", "support (pts)")
 SUPPORT_COLUMN = 6
@@ -61,27 +65,27 @@ class BranchTableModel(QAbstractTableModel):
             return COLUMNS[section]
         return None
 
-    def value(self, row: int, column: int) -> Any:
-        """The raw value of a cell: id, cm, degrees, ratio, bool, bool."""
+    def value(self, row: int, column: int) -> bool | int | float:
+        """The raw value of a cell of columns 0..5: id, cm, degrees, ratio, bool, bool."""
         bid = self.ids[row]
         session = self.bridge.session
+        if session is None:
+            raise LookupError(f"no tree is open in {self.bridge.name} mode")
         if column == 0:
             return bid
         if column == 4:
             return bid in session.selected
         if column == 5:
             return bid in session.cut
-        if column == SUPPORT_COLUMN:
-            return support_of(self.bridge.tree, bid)
         m = session.measures.branches[bid]
         return (m.diameter * 100.0, math.degrees(m.angle), m.ratio)[column - 1]
 
     def data(self, index: _Index, role: int = Qt.ItemDataRole.DisplayRole) -> Any:
         if not index.isValid():
             return None
-        value = self.value(index.row(), index.column())
         if index.column() == SUPPORT_COLUMN:
-            return _support_data(value, role)
+            return _support_data(support_of(self.bridge.tree, self.ids[index.row()]), role)
+        value = self.value(index.row(), index.column())
         if role == SORT_ROLE:
             return float(value)
         if role == Qt.ItemDataRole.DisplayRole:
@@ -95,13 +99,13 @@ class BranchTableModel(QAbstractTableModel):
         return None
 
 
-def support_of(tree: Any, branch_id: int) -> Any:
+def support_of(tree: Tree | None, branch_id: int) -> BranchSupport | None:
     """The branch's BranchSupport from the tree's fit, or None."""
-    fit = None if tree is None else getattr(tree, "fit", None)
+    fit = None if tree is None else tree.fit
     return None if fit is None else fit.branches.get(branch_id)
 
 
-def _support_data(support: Any, role: int) -> Any:
+def _support_data(support: BranchSupport | None, role: int) -> object:
     if role == SORT_ROLE:
         return -1.0 if support is None else float(support.first_points)
     if role == Qt.ItemDataRole.DisplayRole:
@@ -164,7 +168,7 @@ class BranchTable(QTableView):
         finally:
             self._applying = False
 
-    def _on_rows_selected(self, *_: Any) -> None:
+    def _on_rows_selected(self, *_: object) -> None:
         session = self.bridge.session
         if self._applying or session is None:
             return

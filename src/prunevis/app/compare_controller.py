@@ -85,7 +85,7 @@ class CompareController(QObject):
         self.label.setObjectName("compareSummary")
         self.label.hide()
         window.statusBar().addPermanentWidget(self.label)
-        window.actions["show_truth"].setEnabled(False)  # until a truth tree is compared
+        window.action["show_truth"].setEnabled(False)  # until a truth tree is compared
 
     # ---- state -----------------------------------------------------------------------------------
     @property
@@ -139,7 +139,7 @@ class CompareController(QObject):
 
         self.result, self.truth, self.path = result, truth, path
         self._rows = rows_by_recon_id(result) if result is not None else {}
-        self.window.actions["show_truth"].setEnabled(self.truth_tree is not None)
+        self.window.action["show_truth"].setEnabled(self.truth_tree is not None)
         self.window.model.set_truth(self.truth_tree)
         if result is None:
             self.label.clear()

@@ -150,6 +150,8 @@ class TreeGLView(QOpenGLWidget):
     def label_points(self) -> dict[int, np.ndarray]:
         """{branch id: (2,) widget position} of the id labels of the branches drawn now."""
         state, tree = self.state, self.tree
+        if tree is None:
+            return {}
         ids = [b.id for b in tree.branches if b.id not in state.cut and (not state.analyze or b.id in state.selected)]
         if not ids:
             return {}
@@ -197,7 +199,7 @@ class TreeGLView(QOpenGLWidget):
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
         pos = event.position().toPoint()
         buttons = event.buttons()
-        if buttons == Qt.MouseButton.NoButton:
+        if not buttons:  # no button held: a hover
             self._hover_pos = pos
             self._hover_timer.start()
             return

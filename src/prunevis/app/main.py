@@ -24,8 +24,10 @@ def surface_format() -> QSurfaceFormat:
 def ensure_application(argv: list[str] | None = None) -> QApplication:
     """The running QApplication, or a new one created after the default surface format is set."""
     app = QApplication.instance()
+    if isinstance(app, QApplication):
+        return app
     if app is not None:
-        return app  # type: ignore[return-value]
+        raise RuntimeError("a QCoreApplication without widgets is already running; the window needs a QApplication")
     QSurfaceFormat.setDefaultFormat(surface_format())
     app = QApplication(list(argv) if argv is not None else sys.argv[:1])
     app.setOrganizationName("prunevis")

@@ -12,8 +12,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QSettings, QSignalBlocker, Qt, Signal
-from PySide6.QtGui import QCloseEvent
-from PySide6.QtWidgets import QFileDialog, QMainWindow, QMessageBox, QSplitter, QStackedWidget, QTabWidget, QWidget
+from PySide6.QtGui import QAction, QCloseEvent
+from PySide6.QtWidgets import (
+    QFileDialog,
+    QMainWindow,
+    QMenu,
+    QMessageBox,
+    QSplitter,
+    QStackedWidget,
+    QTabWidget,
+    QWidget,
+)
 
 from ..errors import PrunevisError
 from ..render.state import ViewState
@@ -47,6 +56,7 @@ class MainWindow(QMainWindow):
 
     treeLoaded = Signal(object)
     loadFailed = Signal(str)
+    recent_menu: QMenu  # File > Open Recent, made by build_menus
 
     def __init__(self, settings_path: Path | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -65,7 +75,7 @@ class MainWindow(QMainWindow):
         self.loader.loaded.connect(self._on_loaded)
         self.loader.failed.connect(self._on_load_failed)
 
-        self.actions = build_actions(self)
+        self.action: dict[str, QAction] = build_actions(self)  # by name: "open", "undo", "show_ids", ...
         self.compare = CompareController(self)  # File > Compare with Ground Truth (app/compare_*.py)
         self.view = TreeGLView(self)
         self.photo = PhotoPane(self)
@@ -74,8 +84,8 @@ class MainWindow(QMainWindow):
         for table in (self.manual_table, self.auto_table, self.training_table):
             self.tables.addWidget(table)
         bands = self.settings_bands
-        self.manual_panel = ManualPanel(self.manual, bands, self.actions, self)
-        self.auto_panel = AutoPanel(self.auto, bands, self.actions, lambda: self.settings, self)
+        self.manual_panel = ManualPanel(self.manual, bands, self.action, self)
+        self.auto_panel = AutoPanel(self.auto, bands, self.action, lambda: self.settings, self)
         self.tabs = QTabWidget(self)  # one tab per pruning mode, in PRUNING_MODES order
         self.tabs.addTab(self.manual_panel, "Manual")
         self.tabs.addTab(self.auto_panel, "Automatic")
@@ -105,7 +115,7 @@ class MainWindow(QMainWindow):
         self.compare.changed.connect(self._update_view)
 
         for name in SWITCHES:  # the model holds the switches; the actions (and check boxes) show them
-            self.actions[name].toggled.connect(partial(self.model.set_switch, name))
+            self.action[name].toggled.connect(partial(self.model.set_switch, name))
         self.model.events.connect(self._on_model_event)
         self.view.clicked.connect(self._on_view_clicked)
         self.view.hovered.connect(self.model.set_hover)
@@ -126,7 +136,7 @@ class MainWindow(QMainWindow):
             QMessageBox.warning(self, "Settings", f"{exc}\nUsing the default settings.")
             return Settings()
 
-    def settings_bands(self) -> list[Band]:
+    def settings_bands(self) -> tuple[Band, Band, Band]:
         return self.settings.bands()
 
     def set_settings(self, settings: Settings) -> None:
@@ -178,7 +188,7 @@ class MainWindow(QMainWindow):
 
     def recent(self) -> list[str]:
         value = self.qsettings.value("recent", [])
-        items = [value] if isinstance(value, str) else list(value or [])
+        items = [value] if isinstance(value, str) else list(value) if isinstance(value, (list, tuple)) else []
         return [str(v) for v in items if v]
 
     def add_recent(self, path: Path) -> None:
@@ -221,9 +231,9 @@ class MainWindow(QMainWindow):
                 with QSignalBlocker(self.tabs):
                     self.tabs.setCurrentIndex(PRUNING_MODES.index(model.mode))
             for name in ("manual_mode", "auto_mode"):
-                self.actions[name].setEnabled(not training)
+                self.action[name].setEnabled(not training)
         elif kind == "switch":
-            self.actions[event.detail].setChecked(model.switch(event.detail))
+            self.action[event.detail].setChecked(model.switch(event.detail))
         elif kind == "hover":
             if model.hover is not None:
                 self.statusBar().showMessage(branch_summary(self.active, model.hover))
@@ -258,7 +268,7 @@ class MainWindow(QMainWindow):
 
     def _update_actions(self) -> None:
         session = self.session
-        a = self.actions
+        a = self.action
         a["cut_current"].setEnabled(session is not None and session.current is not None)
         a["cut_selected"].setEnabled(session is not None and bool(session.selected))
         a["reset"].setEnabled(session is not None and bool(session.cut or session.selected))
@@ -324,11 +334,16 @@ class MainWindow(QMainWindow):
     def open_plan(self, path: Path) -> bool:
         """Apply the cuts of a plan file to the active session."""
         from ..pruning.plan import apply_plan, read_plan
+        from ..pruning.session import PruningSession
 
-        if self.session is None:
+        session = self.session
+        if session is None:
+            return False
+        if not isinstance(session, PruningSession):  # a checked training tree: nothing changes it
+            self.statusBar().showMessage("The checked training tree keeps its cuts; no plan is applied")
             return False
         try:
-            apply_plan(self.session, read_plan(Path(path)))
+            apply_plan(session, read_plan(Path(path)))
         except (PrunevisError, OSError) as exc:
             report_error(self, "Open pruning plan", exc)
             return False

@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING
 
+from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QGroupBox, QVBoxLayout, QWidget
 
 from .branch_info import BranchInfoBox
 from .session_bridge import SessionBridge
 from .severity_box import SeverityBox
 from .widgets import action_checkbox, cut_buttons
+
+if TYPE_CHECKING:
+    from ..pruning.severity import Band
 
 
 class ManualPanel(QWidget):
@@ -20,7 +24,7 @@ class ManualPanel(QWidget):
     "undo", "redo") to the QActions of the window.
     """
 
-    def __init__(self, bridge: SessionBridge, bands_of: Callable[[], Sequence[Any]], actions: dict[str, Any],
+    def __init__(self, bridge: SessionBridge, bands_of: Callable[[], Sequence[Band]], actions: dict[str, QAction],
                  parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge

@@ -70,7 +70,7 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
 
 
 def build_menus(window: MainWindow) -> None:
-    a = window.actions
+    a = window.action
     bar = window.menuBar()
     file_menu = bar.addMenu("&File")
     file_menu.addAction(a["open"])
@@ -124,7 +124,7 @@ def edit_mld(window: MainWindow) -> None:
 def show_shortcuts(window: MainWindow) -> None:
     from .shortcuts_dialog import ShortcutsDialog
 
-    dialog = ShortcutsDialog(window.actions.values(), window)
+    dialog = ShortcutsDialog(window.action.values(), window)
     dialog.exec()
     dialog.deleteLater()
 

@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QDoubleSpinBox, QFormLayout, QLabel, QPushButton, QWidget
+
+if TYPE_CHECKING:
+    from ..pruning.settings import Settings
 
 
 class MldDialog(QDialog):
     """Edits ``settings.mld``; ``result_settings()`` is the edited copy (engine Settings)."""
 
-    def __init__(self, settings: Any, parent: QWidget | None = None) -> None:
+    def __init__(self, settings: Settings, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        from ..pruning.settings import PAPER_MLD
 
         self.setWindowTitle("MLD coefficients")
         self.settings = settings
@@ -28,13 +30,19 @@ class MldDialog(QDialog):
             self.spins[key] = spin
             form.addRow(key, spin)
         paper = QPushButton("Paper's values", self)
-        paper.clicked.connect(lambda: [self.spins[k].setValue(v) for k, v in zip("abc", PAPER_MLD)])
+        paper.clicked.connect(self._use_paper)
         form.addRow(paper)
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
 
-    def result_settings(self) -> Any:
+    def _use_paper(self) -> None:
+        from ..pruning.settings import PAPER_MLD
+
+        for key, value in zip("abc", PAPER_MLD):
+            self.spins[key].setValue(value)
+
+    def result_settings(self) -> Settings:
         mld = replace(self.settings.mld, **{k: float(s.value()) for k, s in self.spins.items()})
         return replace(self.settings, mld=mld)

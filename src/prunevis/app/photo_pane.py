@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from PySide6.QtCore import QSize, Qt
 from PySide6.QtGui import QPixmap, QResizeEvent
 from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
+
+if TYPE_CHECKING:
+    from ..model import Photo
 
 CACHE_SIZE = 16
 
@@ -25,7 +28,7 @@ class PhotoPane(QWidget):
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.photos: tuple[Any, ...] = ()
+        self.photos: tuple[Photo, ...] = ()
         self.current_index: int | None = None
         self._azimuths = np.zeros(0)
         self._cache: OrderedDict[str, QPixmap] = OrderedDict()
@@ -42,7 +45,7 @@ class PhotoPane(QWidget):
     def sizeHint(self) -> QSize:
         return QSize(360, 480)
 
-    def set_photos(self, photos: Sequence[Any]) -> None:
+    def set_photos(self, photos: Sequence[Photo]) -> None:
         self.photos = tuple(photos)
         self._azimuths = np.array([p.azimuth_deg for p in self.photos], dtype=float)
         self._cache.clear()

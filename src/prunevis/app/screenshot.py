@@ -12,6 +12,7 @@ import tempfile
 from pathlib import Path
 
 from PySide6.QtCore import QCoreApplication, QEventLoop, QTimer
+from PySide6.QtWidgets import QWidget
 
 from .main import ensure_application
 
@@ -24,9 +25,9 @@ def _wait(ms: int) -> None:
     loop.exec()
 
 
-def _grab(window: object, path: Path) -> None:
+def _grab(window: QWidget, path: Path) -> None:
     """The window as the display shows it (the X server's pixels, GL view and its labels included)."""
-    window.screen().grabWindow(window.winId()).save(str(path))  # type: ignore[attr-defined]
+    window.screen().grabWindow(window.winId()).save(str(path))
 
 
 def capture(tree_path: Path, out: Path, auto_out: Path | None, size: tuple[int, int] = (1500, 900)) -> None:
@@ -46,11 +47,13 @@ def capture(tree_path: Path, out: Path, auto_out: Path | None, size: tuple[int, 
         if failed:
             raise SystemExit(failed[0])
         session = window.manual.session
+        if session is None:
+            raise SystemExit(f"{tree_path}: no session after opening the tree")
         thick = sorted(session.measures.branches, key=lambda b: -session.measures.branches[b].diameter)
         session.set_selection(thick[1:3][::-1] + thick[:1])
         window.view.camera.orbit(25.0, 0.0)
         window.view.cameraChanged.emit(window.view.camera.azimuth_deg)
-        window.actions["highlight_rank"].setChecked(False)
+        window.action["highlight_rank"].setChecked(False)
         _wait(600)
         out.parent.mkdir(parents=True, exist_ok=True)
         _grab(window, out)
@@ -59,7 +62,7 @@ def capture(tree_path: Path, out: Path, auto_out: Path | None, size: tuple[int, 
             window.auto_panel.ltr_check.setChecked(True)
             window.auto_panel.target.setValue(1.25)
             window.apply_criteria()
-            window.actions["show_ids"].setChecked(True)
+            window.action["show_ids"].setChecked(True)
             _wait(600)
             _grab(window, auto_out)
         window.close()

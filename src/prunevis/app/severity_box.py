@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGridLayout, QGroupBox, QLabel, QVBoxLayout, QWidget
 
 from .session_bridge import SessionBridge
+
+if TYPE_CHECKING:
+    from ..pruning.severity import Band
 
 
 def css_color(rgb: Sequence[float]) -> str:
@@ -26,7 +29,7 @@ def text_color(rgb: Sequence[float]) -> str:
     return "#000000" if luminance > 0.55 else "#ffffff"
 
 
-def band_range_text(band: Any) -> str:
+def band_range_text(band: Band) -> str:
     """The LTR range of a band, e.g. ``0.75 <= LTR <= 1.25`` or ``LTR > 1.25``."""
     if math.isinf(band.high):
         return f"LTR > {band.low:.2f}"
@@ -41,7 +44,7 @@ class SeverityBox(QGroupBox):
     ``bands_of`` gives the three bands (engine Band objects) for the session's settings.
     """
 
-    def __init__(self, bridge: SessionBridge, bands_of: Callable[[], Sequence[Any]],
+    def __init__(self, bridge: SessionBridge, bands_of: Callable[[], Sequence[Band]],
                  parent: QWidget | None = None) -> None:
         super().__init__("Pruning Severity", parent)
         self.bridge = bridge
@@ -82,7 +85,8 @@ class SeverityBox(QGroupBox):
             return
         band = session.band()
         self.band_name = band.name
-        self.band_rgb = tuple(float(c) for c in band.color_rgb[:3])  # type: ignore[assignment]
+        r, g, b = band.color_rgb[:3]
+        self.band_rgb = (float(r), float(g), float(b))
         self.ltr_label.setText(f"LTR {session.ltr():.2f} - {band.name}")
         self.ltr_label.setStyleSheet(f"QLabel#ltrLabel {{ background-color: {css_color(band.color_rgb)}; "
                                      f"color: {text_color(band.color_rgb)}; border-radius: 4px; padding: 4px; }}")

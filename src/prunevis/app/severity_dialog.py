@@ -7,9 +7,12 @@ settings as factors of the target (``well_low_factor``, ``well_high_factor``).
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QDoubleSpinBox, QFormLayout, QLabel, QWidget
+
+if TYPE_CHECKING:
+    from ..pruning.settings import Settings
 
 
 def _spin(value: float, parent: QWidget) -> QDoubleSpinBox:
@@ -24,7 +27,7 @@ def _spin(value: float, parent: QWidget) -> QDoubleSpinBox:
 class SeverityDialog(QDialog):
     """Shows ``settings``' bands; ``result_settings()`` is the edited copy (engine Settings)."""
 
-    def __init__(self, settings: Any, parent: QWidget | None = None) -> None:
+    def __init__(self, settings: Settings, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Severity ranges")
         self.settings = settings
@@ -58,7 +61,7 @@ class SeverityDialog(QDialog):
         self.well_low.setValue(low)
         self.well_high.setValue(high)
 
-    def result_settings(self) -> Any:
+    def result_settings(self) -> Settings:
         target = float(self.target.value())
         return replace(self.settings, target_ltr=target, well_low_factor=float(self.well_low.value()) / target,
                        well_high_factor=float(self.well_high.value()) / target)

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QObject, Signal
+from PySide6.QtWidgets import QDockWidget
 
 from ..errors import PrunevisError
 
@@ -24,6 +25,7 @@ if TYPE_CHECKING:
     from ..training.records import CutLog
     from ..training.score import Reference, TrainingScore
     from .main_window import MainWindow
+    from .training_panel import TrainingPanel
 
 
 class TrainingController(QObject):
@@ -37,6 +39,8 @@ class TrainingController(QObject):
     failed = Signal(str)
     finished = Signal(list)
     stopped = Signal()
+    panel: TrainingPanel  # its dock's widgets, set by install_training
+    dock: QDockWidget
 
     def __init__(self, window: MainWindow) -> None:
         super().__init__(window)
@@ -68,8 +72,11 @@ class TrainingController(QObject):
         return 0 if self.exercise is None else len(self.exercise)
 
     @property
-    def item(self) -> ExerciseItem | None:
-        return None if self.exercise is None or not 0 <= self.index < self.total else self.exercise.items[self.index]
+    def item(self) -> ExerciseItem:
+        """The exercise's tree being played; LookupError when none is."""
+        if self.exercise is None or not 0 <= self.index < self.total:
+            raise LookupError("no exercise tree is being played")
+        return self.exercise.items[self.index]
 
     @property
     def is_checked(self) -> bool:
@@ -130,14 +137,15 @@ class TrainingController(QObject):
         from ..training.records import CutLog
         from ..training.score import reference_cuts
 
-        settings = self.window.settings
+        settings, item = self.window.settings, self.item
         session = PruningSession(tree, settings=settings)
         try:
-            self.reference = reference_cuts(tree, self.item.reference, settings, session.measures)
+            reference = reference_cuts(tree, item.reference, settings, session.measures)
         except PrunevisError as exc:
-            self.failed.emit(f"{self.item.tree}: {exc}")
+            self.failed.emit(f"{item.tree}: {exc}")
             return
-        session.set_settings(settings.with_target(self.reference.target))
+        self.reference = reference
+        session.set_settings(settings.with_target(reference.target))
         self.session = session
         self.log = CutLog(session)
         self.model.set_session("training", session)
@@ -151,16 +159,17 @@ class TrainingController(QObject):
     # ---- check, next -----------------------------------------------------------------------------
     def check(self) -> TrainingScore | None:
         """Score the cuts, write the record, show the review; returns the TrainingScore (None when not ready)."""
-        if self.session is None or self.result is not None:
+        session, log, reference, exercise = self.session, self.log, self.reference, self.exercise
+        if session is None or log is None or reference is None or exercise is None or self.result is not None:
             return self.result
         from ..training.records import make_record, write_record
         from ..training.review import CheckedSession
         from ..training.score import score_cuts
 
-        result = score_cuts(self.session.measures, self.log.order, self.reference, self.session.settings)
-        exercise = {"title": self.exercise.title, "index": self.index + 1, "total": self.total,
-                    "path": None if self.exercise.path is None else str(self.exercise.path)}
-        record = make_record(self.trainee, self.session.tree, self.reference, result, self.log, exercise=exercise)
+        result = score_cuts(session.measures, log.order, reference, session.settings)
+        about = {"title": exercise.title, "index": self.index + 1, "total": self.total,
+                 "path": None if exercise.path is None else str(exercise.path)}
+        record = make_record(self.trainee, session.tree, reference, result, log, exercise=about)
         self._detach_log()
         if self.records_dir is not None:
             try:
@@ -170,7 +179,7 @@ class TrainingController(QObject):
         self.records.append(record)
         self.results.append(result)
         self.result = result
-        self.model.set_session("training", CheckedSession(self.session, result), review=result)
+        self.model.set_session("training", CheckedSession(session, result), review=result)
         self.checked.emit(result)
         return result
 

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtWidgets import (
     QComboBox,
@@ -24,6 +25,11 @@ from PySide6.QtWidgets import (
 
 from ..errors import PrunevisError
 
+if TYPE_CHECKING:
+    from ..training.exercise import Exercise
+    from .main_window import MainWindow
+    from .training_controller import TrainingController
+
 SOURCES = ("Exercise folder", "The open tree")
 REFERENCES = (("LTR algorithm", "ltr"), ("MLD rule", "mld"), ("Expert plan file", "plan"))
 
@@ -35,7 +41,7 @@ def default_records_dir() -> Path:
     return Path(platformdirs.user_data_dir("prunevis")) / "training-records"
 
 
-def _path_row(parent: QWidget, edit: QLineEdit, pick: Any) -> QHBoxLayout:
+def _path_row(parent: QWidget, edit: QLineEdit, pick: Callable[[], None]) -> QHBoxLayout:
     row = QHBoxLayout()
     row.addWidget(edit, 1)
     button = QPushButton("Browse...", parent)
@@ -47,7 +53,7 @@ def _path_row(parent: QWidget, edit: QLineEdit, pick: Any) -> QHBoxLayout:
 class StartTrainingDialog(QDialog):
     """Trainee name, what to prune (an exercise folder, or the open tree with a reference), records folder."""
 
-    def __init__(self, window: Any, records_dir: Path | None = None) -> None:
+    def __init__(self, window: MainWindow, records_dir: Path | None = None) -> None:
         super().__init__(window)
         self.setWindowTitle("Start training")
         self.window_ = window
@@ -86,7 +92,7 @@ class StartTrainingDialog(QDialog):
         self.reference_box.currentIndexChanged.connect(self._sync)
         self._sync()
 
-    def _sync(self, *_: Any) -> None:
+    def _sync(self, *_: object) -> None:
         exercise = self.source_box.currentIndex() == 0
         self.exercise_edit.setEnabled(exercise)
         self.reference_box.setEnabled(not exercise)
@@ -108,7 +114,7 @@ class StartTrainingDialog(QDialog):
         if path:
             self.records_edit.setText(path)
 
-    def choice(self) -> tuple[str, Any, Path | None]:
+    def choice(self) -> tuple[str, Exercise, Path | None]:
         """(trainee, Exercise, records folder or None); PrunevisError when something is missing or wrong."""
         from ..training.exercise import Exercise, ExerciseItem, read_exercise
         from ..training.score import ReferenceSpec
@@ -134,7 +140,7 @@ class StartTrainingDialog(QDialog):
         return trainee, exercise, Path(records) if records else None
 
 
-def start_training(window: Any, controller: Any) -> bool:
+def start_training(window: MainWindow, controller: TrainingController) -> bool:
     """Ask who trains on what, then start; errors are shown and nothing starts."""
     dialog = StartTrainingDialog(window, controller.records_dir)
     try:
@@ -215,7 +221,7 @@ class ClassSummaryDialog(QDialog):
             QMessageBox.critical(self, "Class summary", str(exc))
 
 
-def show_class_summary(window: Any, controller: Any) -> None:
+def show_class_summary(window: MainWindow, controller: TrainingController) -> None:
     """Pick a records folder (the training's, by default) and show its class summary."""
     start = str(controller.records_dir or default_records_dir())
     folder = QFileDialog.getExistingDirectory(window, "Folder of training records", start)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction
@@ -29,6 +29,12 @@ from .menus import make_action
 from .severity_box import SeverityBox, css_color
 from .training_controller import TrainingController
 from .widgets import cut_buttons
+
+if TYPE_CHECKING:
+    from ..model import Tree
+    from ..pruning.severity import Band
+    from ..training.score import TrainingScore
+    from .main_window import MainWindow
 
 LEGEND = ((colors.REFERENCE_AGREED, "cut by you and by the reference"),
           (colors.SELECTED, "cut by you only (extra)"),
@@ -102,12 +108,12 @@ class TrainingPanel(QWidget):
         c.bridge.changed.connect(self._update_buttons)
         self._update_buttons()
 
-    def _bands(self) -> Any:
+    def _bands(self) -> tuple[Band, Band, Band]:
         session = self.controller.bridge.session
         settings = session.settings if session is not None else self.controller.window.settings
         return settings.bands()
 
-    def _update_buttons(self, *_: Any) -> None:
+    def _update_buttons(self, *_: object) -> None:
         c = self.controller
         self.check_button.setEnabled(c.session is not None and not c.is_checked)
         self.next_button.setEnabled(c.active and (c.is_checked or (c.session is None and c._waiting is None)))
@@ -116,7 +122,8 @@ class TrainingPanel(QWidget):
 
     def _on_progress(self, index: int, total: int) -> None:
         c = self.controller
-        self.title_label.setText(f"{c.exercise.title} - trainee: {c.trainee}")
+        title = "" if c.exercise is None else c.exercise.title
+        self.title_label.setText(f"{title} - trainee: {c.trainee}")
         self.progress.setRange(0, total)
         self.progress.setValue(index + 1)
         self.progress_label.setText(f"Loading tree {index + 1} of {total}: {c.item.name} ...")
@@ -128,14 +135,14 @@ class TrainingPanel(QWidget):
                                       "\"Check my pruning\" when you are done.")
         self._update_buttons()
 
-    def _on_ready(self, tree: Any) -> None:
+    def _on_ready(self, tree: Tree) -> None:
         c = self.controller
         self.progress_label.setText(f"Tree {c.index + 1} of {c.total}: {tree.name} "
                                     f"({len(tree.branches)} branches)")
-        self.reference_label.setText(f"Checked against: {c.reference.label}")
+        self.reference_label.setText("" if c.reference is None else f"Checked against: {c.reference.label}")
         self._update_buttons()
 
-    def _on_checked(self, result: Any) -> None:
+    def _on_checked(self, result: TrainingScore) -> None:
         self.score_label.setText(f"Score {result.score}/100 - {result.band}")
         self.score_label.setStyleSheet(f"QLabel#trainingScore {{ background-color: {css_color(result.band_rgb)}; "
                                        "border-radius: 4px; padding: 4px; }")
@@ -148,14 +155,14 @@ class TrainingPanel(QWidget):
         self._update_buttons()
 
 
-def install_training(window: Any) -> TrainingController:
+def install_training(window: MainWindow) -> TrainingController:
     """Add the Training dock (hidden until training starts) and the Training menu to ``window``."""
     from functools import partial
 
     from . import training_dialogs as dialogs
 
     controller = TrainingController(window)
-    panel = TrainingPanel(controller, window.actions, window)
+    panel = TrainingPanel(controller, window.action, window)
     dock = QDockWidget("Training", window)
     dock.setObjectName("trainingDock")
     scroll = QScrollArea(dock)  # the panel keeps its size on short screens and scrolls
@@ -166,7 +173,11 @@ def install_training(window: Any) -> TrainingController:
     dock.setFeatures(QDockWidget.DockWidgetFeature.NoDockWidgetFeatures)
     window.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
     dock.hide()
-    controller.panel, controller.dock = panel, dock  # type: ignore[attr-defined]
+    controller.panel, controller.dock = panel, dock
+
+    def next_if_enabled() -> None:
+        if panel.next_button.isEnabled():
+            controller.next_tree()
 
     def make(text: str, slot: Callable[[], object], shortcut: str | None = None) -> QAction:
         return make_action(window, text, slot, shortcut)
@@ -174,7 +185,7 @@ def install_training(window: Any) -> TrainingController:
     actions = {
         "training_start": make("Start &Exercise...", partial(dialogs.start_training, window, controller)),
         "training_check": make("&Check My Pruning", controller.check, "Ctrl+Return"),
-        "training_next": make("&Next Tree", lambda: panel.next_button.isEnabled() and controller.next_tree()),
+        "training_next": make("&Next Tree", next_if_enabled),
         "training_stop": make("&Stop Training", controller.stop),
         "training_summary": make("Class &Summary...", partial(dialogs.show_class_summary, window, controller)),
     }
@@ -185,9 +196,9 @@ def install_training(window: Any) -> TrainingController:
     help_menu = next((a for a in window.menuBar().actions() if a.text().replace("&", "") == "Help"), None)
     if help_menu is not None:  # keep Help last
         window.menuBar().insertMenu(help_menu, menu)
-    window.actions.update(actions)
+    window.action.update(actions)
 
-    def on_active(*_: Any) -> None:
+    def on_active(*_: object) -> None:
         running = controller.active
         dock.setVisible(running)
         for name in ("training_check", "training_next", "training_stop"):
@@ -202,7 +213,7 @@ def install_training(window: Any) -> TrainingController:
     return controller
 
 
-def finished_message(window: Any, records: list[dict]) -> None:
+def finished_message(window: QWidget, records: list[dict]) -> None:
     """Tell the trainee the exercise is over, with each tree's score."""
     if not records:
         QMessageBox.information(window, "Training", "The exercise is over (no tree was checked).")

@@ -44,29 +44,29 @@ class Worker(QObject):
         super().__init__(parent_widget)
         self.parent_widget = parent_widget
         self.delay_ms = delay_ms
-        self.thread: _JobThread | None = None
+        self._job: _JobThread | None = None
         self.progress: QProgressDialog | None = None
 
     @property
     def busy(self) -> bool:
-        return self.thread is not None
+        return self._job is not None
 
     def start(self, job: Callable[[], object], text: str, title: str, tag: object = None,
               bug: Callable[[Exception], str] = lambda exc: f"{type(exc).__name__}: {exc}") -> bool:
         """Run ``job()`` in the background (``text``/``title``: the busy dialog's); False when one runs."""
-        if self.thread is not None:
+        if self._job is not None:
             return False
         thread = _JobThread(job, bug, self)
         thread.finished_job.connect(lambda result, error: self._finish(thread, tag, result, error),
                                     Qt.ConnectionType.QueuedConnection)
-        self.thread = thread
+        self._job = thread
         self.progress = busy_dialog(text, title, self.parent_widget, self.delay_ms)
         thread.start()
         return True
 
     def _finish(self, thread: _JobThread, tag: object, result: object, error: str | None) -> None:
         thread.wait()
-        self.thread = None
+        self._job = None
         close_busy_dialog(self.progress)
         self.progress = None
         thread.deleteLater()
@@ -77,5 +77,5 @@ class Worker(QObject):
 
     def wait(self) -> None:
         """Block until the running job (if any) has finished."""
-        if self.thread is not None:
-            self.thread.wait()
+        if self._job is not None:
+            self._job.wait()
