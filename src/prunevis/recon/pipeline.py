@@ -17,13 +17,14 @@ import numpy as np
 
 from ..errors import PrunevisError
 from ..model.tree import StackedCircles, Tree, Trunk
+from .branches import fit_branches
 from .capture import find_capture, read_capture
 from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
-from .cylinders import model_branch
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .merge import merge_views, skeleton
-from .segment import noise_scaled, segment_tree
+from .segment import noise_scaled
+from .topology import segment_by_topology
 
 STAGES = ("load", "clouds", "merge", "segment", "branches")
 Progress = Callable[[int, int, str], None]
@@ -45,6 +46,7 @@ class ReconResult:
     tree: Tree
     provenance: dict[str, Any]
     intermediates: dict[str, np.ndarray] = field(default_factory=dict)
+    segmentation: dict[str, np.ndarray] = field(default_factory=dict)  # point labels and the graph
 
 
 def load_input(source: Path, units: str = "m", up: str = "+z") -> tuple[list[InputView], str, dict[str, Any]]:
@@ -159,22 +161,23 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     t = stage(3)
     if spacing is not None:  # one layer per slice
         cfg = cfg.replace(trunk_layer_m=spacing, max_missed_layers=max(cfg.max_missed_layers, 1))
-    seg = segment_tree(merged, ground_z, cfg, rng)
+    if kind == "capture":  # background beyond the trunk's reach (walls, a backdrop) is not the tree
+        seed = np.median(merged[merged[:, 2] < ground_z + 0.3, :2], axis=0) if np.any(
+            merged[:, 2] < ground_z + 0.3) else np.median(merged[:, :2], axis=0)
+        merged = merged[np.linalg.norm(merged[:, :2] - seed, axis=1) < cfg.max_radius_m]
+    seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
     inter["trunk_points"] = merged[seg.trunk_mask]
+    segmentation = {"points": merged, "labels": seg.labels, "voxel_centres": graph.centres,
+                    "voxel_of_point": graph.voxel_of_point, "edges": graph.edges,
+                    "geodesic_distance": graph.distance, "predecessor": graph.predecessor}
     timings["segment"] = time.perf_counter() - t
 
     t = stage(4)
-    branches = []
     branch_cfg = noise_scaled(cfg, cfg.noise_inlier_factor * seg.noise).replace(
         branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
-    for k, (pts, attach) in enumerate(zip(seg.branch_points, seg.attach)):
-        trunk_at = trunk_at_height(seg.trunk.centers, seg.trunk.radii, float(attach[2]))
-        piece_rng = np.random.default_rng([cfg.seed, k])  # a branch's RANSAC draws do not shift the others'
-        b = model_branch(len(branches), pts, attach, branch_cfg, piece_rng, max_radius=max(trunk_at[2], 0.005),
-                         trunk=trunk_at)
-        if b is not None:
-            inter[f"branch_{b.id}"] = pts
-            branches.append(b)
+    branches, branch_points = fit_branches(seg, branch_cfg)
+    for b, pts in zip(branches, branch_points):
+        inter[f"branch_{b.id}"] = pts
     timings["branches"] = time.perf_counter() - t
 
     trunk = Trunk(StackedCircles(seg.trunk.centers, seg.trunk.radii))
@@ -194,4 +197,4 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
         "result": {"trunk_circles": len(trunk.circles), "branch_pieces": len(seg.branch_points),
                    "branches": len(branches), "merged_points": int(len(merged))},
     }
-    return ReconResult(tree, provenance, inter)
+    return ReconResult(tree, provenance, inter, segmentation)

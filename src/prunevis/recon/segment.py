@@ -22,7 +22,8 @@ class Segmentation:
     """trunk : the trunk's circles; branch_points : one (k, 3) array per primary branch, ordered by the
     height of its union with the trunk; attach : (b, 3) metres, the branch point nearest the trunk;
     spacing : the sampling distance of the non-trunk points (m, ``point_spacing``);
-    noise : the points' robust spread about the trunk surface (m)."""
+    noise : the points' robust spread about the trunk surface (m); labels : (n,) per input point, 0
+    unassigned, 1 trunk, 2 + k primary k (None where the segmentation does not label points)."""
 
     trunk: LayeredCircles
     trunk_mask: np.ndarray
@@ -30,6 +31,7 @@ class Segmentation:
     attach: np.ndarray
     spacing: float = 0.0  # sampling distance of the non-trunk points, metres
     noise: float = 0.0  # robust spread of the points about the trunk surface, metres
+    labels: np.ndarray | None = None
 
 
 def trunk_seed(points: np.ndarray, ground_z: float, cfg: ReconConfig,

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
+
+import numpy as np
 
 from ..model.cloud_header import ply_bytes
 from ..model.treedir import write_tree_dir
@@ -19,4 +22,8 @@ def write_reconstruction(result: ReconResult, out: Path, save_intermediate: bool
     if save_intermediate:
         for name, pts in result.intermediates.items():
             extra[f"intermediate/{name}.ply"] = ply_bytes(pts)
+        if result.segmentation:  # point labels (0 none, 1 trunk, 2 + k branch k) and the voxel graph
+            buffer = io.BytesIO()
+            np.savez_compressed(buffer, **result.segmentation)
+            extra["intermediate/segmentation.npz"] = buffer.getvalue()
     return write_tree_dir(result.tree, Path(out), sides=sides, extra=extra)

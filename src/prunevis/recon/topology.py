@@ -1,0 +1,217 @@
+"""Trunk / primary-branch segmentation by the tree's own topology (recon/graph.py's segment tree).
+
+The trunk is the leader path: from the base segment, always on into the child whose subtree holds
+the most points, up to the top. Every other child of a leader segment is the root of a primary
+branch, and the whole subtree below it (its secondaries and shoots) is that branch's points. A
+subtree counts as a primary when it reaches at least ``primary_length_factor`` x the trunk's radius
+at its union (and ``min_shells`` shells) beyond the leader and holds ``min_branch_points`` points;
+shorter ones are bumps, noise or stubs and stay with the trunk. The trunk's circles are fitted to the
+leader's points only; leader points farther than the clearance from that surface go to the primary
+they touch (the base of a branch that leaves the trunk at a narrow angle shares its shells).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import PrunevisError
+from .circles import LayeredCircles, layered_circles, ransac_circle
+from .config import ReconConfig
+from .graph import CloudGraph, SegmentTree, cloud_graph, segment_tree
+from .segment import Segmentation, _continue_trunk, noise_scaled, point_spacing, surface_noise, trunk_distance
+
+
+def leader_path(tree: SegmentTree) -> list[int]:
+    """Segments of the leader, base first: the heaviest root, then always the heaviest child."""
+    children = tree.children()
+    roots = np.flatnonzero(tree.parent < 0)
+    s = int(roots[np.argmax(tree.weight[roots])])
+    path = [s]
+    while children[s]:
+        s = max(children[s], key=lambda c: float(tree.weight[c]))
+        path.append(s)
+    return path
+
+
+def sparse_scaled(cfg: ReconConfig, spacing: float) -> ReconConfig:
+    """``cfg`` with trunk layers, inlier distances and window margins at least as coarse as a cloud
+    sampled every ``spacing`` metres needs (unchanged for the dense clouds the defaults are set for)."""
+    return cfg.replace(trunk_layer_m=max(cfg.trunk_layer_m, 2.0 * spacing),
+                       circle_inlier_m=max(cfg.circle_inlier_m, 0.4 * spacing),
+                       cylinder_inlier_m=max(cfg.cylinder_inlier_m, 0.4 * spacing),
+                       window_margin_m=max(cfg.window_margin_m, 2.0 * spacing),
+                       branch_layer_m=max(cfg.branch_layer_m, 2.0 * spacing),
+                       branch_start_m=max(cfg.branch_start_m, 3.0 * spacing),
+                       trunk_clearance_m=max(cfg.trunk_clearance_m, 1.5 * spacing))
+
+
+def fit_leader(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator) -> LayeredCircles:
+    """Stacked circles (z layers) of the leader's points (n, 3), from a circle on its lowest layers."""
+    z0 = float(points[:, 2].min())
+    slab = points[points[:, 2] < z0 + 2 * cfg.trunk_layer_m]
+    extent = float(np.ptp(slab[:, :2], axis=0).max()) if len(slab) else 0.0
+    circle = ransac_circle(slab[:, :2], rng, cfg.ransac_iterations * 2, cfg.circle_inlier_m * 1.5,
+                           (0.002, max(0.01, extent)))
+    if circle is None:
+        raise PrunevisError(f"no trunk: no circle fits the {len(slab)} lowest points of the leader")
+    cap = max(3.0 * circle.radius, 0.02)
+    trunk = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, circle.radius, max_radius=cap)
+    if len(trunk.radii) < 2:
+        raise PrunevisError("no trunk: fewer than two trunk layers gave a circle (is the up axis right? try --up)")
+    inlier = cfg.noise_inlier_factor * surface_noise(points, trunk)
+    if inlier > 1.2 * cfg.circle_inlier_m:  # noisier than the defaults assume: refit with wider inliers
+        wider = layered_circles(points, noise_scaled(cfg, inlier), rng, cfg.trunk_layer_m, z0, circle.center,
+                                circle.radius, max_radius=cap)
+        if len(wider.radii) >= 2:
+            trunk = wider
+    cap = cfg.trunk_taper_cap * float(np.median(trunk.radii[:5]))  # a trunk does not thicken upwards
+    if trunk.radii.max() > cap:
+        capped = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, min(circle.radius, cap),
+                                 max_radius=cap)
+        if len(capped.radii) >= 2:
+            trunk = capped
+    return _continue_trunk(points, trunk, cfg, rng, cap)
+
+
+def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trunk: np.ndarray,
+              min_length_m: np.ndarray, lowest_m: np.ndarray,
+              near_m: np.ndarray, cfg: ReconConfig) -> tuple[list[int], list[int]]:
+    """Roots of the primary branches, and the segments off the leader that are trunk after all.
+
+    Children of leader segments are looked at in turn: one whose points lie on the trunk surface
+    (``on_trunk`` (s,) bool: a strip of bark the leader's shells cut off, a flare) is trunk, and its
+    own children are looked at instead; any other is a primary when its subtree reaches at least
+    ``min_length_m`` (s,) metres from the trunk surface (``surface_m`` (s,): the largest distance of
+    a segment's points from it) and holds ``min_branch_points`` points. The rest are stubs. A
+    branch that forks into two or more such subtrees where it still comes within ``near_m`` (s,)
+    metres of the trunk surface (``lowest_m`` (s,): the smallest distance of a segment's points from
+    it) is two branches whose bases touch, not one: the forks are looked at instead."""
+    children = tree.children()
+    reach = surface_m.copy()
+    for s in np.argsort(-tree.start, kind="stable"):  # leaves first: the farthest a subtree gets
+        p = tree.parent[s]
+        if p >= 0:
+            reach[p] = max(reach[p], reach[s])
+    on_path = set(path)
+    roots, bark = [], []
+    stack = [c for s in path for c in children[s] if c not in on_path]
+    while stack:
+        c = stack.pop()
+        if on_trunk[c]:
+            bark.append(c)
+            stack.extend(children[c])
+            continue
+        if tree.weight[c] < cfg.min_branch_points or reach[c] < min_length_m[c]:
+            continue
+
+        def big(x: int, c: int = c) -> list[int]:
+            return [k for k in children[x] if tree.weight[k] >= cfg.min_branch_points and reach[k] >= min_length_m[c]]
+
+        chain = [c]  # down the branch while it stays near the trunk and does not fork
+        while len(big(chain[-1])) == 1 and lowest_m[big(chain[-1])[0]] <= near_m[c]:
+            chain.append(big(chain[-1])[0])
+        if len(big(chain[-1])) >= 2 and lowest_m[chain[-1]] <= near_m[c]:
+            bark.extend(chain)
+            stack.extend(k for x in chain for k in children[x] if k not in chain)
+        else:
+            roots.append(c)
+    return roots, bark
+
+
+def join_fragments(points: np.ndarray, labels: np.ndarray, near_m: float) -> np.ndarray:
+    """Labels (n,) with each branch (label >= 2) whose points mostly lie within ``near_m`` metres of
+    one other branch's joined to it, smallest first (the far arc of a branch's base, cut off from the
+    near one by a gap in the data, is not a branch of its own)."""
+    from scipy.spatial import cKDTree
+
+    labels = labels.copy()
+    ids, sizes = np.unique(labels[labels >= 2], return_counts=True)
+    for k in ids[np.argsort(sizes, kind="stable")]:
+        mine = labels == k
+        others = np.flatnonzero((labels >= 2) & ~mine)
+        if not mine.any() or not len(others):
+            continue
+        gap, j = cKDTree(points[others]).query(points[mine], distance_upper_bound=near_m)
+        near = np.isfinite(gap)
+        if near.mean() > 0.5:
+            labels[mine] = np.bincount(labels[others[j[near]]]).argmax()
+    _, dense = np.unique(np.concatenate([[0, 1], labels]), return_inverse=True)
+    return dense[2:]
+
+
+def subtree_mask(tree: SegmentTree, root: int) -> np.ndarray:
+    """(s,) bool: the segments of ``root``'s subtree."""
+    children = tree.children()
+    mask = np.zeros(len(tree.parent), bool)
+    stack = [root]
+    while stack:
+        s = stack.pop()
+        mask[s] = True
+        stack.extend(children[s])
+    return mask
+
+
+def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
+                        rng: np.random.Generator) -> tuple[Segmentation, CloudGraph, ReconConfig]:
+    """Trunk circles, trunk mask (n,), primary-branch point sets and per-point labels of a levelled
+    cloud (n, 3): label 0 unassigned (not reached, or a stub), 1 trunk, 2 + k primary k. Returns the
+    segmentation, its graph and the config scaled to the cloud's spacing (for the circle fits)."""
+    from scipy.spatial import cKDTree
+
+    if len(points) < 50:
+        raise PrunevisError(f"no trunk: only {len(points)} points")
+    spacing = point_spacing(points)
+    cfg = sparse_scaled(cfg, spacing)
+    g = cloud_graph(points, spacing, base_height_m=max(2 * cfg.trunk_layer_m, 0.05))
+    tree = segment_tree(g)
+    path = leader_path(tree)
+    seg_of_point = tree.segment_of_voxel[g.voxel_of_point]
+    on_path = np.zeros(len(tree.parent), bool)
+    on_path[path] = True
+    leader = (seg_of_point >= 0) & on_path[np.maximum(seg_of_point, 0)]
+    trunk = fit_leader(points[leader], cfg, rng)
+    dist = trunk_distance(points, trunk)
+    m = len(tree.parent)
+    has = seg_of_point >= 0
+    sp, sd = seg_of_point[has], dist[has]
+    size = np.maximum(np.bincount(sp, minlength=m), 1)
+    on_trunk = np.bincount(sp, sd < cfg.trunk_clearance_m, m) / size > 0.5
+    surface = np.full(m, -np.inf)
+    np.maximum.at(surface, sp, sd)
+    radius_at = np.interp(np.bincount(sp, points[has, 2], m) / size, trunk.centers[:, 2], trunk.radii)
+    min_length = np.maximum(3 * g.shell_m, cfg.primary_length_factor * radius_at)
+    lowest = np.full(m, np.inf)
+    np.minimum.at(lowest, sp, sd)
+    roots, bark = primaries(tree, path, surface, on_trunk, min_length, lowest,
+                            np.maximum(2 * radius_at, 3 * g.shell_m), cfg)
+    if bark:  # strips of bark the shells cut off: the trunk is fitted again with them
+        on_path[bark] = True
+        leader = has & on_path[np.maximum(seg_of_point, 0)]
+        trunk = fit_leader(points[leader], cfg, rng)
+    labels = np.where(leader, 1, 0)
+    for k, r in enumerate(roots):
+        inside = subtree_mask(tree, r) & ~on_path
+        labels[has & inside[np.maximum(seg_of_point, 0)]] = 2 + k
+    dist = trunk_distance(points, trunk)
+    off = np.flatnonzero(leader & (dist > cfg.trunk_clearance_m))
+    branch_idx = np.flatnonzero(labels >= 2)
+    if len(off) and len(branch_idx):  # leader points off the trunk surface: the base of the branch they touch
+        gap, j = cKDTree(points[branch_idx]).query(points[off], distance_upper_bound=2.5 * g.voxel_m)
+        near = np.isfinite(gap)
+        labels[off[near]] = labels[branch_idx[j[near]]]
+    labels[(labels >= 2) & (dist < cfg.trunk_clearance_m) & (points[:, 2] <= trunk.centers[-1, 2])] = 1
+    labels = join_fragments(points, labels, 2 * g.link_m)
+    pieces = []
+    for k in range(int(labels.max()) - 1):
+        pts = points[labels == 2 + k]
+        d = dist[labels == 2 + k]
+        i = int(np.argmin(d))
+        pieces.append((float(pts[i, 2]), pts, pts[i]))
+    order = sorted(range(len(pieces)), key=lambda i: pieces[i][0])
+    relabel = np.arange(len(pieces) + 2)
+    relabel[2 + np.array(order, dtype=np.int64)] = 2 + np.arange(len(order))
+    labels = relabel[labels]
+    seg = Segmentation(trunk, labels == 1, [pieces[i][1] for i in order],
+                       np.array([pieces[i][2] for i in order]).reshape(-1, 3), spacing,
+                       surface_noise(points, trunk), labels)
+    return seg, g, cfg
