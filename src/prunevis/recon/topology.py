@@ -45,12 +45,28 @@ def sparse_scaled(cfg: ReconConfig, spacing: float) -> ReconConfig:
                        trunk_clearance_m=max(cfg.trunk_clearance_m, 1.5 * spacing))
 
 
+def leader_layer(points: np.ndarray, layer_m: float, min_points: int = 40) -> float:
+    """The trunk layer depth (m): ``layer_m``, doubled while the median of the leader's points (n, 3)
+    per layer in its lowest ten layers is under ``min_points`` (a sparse scan needs thicker layers)."""
+    z = points[:, 2] - points[:, 2].min()
+    for _ in range(6):
+        counts = np.bincount(np.floor(z[z < 10 * layer_m] / layer_m).astype(np.int64), minlength=10)
+        if np.median(counts) >= min_points:
+            break
+        layer_m *= 2.0
+    return layer_m
+
+
 def fit_leader(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator) -> LayeredCircles:
-    """Stacked circles (z layers) of the leader's points (n, 3), from a circle on its lowest layers."""
+    """Stacked circles (z layers of ``cfg.trunk_layer_m``) of the leader's points (n, 3), from a circle
+    on its lowest layers (at least 150 points of them)."""
     z0 = float(points[:, 2].min())
-    slab = points[points[:, 2] < z0 + 2 * cfg.trunk_layer_m]
+    height = 2 * cfg.trunk_layer_m
+    while np.count_nonzero(points[:, 2] < z0 + height) < 150 and height < 16 * cfg.trunk_layer_m:
+        height *= 2
+    slab = points[points[:, 2] < z0 + height]
     extent = float(np.ptp(slab[:, :2], axis=0).max()) if len(slab) else 0.0
-    circle = ransac_circle(slab[:, :2], rng, cfg.ransac_iterations * 2, cfg.circle_inlier_m * 1.5,
+    circle = ransac_circle(slab[:, :2], rng, cfg.ransac_iterations * 4, cfg.circle_inlier_m * 1.5,
                            (0.002, max(0.01, extent)))
     if circle is None:
         raise PrunevisError(f"no trunk: no circle fits the {len(slab)} lowest points of the leader")
@@ -118,6 +134,29 @@ def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trun
     return roots, bark
 
 
+def grow_bases(points: np.ndarray, labels: np.ndarray, off: np.ndarray, link_m: float) -> np.ndarray:
+    """Labels (n,) with the leader's points off the trunk surface (``off`` (n,) bool) given to the branch
+    (label >= 2) they reach through each other by steps under ``link_m`` metres, nearest first: the
+    base of a branch that runs beside the trunk shares its shells, and comes back to it here."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+    from scipy.spatial import cKDTree
+
+    idx = np.flatnonzero(off | (labels >= 2))
+    if not off.any() or not (labels >= 2).any():
+        return labels
+    pairs = cKDTree(points[idx]).query_pairs(link_m, output_type="ndarray").reshape(-1, 2)
+    w = np.linalg.norm(points[idx[pairs[:, 0]]] - points[idx[pairs[:, 1]]], axis=1) + 1e-9
+    n = len(idx)
+    graph = coo_matrix((w, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
+    sources = np.flatnonzero(labels[idx] >= 2)
+    dist, _, source = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True)
+    grown = labels.copy()
+    ok = np.isfinite(dist) & (source >= 0)
+    grown[idx[ok]] = labels[idx[source[ok]]]
+    return grown
+
+
 def join_fragments(points: np.ndarray, labels: np.ndarray, near_m: float) -> np.ndarray:
     """Labels (n,) with each branch (label >= 2) whose points mostly lie within ``near_m`` metres of
     one other branch's joined to it, smallest first (the far arc of a branch's base, cut off from the
@@ -156,8 +195,6 @@ def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
     """Trunk circles, trunk mask (n,), primary-branch point sets and per-point labels of a levelled
     cloud (n, 3): label 0 unassigned (not reached, or a stub), 1 trunk, 2 + k primary k. Returns the
     segmentation, its graph and the config scaled to the cloud's spacing (for the circle fits)."""
-    from scipy.spatial import cKDTree
-
     if len(points) < 50:
         raise PrunevisError(f"no trunk: only {len(points)} points")
     spacing = point_spacing(points)
@@ -169,6 +206,7 @@ def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
     on_path = np.zeros(len(tree.parent), bool)
     on_path[path] = True
     leader = (seg_of_point >= 0) & on_path[np.maximum(seg_of_point, 0)]
+    cfg = cfg.replace(trunk_layer_m=leader_layer(points[leader], cfg.trunk_layer_m))
     trunk = fit_leader(points[leader], cfg, rng)
     dist = trunk_distance(points, trunk)
     m = len(tree.parent)
@@ -193,12 +231,7 @@ def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
         inside = subtree_mask(tree, r) & ~on_path
         labels[has & inside[np.maximum(seg_of_point, 0)]] = 2 + k
     dist = trunk_distance(points, trunk)
-    off = np.flatnonzero(leader & (dist > cfg.trunk_clearance_m))
-    branch_idx = np.flatnonzero(labels >= 2)
-    if len(off) and len(branch_idx):  # leader points off the trunk surface: the base of the branch they touch
-        gap, j = cKDTree(points[branch_idx]).query(points[off], distance_upper_bound=2.5 * g.voxel_m)
-        near = np.isfinite(gap)
-        labels[off[near]] = labels[branch_idx[j[near]]]
+    labels = grow_bases(points, labels, leader & (dist > cfg.trunk_clearance_m), g.link_m)
     labels[(labels >= 2) & (dist < cfg.trunk_clearance_m) & (points[:, 2] <= trunk.centers[-1, 2])] = 1
     labels = join_fragments(points, labels, 2 * g.link_m)
     pieces = []
