@@ -17,9 +17,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", help="capture directory, tree directory holding capture/, or a point-cloud "
                         "file (.ply .pcd .xyz .las) or directory of them")
     parser.add_argument("--out", required=True, metavar="TREE_DIR", help="tree directory to write")
-    parser.add_argument("--units", choices=["m", "cm", "mm"], default="m", help="units of a point-cloud file")
-    parser.add_argument("--up", default="+z", choices=["+x", "-x", "+y", "-y", "+z", "-z"],
-                        help="axis of a point-cloud file that points up (the DATR cloud: -y)")
+    parser.add_argument("--units", choices=["m", "cm", "mm"], default=None,
+                        help="units of a point-cloud file (default: chosen from its extent, with a warning)")
+    parser.add_argument("--up", default=None, choices=["+x", "-x", "+y", "-y", "+z", "-z"],
+                        help="axis of a point-cloud file that points up (the DATR cloud: -y; default: found "
+                        "from the trunk, with a warning)")
     parser.add_argument("--save-intermediate", action="store_true",
                         help="also write intermediate/*.ply (levelled views, skeletons, merged cloud, parts)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
@@ -59,8 +61,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"reconstruct: [{i}/{n}] {stage} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
 
     result = reconstruct(args.input, cfg, args.units, args.up, progress)
-    write_reconstruction(result, args.out, args.save_intermediate)
     prov = result.provenance
+    for key, value in prov.get("chosen", {}).items():
+        print(f"reconstruct: warning: no --{key} given; chose {value} "
+              f"({'from the extent' if key == 'units' else 'from the trunk, as a direction in the file'})",
+              file=sys.stderr)
+    write_reconstruction(result, args.out, args.save_intermediate)
     for m in prov["merge"]:
         print(f"merge {m['view']}: initial {m['initial']}, residual {100 * m['residual_m']:.2f} cm, "
               f"overlap {100 * m['overlap']:.0f}%")

@@ -23,6 +23,7 @@ from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .merge import merge_views, skeleton
+from .orient import shifted
 from .segment import noise_scaled
 from .topology import segment_by_topology
 
@@ -49,9 +50,15 @@ class ReconResult:
     segmentation: dict[str, np.ndarray] = field(default_factory=dict)  # point labels and the graph
 
 
-def load_input(source: Path, units: str = "m", up: str = "+z") -> tuple[list[InputView], str, dict[str, Any]]:
+def load_input(source: Path, units: str | None = None, up: str | None = None
+               ) -> tuple[list[InputView], str, dict[str, Any]]:
     """Views of a capture directory, a tree directory holding ``capture/``, or a point-cloud file or
-    directory of cloud files (``units``/``up`` apply to clouds only). Returns views, kind, metadata."""
+    directory of cloud files. A cloud is scaled to metres (``units``, or ``recon.orient.guess_units``),
+    recentred on its median (``meta["origin_m"]``, in the turned frame) and turned so up is +z (``up``,
+    one of +x .. -z, or ``recon.orient.guess_up``); what was guessed is in ``meta["chosen"]``.
+    Returns views, kind, metadata."""
+    from .orient import guess_units, guess_up, recentre, up_matrix
+
     source = Path(source)
     if not source.exists():
         raise PrunevisError(f"{source}: no such file or directory")
@@ -66,8 +73,19 @@ def load_input(source: Path, units: str = "m", up: str = "+z") -> tuple[list[Inp
                 assert v.depth is not None and v.intrinsics is not None
                 out.append(InputView(v.name, depth_to_points(v.depth, v.intrinsics), True, v.pose))
         return out, "capture", meta
-    points = to_metres_z_up(read_cloud(source), units, up)
-    return [InputView(source.stem or "cloud", points, False, None)], "cloud", {}
+    raw = read_cloud(source)
+    chosen = {}
+    if units is None:
+        units = chosen["units"] = guess_units(raw)
+    points, origin = recentre(to_metres_z_up(raw, units, "+z"))
+    if up is None:
+        direction = guess_up(points)
+        chosen["up"] = "(" + " ".join(f"{c:+.3f}" for c in direction) + ")"
+        turn = up_matrix(direction)
+    else:
+        turn = up_rotation(up)
+    meta = {"origin_m": origin @ turn.T, "chosen": chosen, "units": units, "up_matrix": turn}
+    return [InputView(source.stem or "cloud", points @ turn.T, False, None)], "cloud", meta
 
 
 def slice_spacing(points: np.ndarray, max_slices: int = 200) -> float | None:
@@ -96,9 +114,11 @@ def _camera(view: InputView, lv: LevelledCloud) -> np.ndarray | None:
     return lv.transform[:3, 3].copy() if view.camera else None
 
 
-def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", up: str = "+z",
+def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None = None, up: str | None = None,
                 progress: Progress | None = None, name: str | None = None) -> ReconResult:
-    """Run every stage on ``source``; see the module docstring. Deterministic for a given ``cfg.seed``."""
+    """Run every stage on ``source``; see the module docstring. Deterministic for a given ``cfg.seed``.
+    ``units``/``up`` of a cloud file: None chooses them (``load_input``); the tree is in the cloud's
+    own frame (recentring is internal)."""
     import open3d as o3d
 
     cfg = cfg or ReconConfig()
@@ -184,9 +204,13 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     tree_name = name or (Path(source).name if kind == "capture" and Path(source).name != "capture"
                          else Path(source).stem)
     tree = Tree(tree_name, trunk, tuple(branches), ground_z, source=f"reconstructed from {source}")
+    if kind == "cloud":  # back from the recentred frame to the cloud's own
+        tree = shifted(tree, levelled[0].transform[:3, :3] @ meta["origin_m"])
     provenance = {
         "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": kind,
-        "units": units if kind == "cloud" else "m", "up": up if kind == "cloud" else "capture",
+        "units": meta.get("units", "m"), "up": up if kind == "cloud" and up else
+        meta.get("chosen", {}).get("up", "capture"), "chosen": meta.get("chosen", {}),
+        "origin_m": np.asarray(meta.get("origin_m", np.zeros(3))).tolist(),
         "views": [{"name": v.name, "points_in": int(len(v.points)), "points_kept": int(len(lv.points)),
                    "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z,
                    "to_frame": lv.transform.tolist()}
