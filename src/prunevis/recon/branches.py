@@ -44,8 +44,8 @@ def fit_branches(seg: Segmentation, cfg: ReconConfig) -> tuple[list[Branch], lis
     attach = list(seg.attach)  # the union point of a joined pair: the first one's (nearer the ground)
     fits = [_fit(k, p, a, seg, cfg) for k, (p, a) in enumerate(zip(points, attach))]
     for _ in range(len(fits)):
-        pair = next(((i, j) for i in range(len(fits)) for j in range(i + 1, len(fits))
-                     if fits[i] is not None and fits[j] is not None and overlapping(fits[i], fits[j])), None)
+        live = [(i, b) for i, b in enumerate(fits) if b is not None]
+        pair = next(((i, j) for n, (i, a) in enumerate(live) for j, b in live[n + 1:] if overlapping(a, b)), None)
         if pair is None:
             break
         i, j = pair

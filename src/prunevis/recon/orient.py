@@ -9,7 +9,9 @@ for the share of the points it holds (a trunk is a dense column; the top of a cr
 is wide or a few twig tips); then refined to the trunk's own line,
 the centres of its points at 0-4 % and 10-14 % of the height (when within 30 degrees of that
 axis). Every step is a function of the points alone, so a moved or turned cloud gets the same
-frame. Clouds are recentred on their median before any float32 library (Open3D) sees them.
+frame; a turn about +z (``heading``) makes that hold for the horizontal too, and is undone on the
+tree at the end. Clouds are recentred on their mean (a median per coordinate is not turned with
+the cloud) before any float32 library (Open3D) sees them.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import dataclasses
 
 import numpy as np
 
-from ..model.tree import Branch, Tree
+from ..model.tree import Branch, Mesh, StackedCircles, Tree
 from .depth import _rotation_between
 
 
@@ -29,8 +31,8 @@ def guess_units(points: np.ndarray) -> str:
 
 
 def _spread(points: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """(n,) distance of each point from the line along ``up`` through the points' median."""
-    d = points - np.median(points, axis=0)
+    """(n,) distance of each point from the line along ``up`` through the points' mean."""
+    d = points - points.mean(axis=0)
     return np.linalg.norm(d - np.outer(d @ up, up), axis=1)
 
 
@@ -50,7 +52,7 @@ def trunk_line(points: np.ndarray, up: np.ndarray) -> np.ndarray:
     h = h - h.min()
     top = np.ptp(h)
     base = points[h <= 0.04 * top]
-    centre = np.median(base, axis=0)
+    centre = base.mean(axis=0)
     reach = 3.0 * max(float(np.median(_spread(base, up))), 1e-6)
     d = points - centre
     near = np.linalg.norm(d - np.outer(d @ up, up), axis=1) < reach
@@ -58,7 +60,7 @@ def trunk_line(points: np.ndarray, up: np.ndarray) -> np.ndarray:
     lower = points[near & (h <= 0.04 * top)]
     if len(upper) < 10 or len(lower) < 10:
         return up
-    line = np.median(upper, axis=0) - np.median(lower, axis=0)
+    line = upper.mean(axis=0) - lower.mean(axis=0)
     line /= max(np.linalg.norm(line), 1e-12)
     return line if float(line @ up) > np.cos(np.radians(30.0)) else up
 
@@ -78,25 +80,46 @@ def up_matrix(up: np.ndarray) -> np.ndarray:
 
 
 def recentre(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points (n, 3) less their median (rounded to whole metres), and that origin (3,)."""
-    origin = np.round(np.median(points, axis=0)) if len(points) else np.zeros(3)
+    """Points (n, 3) less their mean, and that origin (3,) (a function of the points alone, so a
+    moved cloud's recentred points, and every grid laid over them, are the same)."""
+    origin = points.mean(axis=0) if len(points) else np.zeros(3)
     return points - origin, origin
 
 
-def shifted(tree: Tree, offset: np.ndarray) -> Tree:
-    """``tree`` moved by ``offset`` (3,) metres (circles, cylinders, meshes and the ground)."""
-    def move(obj: object, field: str) -> object:
-        return dataclasses.replace(obj, **{field: getattr(obj, field) + offset})  # type: ignore[type-var]
+def heading(points: np.ndarray) -> np.ndarray:
+    """(3, 3) turn about +z taking the points' (n, 3; +z up) main horizontal spread to +x, its
+    heavier side to +x (so voxel grids and every later step see a turned cloud the same way)."""
+    xy = points[:, :2] - points[:, :2].mean(axis=0)
+    axis = np.linalg.svd(xy[:: max(1, len(xy) // 20000)], full_matrices=False)[2][0]
+    if float(np.sum((xy @ axis) ** 3)) < 0:
+        axis = -axis
+    c, s = axis
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
-    def part(circles: object, mesh: object) -> tuple[object, object]:
-        return move(circles, "centers"), None if mesh is None else move(mesh, "vertices")
+
+def moved(tree: Tree, rotation: np.ndarray, offset: np.ndarray) -> Tree:
+    """``tree`` with every point p taken to rotation (3, 3) @ p + offset (3,) metres (circles,
+    cylinders, meshes; directions turned). ``rotation`` keeps +z (the ground stays level)."""
+    def points(a: np.ndarray) -> np.ndarray:
+        return a @ rotation.T + offset
+
+    def directions(a: np.ndarray | None) -> np.ndarray | None:
+        return None if a is None else a @ rotation.T
+
+    def part(circles: StackedCircles, mesh: Mesh | None) -> tuple[StackedCircles, Mesh | None]:
+        c = StackedCircles(points(circles.centers), circles.radii, directions(circles.normals))
+        m = None if mesh is None else dataclasses.replace(mesh, vertices=points(mesh.vertices),
+                                                          normals=directions(mesh.normals))
+        return c, m
 
     circles, mesh = part(tree.trunk.circles, tree.trunk.mesh)
     trunk = dataclasses.replace(tree.trunk, circles=circles, mesh=mesh)
     branches = []
     for b in tree.branches:
         circles, mesh = part(b.circles, b.mesh)
-        cylinder = None if b.cylinder is None else move(b.cylinder, "base")
-        branches.append(Branch(b.id, circles, cylinder, mesh))  # type: ignore[arg-type]
+        cyl = b.cylinder
+        if cyl is not None:
+            cyl = dataclasses.replace(cyl, base=points(cyl.base), axis=cyl.axis @ rotation.T)
+        branches.append(Branch(b.id, circles, cyl, mesh))
     return dataclasses.replace(tree, trunk=trunk, branches=tuple(branches),
                                ground_z=tree.ground_z + float(offset[2]))

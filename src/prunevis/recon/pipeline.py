@@ -23,7 +23,7 @@ from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .merge import merge_views, skeleton
-from .orient import shifted
+from .orient import moved
 from .segment import noise_scaled
 from .topology import segment_by_topology
 
@@ -57,7 +57,7 @@ def load_input(source: Path, units: str | None = None, up: str | None = None
     recentred on its median (``meta["origin_m"]``, in the turned frame) and turned so up is +z (``up``,
     one of +x .. -z, or ``recon.orient.guess_up``); what was guessed is in ``meta["chosen"]``.
     Returns views, kind, metadata."""
-    from .orient import guess_units, guess_up, recentre, up_matrix
+    from .orient import guess_units, guess_up, heading, recentre, up_matrix
 
     source = Path(source)
     if not source.exists():
@@ -82,9 +82,11 @@ def load_input(source: Path, units: str | None = None, up: str | None = None
         direction = guess_up(points)
         chosen["up"] = "(" + " ".join(f"{c:+.3f}" for c in direction) + ")"
         turn = up_matrix(direction)
+        turn = heading(points @ turn.T) @ turn
     else:
         turn = up_rotation(up)
-    meta = {"origin_m": origin @ turn.T, "chosen": chosen, "units": units, "up_matrix": turn}
+    meta = {"origin_m": origin @ turn.T, "chosen": chosen, "units": units, "turn": turn,
+            "heading": turn @ up_rotation(up).T if up else turn @ up_matrix(direction).T}
     return [InputView(source.stem or "cloud", points @ turn.T, False, None)], "cloud", meta
 
 
@@ -187,6 +189,7 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
         merged = merged[np.linalg.norm(merged[:, :2] - seed, axis=1) < cfg.max_radius_m]
     seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
     inter["trunk_points"] = merged[seg.trunk_mask]
+    assert seg.labels is not None
     segmentation = {"points": merged, "labels": seg.labels, "voxel_centres": graph.centres,
                     "voxel_of_point": graph.voxel_of_point, "edges": graph.edges,
                     "geodesic_distance": graph.distance, "predecessor": graph.predecessor}
@@ -205,7 +208,8 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
                          else Path(source).stem)
     tree = Tree(tree_name, trunk, tuple(branches), ground_z, source=f"reconstructed from {source}")
     if kind == "cloud":  # back from the recentred frame to the cloud's own
-        tree = shifted(tree, levelled[0].transform[:3, :3] @ meta["origin_m"])
+        back = meta["heading"].T  # the turn about +z undone: the cloud's own frame, turned up
+        tree = moved(tree, back, back @ levelled[0].transform[:3, :3] @ meta["origin_m"])
     provenance = {
         "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": kind,
         "units": meta.get("units", "m"), "up": up if kind == "cloud" and up else

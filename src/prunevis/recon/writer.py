@@ -24,6 +24,6 @@ def write_reconstruction(result: ReconResult, out: Path, save_intermediate: bool
             extra[f"intermediate/{name}.ply"] = ply_bytes(pts)
         if result.segmentation:  # point labels (0 none, 1 trunk, 2 + k branch k) and the voxel graph
             buffer = io.BytesIO()
-            np.savez_compressed(buffer, **result.segmentation)
+            np.savez_compressed(buffer, allow_pickle=False, **result.segmentation)  # type: ignore[arg-type]
             extra["intermediate/segmentation.npz"] = buffer.getvalue()
     return write_tree_dir(result.tree, Path(out), sides=sides, extra=extra)

@@ -1,0 +1,70 @@
+"""Segmentation by topology on real scans: the branch count against TreeQSM's model of the same cloud,
+the saved segmentation, and the same tree from a moved or turned cloud."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from prunevis.cli import main
+from prunevis.model import load_tree
+from prunevis.recon.clouds import read_cloud
+from prunevis.recon.orient import guess_units, guess_up
+from prunevis.recon.pipeline import reconstruct
+from tests.conftest import real_path
+
+
+def qsm_primaries(path) -> int:
+    table = np.loadtxt(path)
+    return len(np.unique(table[table[:, 13] == 1, 12]))  # TreeQSM: branch ids of BranchOrder 1
+
+
+def test_archi_tree1_has_treeqsms_primaries_and_saves_its_segmentation(tmp_path) -> None:
+    pytest.importorskip("laspy", reason="reading LAS needs the laspy package (the recon extra)")
+    cloud = real_path("clouds", "archi-tree1", "Tree_1_point_cloud.las")
+    qsm = real_path("qsm", "Tree_1_TreeQSM.txt")
+    out = tmp_path / "recon"
+    args = ["reconstruct", str(cloud), "--out", str(out), "--save-intermediate", "--units", "m", "--up", "+z"]
+    assert main(args) == 0
+    tree = load_tree(out)
+    assert len(tree.branches) == qsm_primaries(qsm) == 9
+    seg = np.load(out / "intermediate" / "segmentation.npz")
+    labels = seg["labels"]
+    assert len(labels) == len(seg["points"]) == len(seg["voxel_of_point"])
+    assert set(np.unique(labels)) >= {1, 2}  # trunk and branches
+    assert labels.max() - 1 >= len(tree.branches)
+    assert np.isfinite(seg["geodesic_distance"]).mean() > 0.5
+
+
+def test_units_and_up_come_from_the_cloud() -> None:
+    pts = read_cloud(real_path("clouds", "adtree", "tree7.xyz"))
+    assert guess_units(pts) == "m" and guess_units(100 * pts) == "cm" and guess_units(1000 * pts) == "mm"
+    turn = Rotation.from_euler("xyz", [70, -20, 30], degrees=True).as_matrix()
+    up = guess_up(pts)
+    assert up[2] > np.cos(np.radians(10))  # the scan is levelled: up is near +z
+    assert np.allclose(guess_up(pts @ turn.T), turn @ up, atol=1e-9)  # and turns with the cloud
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_moved_or_turned_cloud_gives_the_same_tree(tmp_path, seed) -> None:
+    pts = read_cloud(real_path("clouds", "adtree", "tree7.xyz"))[::3]
+    rng = np.random.default_rng(seed)
+    turn = Rotation.random(random_state=seed).as_matrix()
+    moved = pts @ turn.T + rng.uniform(-1e6, 1e6, 3)
+    trees = []
+    for name, p in (("base", pts), ("moved", moved)):
+        path = tmp_path / f"{name}.xyz"
+        np.savetxt(path, p, fmt="%.9f")  # a UTM-sized cloud, written as precisely as float64 holds it
+        trees.append(reconstruct(path).tree)
+    a, b = trees
+    assert len(a.branches) == len(b.branches) >= 1
+    assert abs(a.trunk.circles.radii[0] - b.trunk.circles.radii[0]) < 0.00025
+    for x, y in zip(a.branches, b.branches):
+        assert abs(x.diameter - y.diameter) < 0.0005
+        # the angle with the trunk's base axis does not depend on the pose
+        ta = a.trunk.circles.centers[-1] - a.trunk.circles.centers[0]
+        tb = b.trunk.circles.centers[-1] - b.trunk.circles.centers[0]
+        angle = [np.degrees(np.arccos(abs(t @ c.cylinder.axis) / np.linalg.norm(t)))
+                 for t, c in ((ta, x), (tb, y))]
+        assert abs(angle[0] - angle[1]) < 1.0
