@@ -10,13 +10,15 @@ process's high-water mark reset at each stage on Linux), and the accuracy starti
 the primary branches, the median absolute diameter error and the median angle between the
 reconstructed and true basal cylinder axes. Each capture is also reconstructed with its poses
 withheld, to measure the skeleton-feature merge: the turn left in the back view's recovered pose
-and how far that error moves the tree's points.
+and how far that error moves the tree's points. Then the real scans against their QSMs, and with
+``BENCH_RECON_AGAINST=<rev>`` the pipeline's time beside that revision (benchmarks/recon_real.py).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -30,6 +32,9 @@ from prunevis.recon.config import ReconConfig
 from prunevis.recon.pipeline import STAGES, reconstruct
 from prunevis.synth.kinect import KinectIntrinsics, _Scene, view_pose, write_capture
 from prunevis.synth.tree import generate_tree
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from recon_real import against_revision, real_figures  # noqa: E402
 
 SEEDS = (1, 2, 3, 4, 5)
 
@@ -137,6 +142,10 @@ def main() -> int:
     out.write(f"mean wall time per tree {np.mean(totals):.2f} s (target < 5 s on 2 cores); "
               f"mean recall {np.mean(recalls):.2f}; median |diameter error| {1000 * np.nanmedian(errors):.1f} mm; "
               f"median axis error {np.degrees(np.nanmedian(axes)):.1f} deg\n")
+    real_figures(lambda line: out.write(line + "\n"))
+    against = os.environ.get("BENCH_RECON_AGAINST")
+    if against:
+        against_revision(against, lambda line: out.write(line + "\n"))
     return 0
 
 
