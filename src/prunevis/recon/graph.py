@@ -100,7 +100,8 @@ def _join_pieces(centres: np.ndarray, edges: np.ndarray, base: np.ndarray, max_g
 
 
 def cloud_graph(points: np.ndarray, spacing: float, base_height_m: float, voxel_factor: float = 1.5,
-                link_factor: float = 4.0, shell_factor: float = 3.0, gap_factor: float = 6.0) -> CloudGraph:
+                link_factor: float = 4.0, shell_factor: float = 3.0, gap_factor: float = 6.0,
+                min_gap_m: float = 0.0) -> CloudGraph:
     """The voxel graph of a levelled cloud (n, 3; +z up) and its shortest paths from the base: the
     voxels of the largest piece of the lowest ``base_height_m`` metres. Voxels are ``voxel_factor`` x
     the point ``spacing`` (m); neighbours within ``link_factor`` voxels; gaps up to ``gap_factor``
@@ -121,7 +122,7 @@ def cloud_graph(points: np.ndarray, spacing: float, base_height_m: float, voxel_
     _, lab = connected_components(g, directed=False)
     weight = np.bincount(lab, weights=counts[low])
     base = low[lab == int(np.argmax(weight))]
-    edges = _join_pieces(centres, edges, base, gap_factor * voxel)
+    edges = _join_pieces(centres, edges, base, max(gap_factor * voxel, min_gap_m))
     length = np.linalg.norm(centres[edges[:, 0]] - centres[edges[:, 1]], axis=1) + 1e-9
     graph = coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
     dist, pred, _ = dijkstra(graph, directed=False, indices=base, min_only=True, return_predecessors=True)

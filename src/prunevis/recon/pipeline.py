@@ -24,7 +24,7 @@ from .config import ReconConfig
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .merge import merge_views, skeleton
 from .orient import moved
-from .segment import noise_scaled
+from .segment import noise_scaled, segment_tree, trunk_seed
 from .topology import segment_by_topology
 
 STAGES = ("load", "clouds", "merge", "segment", "branches")
@@ -78,6 +78,8 @@ def load_input(source: Path, units: str | None = None, up: str | None = None
     if units is None:
         units = chosen["units"] = guess_units(raw)
     points, origin = recentre(to_metres_z_up(raw, units, "+z"))
+    if up is None and slice_spacing(points) is not None:  # horizontal slices (TreeViz layers) say +z
+        up = chosen["up"] = "+z"
     if up is None:
         direction = guess_up(points)
         chosen["up"] = "(" + " ".join(f"{c:+.3f}" for c in direction) + ")"
@@ -86,7 +88,7 @@ def load_input(source: Path, units: str | None = None, up: str | None = None
     else:
         turn = up_rotation(up)
     meta = {"origin_m": origin @ turn.T, "chosen": chosen, "units": units, "turn": turn,
-            "heading": turn @ up_rotation(up).T if up else turn @ up_matrix(direction).T}
+            "heading": np.eye(3) if up else turn @ up_matrix(direction).T}
     return [InputView(source.stem or "cloud", points @ turn.T, False, None)], "cloud", meta
 
 
@@ -184,15 +186,18 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
     if spacing is not None:  # one layer per slice
         cfg = cfg.replace(trunk_layer_m=spacing, max_missed_layers=max(cfg.max_missed_layers, 1))
     if kind == "capture":  # background beyond the trunk's reach (walls, a backdrop) is not the tree
-        seed = np.median(merged[merged[:, 2] < ground_z + 0.3, :2], axis=0) if np.any(
-            merged[:, 2] < ground_z + 0.3) else np.median(merged[:, :2], axis=0)
-        merged = merged[np.linalg.norm(merged[:, :2] - seed, axis=1) < cfg.max_radius_m]
-    seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
+        centre, _ = trunk_seed(merged, ground_z, cfg, np.random.default_rng([cfg.seed, 1]))
+        merged = merged[np.linalg.norm(merged[:, :2] - centre, axis=1) < cfg.max_radius_m]
+    segmentation: dict[str, np.ndarray] = {}
+    if spacing is not None:  # pre-cut slices hold no topology to follow: the trunk column and its pieces
+        seg = segment_tree(merged, ground_z, cfg, rng)
+    else:
+        seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
+        assert seg.labels is not None
+        segmentation = {"points": merged, "labels": seg.labels, "voxel_centres": graph.centres,
+                        "voxel_of_point": graph.voxel_of_point, "edges": graph.edges,
+                        "geodesic_distance": graph.distance, "predecessor": graph.predecessor}
     inter["trunk_points"] = merged[seg.trunk_mask]
-    assert seg.labels is not None
-    segmentation = {"points": merged, "labels": seg.labels, "voxel_centres": graph.centres,
-                    "voxel_of_point": graph.voxel_of_point, "edges": graph.edges,
-                    "geodesic_distance": graph.distance, "predecessor": graph.predecessor}
     timings["segment"] = time.perf_counter() - t
 
     t = stage(4)

@@ -197,7 +197,7 @@ def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
     segmentation, its graph and the config scaled to the cloud's spacing (for the circle fits)."""
     if len(points) < 50:
         raise PrunevisError(f"no trunk: only {len(points)} points")
-    spacing = point_spacing(points)
+    spacing = point_spacing(np.unique(points, axis=0)) or cfg.voxel_m  # repeated points are not denser
     cfg = sparse_scaled(cfg, spacing)
     g = cloud_graph(points, spacing, base_height_m=max(2 * cfg.trunk_layer_m, 0.05))
     tree = segment_tree(g)
