@@ -17,14 +17,16 @@ import numpy as np
 
 from ..errors import PrunevisError
 from ..model.tree import StackedCircles, Tree, Trunk
+from .branches import fit_branches
 from .capture import find_capture, read_capture
 from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
-from .cylinders import model_branch
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .fit_figures import reconstruction_fit
 from .merge import merge_views, skeleton
-from .segment import noise_scaled, segment_tree
+from .orient import moved
+from .segment import noise_scaled, segment_tree, trunk_seed
+from .topology import segment_by_topology
 from .woody import require_woody
 
 STAGES = ("load", "clouds", "merge", "segment", "branches")
@@ -47,11 +49,18 @@ class ReconResult:
     tree: Tree
     provenance: dict[str, Any]
     intermediates: dict[str, np.ndarray] = field(default_factory=dict)
+    segmentation: dict[str, np.ndarray] = field(default_factory=dict)  # point labels and the graph
 
 
-def load_input(source: Path, units: str = "m", up: str = "+z") -> tuple[list[InputView], str, dict[str, Any]]:
+def load_input(source: Path, units: str | None = None, up: str | None = None
+               ) -> tuple[list[InputView], str, dict[str, Any]]:
     """Views of a capture directory, a tree directory holding ``capture/``, or a point-cloud file or
-    directory of cloud files (``units``/``up`` apply to clouds only). Returns views, kind, metadata."""
+    directory of cloud files. A cloud is scaled to metres (``units``, or ``recon.orient.guess_units``),
+    recentred on its median (``meta["origin_m"]``, in the turned frame) and turned so up is +z (``up``,
+    one of +x .. -z, or ``recon.orient.guess_up``); what was guessed is in ``meta["chosen"]``.
+    Returns views, kind, metadata."""
+    from .orient import guess_units, guess_up, heading, recentre, up_matrix
+
     source = Path(source)
     if not source.exists():
         raise PrunevisError(f"{source}: no such file or directory")
@@ -66,8 +75,23 @@ def load_input(source: Path, units: str = "m", up: str = "+z") -> tuple[list[Inp
                 assert v.depth is not None and v.intrinsics is not None
                 out.append(InputView(v.name, depth_to_points(v.depth, v.intrinsics), True, v.pose))
         return out, "capture", meta
-    points = to_metres_z_up(read_cloud(source), units, up)
-    return [InputView(source.stem or "cloud", points, False, None)], "cloud", {}
+    raw = read_cloud(source)
+    chosen = {}
+    if units is None:
+        units = chosen["units"] = guess_units(raw)
+    points, origin = recentre(to_metres_z_up(raw, units, "+z"))
+    if up is None and slice_spacing(points) is not None:  # horizontal slices (TreeViz layers) say +z
+        up = chosen["up"] = "+z"
+    if up is None:
+        direction = guess_up(points)
+        chosen["up"] = "(" + " ".join(f"{c:+.3f}" for c in direction) + ")"
+        turn = up_matrix(direction)
+        turn = heading(points @ turn.T) @ turn
+    else:
+        turn = up_rotation(up)
+    meta = {"origin_m": origin @ turn.T, "chosen": chosen, "units": units, "turn": turn,
+            "heading": np.eye(3) if up else turn @ up_matrix(direction).T}
+    return [InputView(source.stem or "cloud", points @ turn.T, False, None)], "cloud", meta
 
 
 def slice_spacing(points: np.ndarray, max_slices: int = 200) -> float | None:
@@ -96,9 +120,11 @@ def _camera(view: InputView, lv: LevelledCloud) -> np.ndarray | None:
     return lv.transform[:3, 3].copy() if view.camera else None
 
 
-def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", up: str = "+z",
+def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None = None, up: str | None = None,
                 progress: Progress | None = None, name: str | None = None) -> ReconResult:
-    """Run every stage on ``source``; see the module docstring. Deterministic for a given ``cfg.seed``."""
+    """Run every stage on ``source``; see the module docstring. Deterministic for a given ``cfg.seed``.
+    ``units``/``up`` of a cloud file: None chooses them (``load_input``); the tree is in the cloud's
+    own frame (recentring is internal)."""
     import open3d as o3d
 
     cfg = cfg or ReconConfig()
@@ -163,31 +189,41 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     t = stage(3)
     if spacing is not None:  # one layer per slice
         cfg = cfg.replace(trunk_layer_m=spacing, max_missed_layers=max(cfg.max_missed_layers, 1))
-    seg = segment_tree(merged, ground_z, cfg, rng)
+    if kind == "capture":  # background beyond the trunk's reach (walls, a backdrop) is not the tree
+        centre, _ = trunk_seed(merged, ground_z, cfg, np.random.default_rng([cfg.seed, 1]))
+        merged = merged[np.linalg.norm(merged[:, :2] - centre, axis=1) < cfg.max_radius_m]
+    segmentation: dict[str, np.ndarray] = {}
+    if spacing is not None:  # pre-cut slices hold no topology to follow: the trunk column and its pieces
+        seg = segment_tree(merged, ground_z, cfg, rng)
+    else:
+        seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
+        assert seg.labels is not None
+        segmentation = {"points": merged, "labels": seg.labels, "voxel_centres": graph.centres,
+                        "voxel_of_point": graph.voxel_of_point, "edges": graph.edges,
+                        "geodesic_distance": graph.distance, "predecessor": graph.predecessor}
     inter["trunk_points"] = merged[seg.trunk_mask]
     timings["segment"] = time.perf_counter() - t
 
     t = stage(4)
-    branches = []
     branch_cfg = noise_scaled(cfg, cfg.noise_inlier_factor * seg.noise).replace(
         branch_layer_m=max(cfg.branch_layer_m, cfg.branch_spacing_factor * seg.spacing))
-    for k, (pts, attach) in enumerate(zip(seg.branch_points, seg.attach)):
-        trunk_at = trunk_at_height(seg.trunk.centers, seg.trunk.radii, float(attach[2]))
-        piece_rng = np.random.default_rng([cfg.seed, k])  # a branch's RANSAC draws do not shift the others'
-        b = model_branch(len(branches), pts, attach, branch_cfg, piece_rng, max_radius=max(trunk_at[2], 0.005),
-                         trunk=trunk_at)
-        if b is not None:
-            inter[f"branch_{b.id}"] = pts
-            branches.append(b)
+    branches, branch_points = fit_branches(seg, branch_cfg)
+    for b, pts in zip(branches, branch_points):
+        inter[f"branch_{b.id}"] = pts
     timings["branches"] = time.perf_counter() - t
 
     trunk = Trunk(StackedCircles(seg.trunk.centers, seg.trunk.radii))
     tree_name = name or (Path(source).name if kind == "capture" and Path(source).name != "capture"
                          else Path(source).stem)
     tree = Tree(tree_name, trunk, tuple(branches), ground_z, source=f"reconstructed from {source}")
+    if kind == "cloud":  # back from the recentred frame to the cloud's own
+        back = meta["heading"].T  # the turn about +z undone: the cloud's own frame, turned up
+        tree = moved(tree, back, back @ levelled[0].transform[:3, :3] @ meta["origin_m"])
     provenance = {
         "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": kind,
-        "units": units if kind == "cloud" else "m", "up": up if kind == "cloud" else "capture",
+        "units": meta.get("units", "m"), "up": up if kind == "cloud" and up else
+        meta.get("chosen", {}).get("up", "capture"), "chosen": meta.get("chosen", {}),
+        "origin_m": np.asarray(meta.get("origin_m", np.zeros(3))).tolist(),
         "views": [{"name": v.name, "points_in": int(len(v.points)), "points_kept": int(len(lv.points)),
                    "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z,
                    "to_frame": lv.transform.tolist()}
@@ -199,4 +235,4 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
                    "branches": len(branches), "merged_points": int(len(merged))},
     }
     tree, provenance["fit"] = reconstruction_fit(tree, views, levelled, merged, cfg)
-    return ReconResult(tree, provenance, inter)
+    return ReconResult(tree, provenance, inter, segmentation)
