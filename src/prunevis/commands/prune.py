@@ -21,6 +21,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cut-distance", type=float, metavar="CM",
                         help="cut point this far beyond the trunk surface along the branch axis [cm] "
                              "(default: at the branch's first circle)")
+    parser.add_argument("--access", action="store_true",
+                        help="check that the tool reaches every cut, give each its best approach and put the cuts "
+                             "in the order that reaches most of them")
+    parser.add_argument("--tool-radius-cm", type=float, metavar="R",
+                        help="tool radius for --access [cm] (default: from the settings, 1.5)")
+    parser.add_argument("--standoff-cm", type=float, metavar="S",
+                        help="length of the tool's path for --access [cm] (default: from the settings, 30)")
+    parser.add_argument("--only-reachable", action="store_true",
+                        help="the LTR / MLD rule skips branches the tool cannot reach (implies --access)")
     parser.add_argument("--json", metavar="FILE|-", help="write the plan as JSON to FILE (- for stdout)")
     parser.add_argument("--csv", metavar="FILE|-", help="write the cuts as CSV to FILE (- for stdout)")
 
@@ -51,11 +60,28 @@ def run(args: argparse.Namespace) -> int:
     if not tree.branches:
         raise PruningError(f"{args.tree}: the tree has no branches to prune")
     measures = measure_tree(tree)
-    ids = select_by_criteria(measures, criteria)
+    table = None
+    if args.access or args.only_reachable:
+        from ..access import access_table, settings_tool
+
+        tool = settings_tool(settings, None if args.tool_radius_cm is None else args.tool_radius_cm / 100.0,
+                             None if args.standoff_cm is None else args.standoff_cm / 100.0)
+        if args.only_reachable:
+            table = access_table(tree, tree.branch_ids, tool, measures=measures,
+                                 cut_distance_m=settings.cut_distance_m if cut_distance is None else cut_distance)
+    ids = select_by_criteria(measures, criteria, reachable=None if table is None else table.reachable)
     rule_doc = {"kind": "criteria", **criteria.to_dict()}
     if rule is not None and rule.algorithm == "mld":
         rule_doc["ltr"]["max_diameter_mm"] = round(max_diameter_mm(measures.tc, rule.target, rule.coefficients), 4)
-    plan = make_plan(tree, ids, measures=measures, rule=rule_doc, settings=settings, cut_distance_m=cut_distance)
+    if args.only_reachable:
+        rule_doc["only_reachable"] = True
+    if args.access or args.only_reachable:
+        from ..access import plan_with_access
+
+        plan = plan_with_access(tree, ids, tool, measures=measures, table=table, rule=rule_doc, settings=settings,
+                                cut_distance_m=cut_distance)
+    else:
+        plan = make_plan(tree, ids, measures=measures, rule=rule_doc, settings=settings, cut_distance_m=cut_distance)
     if args.json:
         write_json_output(args.json, plan.to_dict())
     if args.csv:
@@ -71,6 +97,11 @@ def run(args: argparse.Namespace) -> int:
           f"{len(plan.cuts)} of {len(tree.branches)} branches to cut")
     for c in plan.cuts:
         x, y, z = c["cut_point_m"]
-        print(f"  branch {c['branch']:>3}: {c['diameter_cm']:.2f} cm, {c['angle_deg']:.1f} deg, ratio "
-              f"{c['ratio']:.3f}, cut at ({x:.3f}, {y:.3f}, {z:.3f}) m")
+        line = (f"  branch {c['branch']:>3}: {c['diameter_cm']:.2f} cm, {c['angle_deg']:.1f} deg, ratio "
+                f"{c['ratio']:.3f}, cut at ({x:.3f}, {y:.3f}, {z:.3f}) m")
+        if "access" in c:
+            acc = c["access"]
+            line += (f"; {acc['order']}. reachable, clearance {acc['clearance_m'] * 100:.1f} cm" if acc["reachable"]
+                     else f"; {acc['order']}. BLOCKED by {', '.join(map(str, acc['blocked_by']))}")
+        print(line)
     return 0

@@ -4,13 +4,16 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
 from ..errors import PruningError
 from .measure import BatchMeasures, TreeMeasures, ltr
 from .settings import MldCoefficients
+
+# reachable(branch_id, ids_gone) -> can the tool reach that branch's cut once ``ids_gone`` are cut
+Reachable = Callable[[int, Sequence[int]], bool]
 
 
 def check_target(target: float) -> float:
@@ -28,12 +31,23 @@ def thickness_order(measures: TreeMeasures, cut_ids: Iterable[int] = ()) -> list
     return [int(arr.ids[i]) for i in order if keep[i]]
 
 
-def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: Iterable[int] = ()) -> list[int]:
+def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: Iterable[int] = (),
+                  reachable: Reachable | None = None) -> list[int]:
     """Ids to cut, thickest first, so that LTR after them is <= ``target`` and LTR with the last of them kept
-    is > ``target`` (empty when LTR is already at or below the target). ``cut_ids`` are already gone."""
+    is > ``target`` (empty when LTR is already at or below the target). ``cut_ids`` are already gone.
+    With ``reachable``, a branch the tool cannot reach (given those gone and those chosen before it) is
+    skipped and the next thickest is taken; the target may then stay out of reach."""
     target = check_target(target)
     cut = [int(c) for c in cut_ids]
     order = thickness_order(measures, cut)
+    if reachable is not None:
+        chosen: list[int] = []
+        for b in order:
+            if ltr(measures, cut + chosen) <= target:
+                break
+            if reachable(b, cut + chosen):
+                chosen.append(b)
+        return chosen
     if not order:
         return []
     arr = measures.arrays
@@ -61,13 +75,22 @@ def max_diameter_mm(tc_m: float, target: float, coefficients: MldCoefficients | 
 
 
 def mld_algorithm(measures: TreeMeasures, target: float, coefficients: MldCoefficients | None = None,
-                  cut_ids: Iterable[int] = ()) -> list[int]:
-    """Ids of every remaining branch thicker than MD (diameter in mm > MD), thickest first."""
+                  cut_ids: Iterable[int] = (), reachable: Reachable | None = None) -> list[int]:
+    """Ids of every remaining branch thicker than MD (diameter in mm > MD), thickest first; with
+    ``reachable``, only those the tool reaches (given those gone and those chosen before)."""
     md = max_diameter_mm(measures.tc, target, coefficients)
     arr = measures.arrays
-    order = thickness_order(measures, cut_ids)
+    cut = [int(c) for c in cut_ids]
+    order = thickness_order(measures, cut)
     diam_mm = arr.diameter[arr.index_of(order)] * 1000.0
-    return [b for b, d in zip(order, diam_mm) if d > md]
+    thick = [b for b, d in zip(order, diam_mm) if d > md]
+    if reachable is None:
+        return thick
+    chosen: list[int] = []
+    for b in thick:
+        if reachable(b, cut + chosen):
+            chosen.append(b)
+    return chosen
 
 
 def batch_thickness_rank(bm: BatchMeasures, cut: np.ndarray | None = None) -> np.ndarray:

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import PruningError
 from .algorithms import (
+    Reachable,
     batch_ltr_algorithm,
     batch_mld_algorithm,
     check_target,
@@ -112,26 +113,29 @@ def _combine(masks: list[np.ndarray], combine: str) -> np.ndarray:
     return out
 
 
-def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> np.ndarray:
-    """(n,) bool over ``measures.arrays`` (tree order): the remaining branches the criteria pick."""
+def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = (),
+                  reachable: Reachable | None = None) -> np.ndarray:
+    """(n,) bool over ``measures.arrays`` (tree order): the remaining branches the criteria pick
+    (``reachable``: the LTR / MLD rule skips branches the tool cannot reach)."""
     arr = measures.arrays
     cut = [int(c) for c in cut_ids]
     keep = arr.remaining_mask(cut)
     masks = _range_masks(criteria, arr.diameter, arr.angle, arr.ratio)
     if criteria.ltr is not None:
         rule = criteria.ltr
-        ids = (ltr_algorithm(measures, rule.target, cut) if rule.algorithm == "ltr"
-               else mld_algorithm(measures, rule.target, rule.coefficients, cut))
+        ids = (ltr_algorithm(measures, rule.target, cut, reachable) if rule.algorithm == "ltr"
+               else mld_algorithm(measures, rule.target, rule.coefficients, cut, reachable))
         m = np.zeros(len(arr), dtype=bool)
         m[arr.index_of(ids)] = True
         masks.append(m)
     return _combine(masks, criteria.combine) & keep
 
 
-def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> list[int]:
+def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = (),
+                       reachable: Reachable | None = None) -> list[int]:
     """Ids of the remaining branches the criteria pick, thickest first (ties: smaller id first)."""
     cut = [int(c) for c in cut_ids]
-    mask = criteria_mask(measures, criteria, cut)
+    mask = criteria_mask(measures, criteria, cut, reachable)
     picked = {int(i) for i in measures.arrays.ids[mask]}
     return [b for b in thickness_order(measures, cut) if b in picked]
 

@@ -29,10 +29,10 @@ if TYPE_CHECKING:
     from .session import PruningSession
 
 PLAN_FORMAT = "prunevis-plan"
-PLAN_VERSION = 1
+PLAN_VERSION = 2
 CSV_COLUMNS = ("branch", "diameter_cm", "lcsa_cm2", "angle_deg", "ratio", "union_height_m",
                "cut_point_x_m", "cut_point_y_m", "cut_point_z_m", "cut_normal_x", "cut_normal_y", "cut_normal_z",
-               "approach_x", "approach_y", "approach_z")
+               "approach_x", "approach_y", "approach_z", "order", "reachable", "clearance_m", "blocked_by")
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,7 @@ class Plan:
     trunk: dict
     cuts: tuple[dict, ...] = ()
     tree_path: str | None = None
+    tool: dict | None = None
     band_after: str | None = None
     extra: dict = field(default_factory=dict)
 
@@ -60,6 +61,8 @@ class Plan:
                "rule": self.rule, "frame": self.frame, "trunk": self.trunk, "cuts": [dict(c) for c in self.cuts]}
         if out["band_after"] is None:
             del out["band_after"]
+        if self.tool is not None:
+            out["tool"] = dict(self.tool)
         return {**self.extra, **out}
 
 
@@ -130,11 +133,15 @@ def tree_frame(tree: Tree) -> dict:
 
 def make_plan(tree: Tree, cut_ids: Iterable[int], *, measures: TreeMeasures | None = None,
               rule: dict | None = None, settings: Settings | None = None, cut_distance_m: float | None = None,
-              base_cut_ids: Iterable[int] = ()) -> Plan:
+              base_cut_ids: Iterable[int] = (), tool: dict | None = None,
+              access: dict[int, dict] | None = None) -> Plan:
     """A plan cutting ``cut_ids`` (in that order) from ``tree`` whose ``base_cut_ids`` are already gone.
 
     ``rule`` describes how the cuts were chosen (default ``{"kind": "manual"}``); ``cut_distance_m`` places
-    the cut point (None: ``settings.cut_distance_m``, and None there: at the first circle).
+    the cut point (None: ``settings.cut_distance_m``, and None there: at the first circle). With ``access``
+    (branch id -> {"approach": (3,) checked direction, "reachable", "clearance_m", "blocked_by", "order"},
+    as the tool-access check gives it) and ``tool`` ({"radius_m", "standoff_m"}), each cut carries its
+    access block and checked approach, and the cuts are listed by their "order".
     """
     measures = measures or measure_tree(tree)
     settings = settings or Settings()
@@ -144,15 +151,20 @@ def make_plan(tree: Tree, cut_ids: Iterable[int], *, measures: TreeMeasures | No
         raise PruningError(f"cut distance must be >= 0 m, got {cut_distance_m}")
     base = [int(b) for b in base_cut_ids]
     ids = list(dict.fromkeys(int(b) for b in cut_ids))
+    if access is not None:
+        ids.sort(key=lambda b: int(access[b]["order"]))
     arr = measures.arrays
     index = arr.index_of(ids)
     points, normals, approach = cut_geometry(arr, index, cut_distance_m)
+    if access is not None:
+        approach = np.array([access[b]["approach"] for b in ids], np.float64).reshape(-1, 3)
     cuts = tuple({
         "branch": b, "diameter_cm": round(float(arr.diameter[i]) * 100, 4),
         "lcsa_cm2": round(float(arr.lcsa[i]) * 1e4, 4), "angle_deg": round(math.degrees(float(arr.angle[i])), 3),
         "ratio": round(float(arr.ratio[i]), 5), "union_height_m": round(float(arr.union_height[i]), 5),
         "cut_point_m": _round(p), "cut_normal": _round(nv), "approach": _round(a),
-    } for b, i, p, nv, a in zip(ids, index, points, normals, approach))
+    } | ({} if access is None else {"access": _access_block(access[b])})
+        for b, i, p, nv, a in zip(ids, index, points, normals, approach))
     after = ltr(measures, base + ids)
     rule = dict(rule or {"kind": "manual"})
     rule.setdefault("cut_distance_m", cut_distance_m)
@@ -160,7 +172,13 @@ def make_plan(tree: Tree, cut_ids: Iterable[int], *, measures: TreeMeasures | No
              "tcsa_cm2": round(measures.tcsa * 1e4, 4), "circumference_cm": round(measures.tc * 100, 4)}
     return Plan(tree=tree.name, ltr_before=round(ltr(measures, base), 6), ltr_after=round(after, 6), rule=rule,
                 frame=tree_frame(tree), trunk=trunk, cuts=cuts,
-                tree_path=None if tree.path is None else str(tree.path), band_after=settings.band(after).name)
+                tree_path=None if tree.path is None else str(tree.path), band_after=settings.band(after).name,
+                tool=None if tool is None else {k: float(tool[k]) for k in ("radius_m", "standoff_m")})
+
+
+def _access_block(found: dict) -> dict:
+    return {"reachable": bool(found["reachable"]), "clearance_m": round(float(found["clearance_m"]), 5),
+            "blocked_by": list(found["blocked_by"]), "order": int(found["order"])}
 
 
 def plan_to_json(plan: Plan) -> str:
@@ -168,15 +186,23 @@ def plan_to_json(plan: Plan) -> str:
 
 
 def plan_to_csv(plan: Plan) -> str:
-    """One row per cut, the columns of ``CSV_COLUMNS`` (the rest of the plan is in the JSON form)."""
+    """One row per cut, the columns of ``CSV_COLUMNS`` (the rest of the plan is in the JSON form); the
+    access columns are empty without an access check, blocked_by is ";"-separated."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
     for c in plan.cuts:
         writer.writerow([c["branch"], c["diameter_cm"], c.get("lcsa_cm2", ""), c.get("angle_deg", ""),
                          c.get("ratio", ""), c.get("union_height_m", ""), *c["cut_point_m"], *c["cut_normal"],
-                         *c["approach"]])
+                         *c["approach"], *_access_columns(c.get("access"))])
     return buf.getvalue()
+
+
+def _access_columns(access: dict | None) -> list:
+    if access is None:
+        return ["", "", "", ""]
+    return [access["order"], str(access["reachable"]).lower(), access["clearance_m"],
+            ";".join(str(b) for b in access["blocked_by"])]
 
 
 def write_plan(plan: Plan, path: Path | str) -> Path:
@@ -208,10 +234,10 @@ def plan_from_dict(data: object, where: str = "plan") -> Plan:
     """The plan in a JSON value (as read from a plan file), once it follows the schema."""
     data = validate_plan_dict(data, where)
     known = {"format", "version", "tree", "tree_path", "ltr_before", "ltr_after", "band_after", "rule", "frame",
-             "trunk", "cuts"}
+             "trunk", "cuts", "tool"}
     return Plan(tree=data["tree"], ltr_before=float(data["ltr_before"]), ltr_after=float(data["ltr_after"]),
                 rule=data["rule"], frame=data["frame"], trunk=data["trunk"], cuts=tuple(data["cuts"]),
-                tree_path=data.get("tree_path"), band_after=data.get("band_after"),
+                tree_path=data.get("tree_path"), band_after=data.get("band_after"), tool=data.get("tool"),
                 extra={k: v for k, v in data.items() if k not in known})
 
 

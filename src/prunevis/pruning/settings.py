@@ -17,7 +17,7 @@ from ..model.atomic import write_text_atomic
 from ..model.textio import read_json
 from . import severity
 
-SETTINGS_VERSION = 1
+SETTINGS_VERSION = 2  # 2 adds tool_radius_m and tool_standoff_m; version 1 files still load
 # MD = a + b TC + c LTR (paper equation 3): TC in cm, MD in mm. The original tool used a = -0.87.
 PAPER_MLD = (0.87, 0.553, 4.29)
 ORIGINAL_TOOL_MLD = (-0.87, 0.553, 4.29)
@@ -36,13 +36,16 @@ class MldCoefficients:
 class Settings:
     """target_ltr: unitless; well_low_factor / well_high_factor: the Well Pruned band is
     [low x target, high x target]; mld: equation 3's coefficients; cut_distance_m: the cut point's distance
-    from the trunk surface along the branch axis (None: at the branch's first circle)."""
+    from the trunk surface along the branch axis (None: at the branch's first circle); tool_radius_m and
+    tool_standoff_m: the pruning tool of the access check (a capsule of that radius, that long)."""
 
     target_ltr: float = 1.25
     well_low_factor: float = 0.6
     well_high_factor: float = 1.0
     mld: MldCoefficients = field(default_factory=MldCoefficients)
     cut_distance_m: float | None = None
+    tool_radius_m: float = 0.015
+    tool_standoff_m: float = 0.30
 
     def band(self, ltr_value: float) -> severity.Band:
         return severity.classify(ltr_value, self.target_ltr, self.well_low_factor, self.well_high_factor)
@@ -81,13 +84,16 @@ def settings_from_dict(data: object, path: Path) -> Settings:
     """Validate a parsed settings document; missing keys take their defaults, unknown keys are errors."""
     if not isinstance(data, dict):
         raise PrunevisError(f"{path}: settings: expected a JSON object")
-    known = {"version", "target_ltr", "well_low_factor", "well_high_factor", "mld", "cut_distance_m"}
+    known = {"version", "target_ltr", "well_low_factor", "well_high_factor", "mld", "cut_distance_m",
+             "tool_radius_m", "tool_standoff_m"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise PrunevisError(f"{path}: settings: unknown key(s) {', '.join(map(repr, unknown))}")
     version = data.get("version", SETTINGS_VERSION)
-    if version != SETTINGS_VERSION:
-        raise PrunevisError(f"{path}: settings: unsupported version {version!r} (expected {SETTINGS_VERSION})")
+    if version not in (1, SETTINGS_VERSION) or isinstance(version, bool):
+        raise PrunevisError(f"{path}: settings: unsupported version {version!r} (expected 1 or {SETTINGS_VERSION})")
+    if version == 1 and {"tool_radius_m", "tool_standoff_m"} & set(data):
+        raise PrunevisError(f"{path}: settings: tool_radius_m / tool_standoff_m need version {SETTINGS_VERSION}")
     defaults = Settings()
     kwargs: dict = {}
     if "target_ltr" in data:
@@ -107,6 +113,13 @@ def settings_from_dict(data: object, path: Path) -> Settings:
         kwargs["mld"] = MldCoefficients(**{k: _number(path, {**base, **mld}, k) for k in ("a", "b", "c")})
     if data.get("cut_distance_m") is not None:
         kwargs["cut_distance_m"] = _number(path, data, "cut_distance_m", minimum=0.0)
+    for key in ("tool_radius_m", "tool_standoff_m"):
+        if key in data:
+            kwargs[key] = _number(path, data, key, positive=True)
+    radius = kwargs.get("tool_radius_m", defaults.tool_radius_m)
+    standoff = kwargs.get("tool_standoff_m", defaults.tool_standoff_m)
+    if not standoff > radius:
+        raise PrunevisError(f"{path}: settings: tool_standoff_m ({standoff}) must exceed tool_radius_m ({radius})")
     return replace(defaults, **kwargs)
 
 

@@ -2,8 +2,8 @@
 
 Every module is a solid conical frustum from (p0, r0) to (p1, r1). A solid frustum is convex, so the
 distance from a point moving along a straight arm segment to it is a convex function of the position:
-the segment query is a golden-section search, run for all (segment, module) pairs at once, after pairs
-that cannot be the nearest are dropped with bounding spheres.
+the segment query is a golden-section search. The distance functions live in ``prunevis.geometry``
+(shared with the tool-access check); this class keeps the model's parameters and its queries.
 """
 
 from __future__ import annotations
@@ -12,29 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-_GOLD = (np.sqrt(5.0) - 1.0) / 2.0
+from ..geometry.frustum import frustum_axes, segment_frustum_distance
+from ..geometry.frustum import point_frustum_distance as frustum_distance
+
+__all__ = ["ObstacleModel", "PathClearance", "frustum_distance"]
+
 _CHUNK = 2_000_000  # point-module pairs per block
-
-
-def frustum_distance(q: np.ndarray, a: np.ndarray, e: np.ndarray, length: np.ndarray, r0: np.ndarray,
-                     r1: np.ndarray) -> np.ndarray:
-    """Distance (metres, 0 inside) of points q (..., 3) to solid frusta, all arguments broadcasting.
-
-    a : (..., 3) first circle centre, e : (..., 3) unit axis, length, r0, r1 : (...) metres. In the
-    frustum's meridian half-plane the solid is the trapezoid (0, 0), (0, r0), (L, r1), (L, 0); the
-    distance is the 2D distance of (axial x, radial rho) to it.
-    """
-    rel = q - a
-    x = np.sum(rel * e, axis=-1)
-    rho = np.sqrt(np.maximum(np.sum(rel * rel, axis=-1) - x * x, 0.0))
-    cap0 = np.hypot(x, np.maximum(rho - r0, 0.0))
-    cap1 = np.hypot(x - length, np.maximum(rho - r1, 0.0))
-    dr = r1 - r0
-    seg2 = length * length + dr * dr
-    t = np.clip((x * length + (rho - r0) * dr) / seg2, 0.0, 1.0)
-    side = np.hypot(x - t * length, rho - (r0 + t * dr))
-    inside = (x >= 0) & (x <= length) & (rho * length <= r0 * length + dr * x)
-    return np.where(inside, 0.0, np.minimum(np.minimum(cap0, cap1), side))
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,10 +45,7 @@ class ObstacleModel:
         return len(self.r0)
 
     def _axes(self) -> tuple[np.ndarray, np.ndarray]:
-        d = self.p1 - self.p0
-        length = np.linalg.norm(d, axis=1)
-        e = np.where(length[:, None] > 0, d / np.maximum(length, 1e-300)[:, None], np.array([0.0, 0.0, 1.0]))
-        return e, length
+        return frustum_axes(self.p0, self.p1)
 
     def mesh(self, sides: int = 12) -> tuple[np.ndarray, np.ndarray]:
         """Vertices (m * 2 * sides, 3) and faces (m * 2 * sides, 3) by the paper's transformation."""
@@ -125,56 +105,7 @@ class ObstacleModel:
         Returns the smallest distance (k,) metres (0 where a segment enters a module), the nearest module
         (k,) and the parameter t (k,) in [0, 1] of the closest point a + t (b - a).
         """
-        a, b = np.asarray(a, np.float64).reshape(-1, 3), np.asarray(b, np.float64).reshape(-1, 3)
-        k, m = len(a), len(self)
-        if m == 0:
-            return np.full(k, np.inf), np.full(k, -1), np.zeros(k)
-        e, length = self._axes()
-        centre = 0.5 * (self.p0 + self.p1)
-        sphere = np.hypot(0.5 * length, np.maximum(self.r0, self.r1))
-        ab = b - a
-        denom = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
-        pairs_s, pairs_m, pairs_t = [], [], []
-        step = max(1, _CHUNK // m)
-        for s in range(0, k, step):
-            sa, sab, sd = a[s:s + step, None], ab[s:s + step, None], denom[s:s + step, None]
-            t0 = np.clip(np.sum((centre[None] - sa) * sab, axis=-1) / sd, 0.0, 1.0)
-            closest = sa + t0[..., None] * sab
-            lower = np.linalg.norm(closest - centre[None], axis=-1) - sphere[None]
-            upper = frustum_distance(closest, self.p0[None], e[None], length[None], self.r0[None], self.r1[None])
-            cand = lower <= upper.min(axis=1, keepdims=True)
-            si, mi = np.nonzero(cand)
-            pairs_s.append(si + s)
-            pairs_m.append(mi)
-            pairs_t.append(t0[si, mi])
-        ps, pm = np.concatenate(pairs_s), np.concatenate(pairs_m)
-        args = (self.p0[pm], e[pm], length[pm], self.r0[pm], self.r1[pm])
-        pa, pab = a[ps], ab[ps]
-
-        def f(t: np.ndarray) -> np.ndarray:
-            return frustum_distance(pa + t[:, None] * pab, *args)
-
-        lo, hi = np.zeros(len(ps)), np.ones(len(ps))
-        x1, x2 = hi - _GOLD * (hi - lo), lo + _GOLD * (hi - lo)
-        f1, f2 = f(x1), f(x2)
-        for _ in range(iterations):
-            left = f1 <= f2  # the minimum lies in [lo, x2]
-            hi = np.where(left, x2, hi)
-            lo = np.where(left, lo, x1)
-            x1, x2 = np.where(left, hi - _GOLD * (hi - lo), x2), np.where(left, x1, lo + _GOLD * (hi - lo))
-            fresh = f(np.where(left, x1, x2))
-            f1, f2 = np.where(left, fresh, f2), np.where(left, f1, fresh)
-        # the ends and the sphere-closest point too (a flat or boundary minimum)
-        tc = np.stack([0.5 * (lo + hi), np.zeros(len(ps)), np.ones(len(ps)), np.concatenate(pairs_t)])
-        dc = np.stack([f(t) for t in tc])
-        best = np.argmin(dc, axis=0)
-        dist, tbest = dc[best, np.arange(len(ps))], tc[best, np.arange(len(ps))]
-        order = np.lexsort((dist, ps))
-        first = np.r_[True, ps[order][1:] != ps[order][:-1]]
-        sel = order[first]
-        out_d, out_m, out_t = np.full(k, np.inf), np.full(k, -1), np.zeros(k)
-        out_d[ps[sel]], out_m[ps[sel]], out_t[ps[sel]] = dist[sel], pm[sel], tbest[sel]
-        return out_d, out_m, out_t
+        return segment_frustum_distance(a, b, self.p0, self.r0, self.p1, self.r1, iterations)
 
     def path_clearance(self, path: np.ndarray, arm_radius_m: float = 0.0) -> PathClearance:
         """Does an arm moving along the polyline ``path`` (k, 3) metres, as a tube of ``arm_radius_m``,

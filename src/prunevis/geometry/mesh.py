@@ -1,0 +1,97 @@
+"""Triangle-mesh parts: capped point distances per part, each part on its own BVH (Open3D's
+RaycastingScene, built on first use), with bounding boxes to skip parts beyond the horizon."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+
+def point_box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(n, p) metres from points (n, 3) to axis-aligned boxes lo, hi (p, 3) (0 inside)."""
+    gap = np.maximum(lo[None] - points[:, None], 0.0) + np.maximum(points[:, None] - hi[None], 0.0)
+    return np.sqrt(np.einsum("npk,npk->np", gap, gap))
+
+
+class MeshParts:
+    """Triangle meshes as parts: ``meshes`` is a sequence of (vertices (n, 3) metres, faces (m, 3) int)."""
+
+    def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
+        self.meshes = [(np.asarray(v, np.float64).reshape(-1, 3), np.asarray(f, np.int64).reshape(-1, 3))
+                       for v, f in meshes]
+        self.n_parts = len(self.meshes)
+        empty = np.array([np.inf] * 3), np.array([-np.inf] * 3)
+        bounds = [(v.min(axis=0), v.max(axis=0)) if len(f) else empty for v, f in self.meshes]
+        self.lo = np.array([b[0] for b in bounds]).reshape(-1, 3)
+        self.hi = np.array([b[1] for b in bounds]).reshape(-1, 3)
+        self._scenes: dict[int, tuple[Any, np.ndarray]] = {}
+
+    def _scene(self, part: int) -> tuple[Any, np.ndarray]:
+        """The part's RaycastingScene and the origin its float32 vertices are relative to."""
+        if part not in self._scenes:
+            import open3d as o3d
+
+            v, f = self.meshes[part]
+            origin = 0.5 * (self.lo[part] + self.hi[part])
+            scene = o3d.t.geometry.RaycastingScene()
+            scene.add_triangles(o3d.core.Tensor.from_numpy(np.ascontiguousarray(v - origin, np.float32)),
+                                o3d.core.Tensor.from_numpy(np.ascontiguousarray(f, np.uint32)))
+            self._scenes[part] = (scene, origin)
+        return self._scenes[part]
+
+    def part_distance(self, part: int, points: np.ndarray) -> np.ndarray:
+        """(n,) metres: unsigned distance of points (n, 3) to the surface of mesh ``part`` (exact, float32)."""
+        import open3d as o3d
+
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        if len(points) == 0 or len(self.meshes[part][1]) == 0:
+            return np.full(len(points), np.inf)
+        scene, origin = self._scene(part)
+        q = o3d.core.Tensor.from_numpy(np.ascontiguousarray(points - origin, np.float32))
+        return scene.compute_distance(q).numpy().astype(np.float64)
+
+    def distances(self, points: np.ndarray, horizon_m: float) -> np.ndarray:
+        """(n, n_parts) metres: min(distance of each point (n, 3) to each part's surface, ``horizon_m``);
+        only points whose distance to a part's bounding box is under the horizon are measured."""
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        out = np.full((len(points), self.n_parts), float(horizon_m))
+        if len(points) == 0 or self.n_parts == 0:
+            return out
+        near = point_box_distance(points, self.lo, self.hi) < horizon_m
+        for part in np.flatnonzero(near.any(axis=0)):
+            rows = np.flatnonzero(near[:, part])
+            out[rows, part] = np.minimum(self.part_distance(int(part), points[rows]), horizon_m)
+        return out
+
+    def inside(self, points: np.ndarray) -> np.ndarray:
+        """(n, n_parts) bool: points (n, 3) inside a part's mesh (majority of 3 ray-parity votes, so a mesh
+        with small holes still holds its inside)."""
+        import open3d as o3d
+
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        out = np.zeros((len(points), self.n_parts), bool)
+        p = points[:, None]
+        box: np.ndarray = np.all(p >= self.lo[None], axis=2) & np.all(p <= self.hi[None], axis=2)
+        for part in np.flatnonzero(box.any(axis=0)):
+            rows = np.flatnonzero(box[:, part])
+            scene, origin = self._scene(int(part))
+            q = o3d.core.Tensor.from_numpy(np.ascontiguousarray(points[rows] - origin, np.float32))
+            out[rows, part] = scene.compute_occupancy(q, nsamples=3).numpy() > 0.5
+        return out
+
+    def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:
+        """(n,) metres: min(distance of each point (n, 3) to the part ``parts`` (n,) names, ``horizon_m``)."""
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        out = np.full(len(points), float(horizon_m))
+        for part in np.unique(parts):
+            rows = np.flatnonzero(parts == part)
+            out[rows] = np.minimum(self.part_distance(int(part), points[rows]), horizon_m)
+        return out
+
+    def brute_distances(self, points: np.ndarray) -> np.ndarray:
+        """(n, n_parts) metres: every point measured against every part, no culling (a baseline)."""
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        return np.stack([self.part_distance(p, points) for p in range(self.n_parts)], axis=1) \
+            if self.n_parts else np.zeros((len(points), 0))

@@ -1,0 +1,82 @@
+"""``prunevis prune --access / --only-reachable`` on a real tree directory, plan version 2 files (JSON and
+CSV), version 1 plans and settings still read."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from prunevis.cli import main
+from prunevis.model import write_tree_dir
+from prunevis.pruning.plan import read_plan
+from prunevis.pruning.settings import load_settings
+
+from .access_trees import shield_tree
+
+
+@pytest.fixture
+def shield_dir(tmp_path):
+    return write_tree_dir(shield_tree(), tmp_path / "shield")
+
+
+def run_json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_prune_access_orders_cuts_and_writes_version_2(capsys, shield_dir, tmp_path):
+    doc = run_json(capsys, ["prune", str(shield_dir), "--diameter", "0", "50", "--access", "--json", "-"])
+    assert doc["version"] == 2 and doc["tool"] == {"radius_m": 0.015, "standoff_m": 0.3}
+    assert [(c["branch"], c["access"]["order"], c["access"]["reachable"]) for c in doc["cuts"]] == \
+        [(1, 1, True), (2, 2, True), (3, 3, False)]
+    assert doc["cuts"][2]["access"]["blocked_by"] == ["trunk"]
+    assert main(["prune", str(shield_dir), "--diameter", "0", "50", "--access", "--tool-radius-cm", "2",
+                 "--standoff-cm", "40", "--csv", str(tmp_path / "p.csv"), "--json", str(tmp_path / "p.json")]) == 0
+    assert "BLOCKED by trunk" in capsys.readouterr().out
+    rows = list(csv.DictReader(open(tmp_path / "p.csv")))
+    assert [r["order"] for r in rows] == ["1", "2", "3"] and rows[2]["blocked_by"] == "trunk"
+    assert rows[2]["reachable"] == "false"
+    assert read_plan(tmp_path / "p.json").tool == {"radius_m": 0.02, "standoff_m": 0.4}
+
+
+def test_without_access_the_plan_keeps_thickest_first_and_no_access_block(capsys, shield_dir):
+    doc = run_json(capsys, ["prune", str(shield_dir), "--diameter", "0", "50", "--json", "-"])
+    assert [c["branch"] for c in doc["cuts"]] == [1, 2, 3]  # thickest first, ties by id
+    assert "tool" not in doc and all("access" not in c for c in doc["cuts"])
+
+
+def test_only_reachable_skips_the_buried_branch(capsys, shield_dir):
+    # LTR with a tiny target takes every branch; only the reachable ones stay
+    everything = run_json(capsys, ["prune", str(shield_dir), "--algorithm", "ltr", "--target", "0.01", "--json", "-"])
+    assert 3 in [c["branch"] for c in everything["cuts"]]
+    doc = run_json(capsys, ["prune", str(shield_dir), "--algorithm", "ltr", "--target", "0.01", "--only-reachable",
+                            "--json", "-"])
+    assert doc["rule"]["only_reachable"] is True
+    assert [c["branch"] for c in doc["cuts"]] == [1, 2]
+    assert all(c["access"]["reachable"] for c in doc["cuts"])
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--tool-radius-cm", "0"], "tool radius"),
+    (["--standoff-cm", "1"], "must exceed the tool radius"),
+])
+def test_bad_tool_exits_2(capsys, shield_dir, extra, message):
+    assert main(["prune", str(shield_dir), "--access", *extra]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_version_1_plans_and_settings_still_read(capsys, shield_dir, tmp_path):
+    doc = run_json(capsys, ["prune", str(shield_dir), "--json", "-"])
+    doc["version"] = 1
+    (tmp_path / "v1.json").write_text(json.dumps(doc))
+    assert read_plan(tmp_path / "v1.json").tool is None
+    (tmp_path / "s1.json").write_text(json.dumps({"version": 1, "target_ltr": 1.1}))
+    assert load_settings(tmp_path / "s1.json").tool_radius_m == 0.015
+    (tmp_path / "s2.json").write_text(json.dumps({"version": 2, "tool_radius_m": 0.02, "tool_standoff_m": 0.5}))
+    s = load_settings(tmp_path / "s2.json")
+    assert (s.tool_radius_m, s.tool_standoff_m) == (0.02, 0.5)
+    (tmp_path / "bad.json").write_text(json.dumps({"version": 2, "tool_radius_m": 0.2, "tool_standoff_m": 0.1}))
+    with pytest.raises(Exception, match="must exceed"):
+        load_settings(tmp_path / "bad.json")
