@@ -80,3 +80,13 @@ def test_version_1_plans_and_settings_still_read(capsys, shield_dir, tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps({"version": 2, "tool_radius_m": 0.2, "tool_standoff_m": 0.1}))
     with pytest.raises(Exception, match="must exceed"):
         load_settings(tmp_path / "bad.json")
+
+
+def test_batch_access_puts_the_reachable_share_in_the_table(capsys, shield_dir, tmp_path):
+    out = tmp_path / "results"
+    assert main(["batch", str(shield_dir), "--out", str(out), "--serial", "--access"]) == 0
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    plan = json.loads((out / "trees" / rows[0]["tree_id"] / "plan.json").read_text())
+    reached = sum(c["access"]["reachable"] for c in plan["cuts"])
+    assert float(rows[0]["reachable_share"]) == round(reached / len(plan["cuts"]), 4)
+    assert "reachable_share" in (out / "summary.md").read_text()

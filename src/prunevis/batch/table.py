@@ -53,6 +53,8 @@ def write_summary(rows: list[dict[str, Any]], out: Path) -> Path:
     lines += [f"![{name}]({name})" for name in plots] + [""]
     keys = ["tree_id", "status", "trunk_diameter_cm", "branch_count", "ltr_before", "ltr_after", "cuts", "recall",
             "within_5mm_fraction", "wall_s", "error"]
+    if any(r.get("reachable_share") is not None for r in rows):
+        keys.insert(7, "reachable_share")
     lines += ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join(_fmt(r.get(k)).replace("|", "/") for k in keys) + " |" for r in rows]
     path = out / "summary.md"

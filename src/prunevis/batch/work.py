@@ -13,7 +13,8 @@ from .jobs import Job
 
 COLUMNS = ("tree_id", "input", "status", "trunk_diameter_cm", "branch_count", "ltr_before", "ltr_after",
            "cuts", "plan_file", "recall", "precision", "diameter_abs_err_mm_median", "within_5mm_fraction",
-           "angle_abs_err_deg_median", "trunk_diameter_err_mm", "cut_agreement_ltr", "wall_s", "error")
+           "angle_abs_err_deg_median", "trunk_diameter_err_mm", "cut_agreement_ltr", "reachable_share", "wall_s",
+           "error")
 ACCURACY_KEYS = ("recall", "precision", "diameter_abs_err_mm_median", "within_5mm_fraction",
                  "angle_abs_err_deg_median", "trunk_diameter_err_mm", "cut_agreement_ltr")
 
@@ -63,8 +64,16 @@ def _stages(job: Job, out: Path, settings_path: str | None, row: dict[str, Any])
         algorithm = job.options.get("algorithm", "ltr")
         cuts = (ltr_algorithm(measures, target) if algorithm == "ltr"
                 else mld_algorithm(measures, target, settings.mld))
-        plan = make_plan(tree, cuts, measures=measures, settings=settings,
-                         rule={"kind": "algorithm", "algorithm": algorithm, "target_ltr": target})
+        rule = {"kind": "algorithm", "algorithm": algorithm, "target_ltr": target}
+        if job.options.get("access"):
+            from ..access import plan_with_access, settings_tool
+
+            plan = plan_with_access(tree, cuts, settings_tool(settings), measures=measures, settings=settings,
+                                    rule=rule)
+            reached = sum(bool(c["access"]["reachable"]) for c in plan.cuts)
+            row["reachable_share"] = round(reached / len(plan.cuts), 4) if plan.cuts else None
+        else:
+            plan = make_plan(tree, cuts, measures=measures, settings=settings, rule=rule)
         plan_file = write_plan(plan, folder / "plan.json")
         row.update(ltr_before=plan.ltr_before, ltr_after=plan.ltr_after, cuts=len(plan.cuts),
                    plan_file=str(plan_file))

@@ -15,6 +15,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     parser.add_argument("--workers", type=int, help="local workers (default: one per core)")
     parser.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    parser.add_argument("--access", action="store_true",
+                        help="check every cut for tool access; the table gains each tree's share of reachable cuts")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -27,6 +29,10 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise PrunevisError(f"--workers must be at least 1, got {args.workers}")
     jobs = jobs_from_inputs(args.inputs, parse_stages(args.do))
+    if args.access:
+        from dataclasses import replace
+
+        jobs = [replace(j, options={**j.options, "access": True}) for j in jobs]
 
     def progress(done: int, total: int, row: dict) -> None:
         status = row["status"] if row["status"] == "ok" else f"FAILED: {row['error']}"

@@ -28,6 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--analyze", action="store_true", help="draw only the selected branches")
     parser.add_argument("--no-shadow", action="store_true", help="no shadow on the ground")
     parser.add_argument("--show-ids", action="store_true", help="label each drawn branch with its id")
+    parser.add_argument("--access", action="store_true",
+                        help="mark each checked cut (the --select ids, else the LTR cuts) by tool access and draw "
+                             "the current cut's tool along its path")
     parser.add_argument("--turntable", type=int, default=0, metavar="N",
                         help="N frames all round the tree, starting at --azimuth")
     parser.add_argument("--fps", type=float, default=12.0, help="frames per second of a turntable GIF/MP4")
@@ -59,6 +62,22 @@ def parse_ids(text: str, known: list[int], option: str) -> tuple[int, ...]:
     if unknown:
         raise PrunevisError(f"{option}: no branch {', '.join(map(str, unknown))} (the tree has {known})")
     return ids
+
+
+def _draw_access(image, tree, camera, selected: tuple[int, ...], cut: frozenset, settings_path):  # type: ignore[no-untyped-def]
+    """The picture with the access marks of the selected cuts (else the LTR rule's at the settings target)."""
+    from ..access import plan_with_access, settings_tool
+    from ..pruning.algorithms import ltr_algorithm
+    from ..pruning.measure import measure_tree
+    from ..pruning.settings import load_settings
+    from ..render.access_marks import draw_access
+
+    settings = load_settings(settings_path)
+    measures = measure_tree(tree)
+    ids = list(selected) or ltr_algorithm(measures, settings.target_ltr, sorted(cut))
+    tool = settings_tool(settings)
+    plan = plan_with_access(tree, ids, tool, measures=measures, settings=settings, base_cut_ids=sorted(cut))
+    return draw_access(image, camera, plan.cuts, plan.tool, selected[-1] if selected else None)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -100,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
         from ..render.labels import draw_labels
 
         image = draw_labels(image, tree, camera, state)
+    if args.access:
+        image = _draw_access(image, tree, camera, selected, state.cut, getattr(args, "settings", None))
     out.parent.mkdir(parents=True, exist_ok=True)
     write_bytes_atomic(out, encode_png(image))
     print(f"{out}: {size[0]}x{size[1]} ({tree.name}, {len(tree.branches)} branches)", file=sys.stdout)

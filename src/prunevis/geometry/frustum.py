@@ -116,9 +116,13 @@ def capsule_frustum_distance(a: np.ndarray, b: np.ndarray, radius_m: float, p0: 
 class FrustumParts:
     """Frusta grouped into parts (``part`` (m,) int in [0, n_parts)): capped point distances per part.
 
-    p0, p1 (m, 3), r0, r1 (m,) metres. A KD-tree of frustum centres (built on first use) limits each point
-    to the frusta whose bounding sphere comes within the horizon.
+    p0, p1 (m, 3), r0, r1 (m,) metres. Each part keeps a KD-tree of its frustum centres (built on first
+    use); a point is measured against its K nearest centres, which is exact once the K-th centre is farther
+    than the best distance plus the part's largest bounding sphere (else, or beyond K, every frustum whose
+    sphere comes within the horizon is measured).
     """
+
+    K = 8
 
     def __init__(self, p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray, part: np.ndarray,
                  n_parts: int) -> None:
@@ -129,43 +133,64 @@ class FrustumParts:
         self.e, self.length = frustum_axes(self.p0, self.p1)
         self.centre = 0.5 * (self.p0 + self.p1)
         self.sphere = np.hypot(0.5 * self.length, np.maximum(self.r0, self.r1))
-        self._tree: Any = None
+        self.members = [np.flatnonzero(self.part == k) for k in range(self.n_parts)]
+        self.reach = np.array([self.sphere[m].max() if len(m) else 0.0 for m in self.members])
+        big = np.array([np.inf] * 3)
+        self.lo = np.array([(self.centre[m] - self.sphere[m, None]).min(0) if len(m) else big
+                            for m in self.members]).reshape(-1, 3)
+        self.hi = np.array([(self.centre[m] + self.sphere[m, None]).max(0) if len(m) else -big
+                            for m in self.members]).reshape(-1, 3)
+        self._trees: dict[int, Any] = {}
 
-    def _near(self, points: np.ndarray, horizon_m: float) -> tuple[np.ndarray, np.ndarray]:
-        """(point, frustum) index pairs whose bounding sphere comes within ``horizon_m`` of the point."""
-        if self._tree is None:
+    def _measure(self, q: np.ndarray, mi: np.ndarray) -> np.ndarray:
+        return point_frustum_distance(q, self.p0[mi], self.e[mi], self.length[mi], self.r0[mi], self.r1[mi])
+
+    def part_distance(self, k: int, points: np.ndarray, horizon_m: float) -> np.ndarray:
+        """(n,) metres: min(distance of points (n, 3) to the frusta of part ``k``, ``horizon_m``), exact."""
+        members = self.members[k]
+        out = np.full(len(points), float(horizon_m))
+        if len(members) == 0 or len(points) == 0:
+            return out
+        if k not in self._trees:
             from scipy.spatial import cKDTree
 
-            self._tree = cKDTree(self.centre)
-        lists = self._tree.query_ball_point(points, horizon_m + float(self.sphere.max()))
-        counts = np.fromiter((len(x) for x in lists), np.int64, len(points))
-        pi = np.repeat(np.arange(len(points)), counts)
-        mi = np.fromiter(itertools.chain.from_iterable(lists), np.int64, int(counts.sum()))
-        keep = np.linalg.norm(points[pi] - self.centre[mi], axis=1) - self.sphere[mi] < horizon_m
-        return pi[keep], mi[keep]
-
-    def _measure(self, points: np.ndarray, pi: np.ndarray, mi: np.ndarray) -> np.ndarray:
-        return point_frustum_distance(points[pi], self.p0[mi], self.e[mi], self.length[mi], self.r0[mi],
-                                      self.r1[mi])
+            self._trees[k] = cKDTree(self.centre[members])
+        tree, bound = self._trees[k], horizon_m + self.reach[k]
+        kk = min(self.K, len(members))
+        dc, j = tree.query(points, k=kk, distance_upper_bound=bound)
+        dc, j = dc.reshape(len(points), kk), j.reshape(len(points), kk)
+        found = j < len(members)
+        mi = members[np.where(found, j, 0)]
+        d = np.where(found, self._measure(points[:, None], mi), np.inf)
+        out = np.minimum(d.min(axis=1), horizon_m)
+        unsure = np.flatnonzero(np.isfinite(dc[:, -1]) & (out > dc[:, -1] - self.reach[k]))
+        if len(unsure):  # more candidates than K: every frustum within reach
+            lists = tree.query_ball_point(points[unsure], bound)
+            counts = np.fromiter((len(x) for x in lists), np.int64, len(unsure))
+            pi = np.repeat(unsure, counts)
+            mj = members[np.fromiter(itertools.chain.from_iterable(lists), np.int64, int(counts.sum()))]
+            np.minimum.at(out, pi, self._measure(points[pi], mj))
+        return out
 
     def distances(self, points: np.ndarray, horizon_m: float) -> np.ndarray:
         """(n, n_parts) metres: min(distance of each point (n, 3) to each part's frusta, ``horizon_m``)."""
+        from .mesh import point_box_distance
+
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.full((len(points), self.n_parts), float(horizon_m))
-        if len(self.r0) == 0 or len(points) == 0:
+        if len(points) == 0:
             return out
-        pi, mi = self._near(points, horizon_m)
-        np.minimum.at(out, (pi, self.part[mi]), self._measure(points, pi, mi))
+        near = point_box_distance(points, self.lo, self.hi) < horizon_m
+        for k in np.flatnonzero(near.any(axis=0)):
+            rows = np.flatnonzero(near[:, k])
+            out[rows, k] = self.part_distance(int(k), points[rows], horizon_m)
         return out
 
     def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:
         """(n,) metres: min(distance of each point (n, 3) to the frusta of part ``parts`` (n,), ``horizon_m``)."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.full(len(points), float(horizon_m))
-        if len(self.r0) == 0 or len(points) == 0:
-            return out
-        pi, mi = self._near(points, horizon_m)
-        same = self.part[mi] == np.asarray(parts)[pi]
-        pi, mi = pi[same], mi[same]
-        np.minimum.at(out, pi, self._measure(points, pi, mi))
+        for k in np.unique(parts):
+            rows = np.flatnonzero(parts == k)
+            out[rows] = self.part_distance(int(k), points[rows], horizon_m)
         return out

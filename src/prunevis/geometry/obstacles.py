@@ -48,12 +48,14 @@ def frustum_owners(tree: Tree, p0: np.ndarray, p1: np.ndarray, piece: np.ndarray
 
 class TreeObstacles:
     """Parts ``keys`` ("trunk", then the branch ids in tree order): their meshes (a branch without one is
-    built from its circles) and, optionally, an obstacle model's frusta (p0, r0, p1, r1, piece arrays)."""
+    built from its circles; ``meshes=False``: none) and, optionally, an obstacle model's frusta (p0, r0, p1,
+    r1, piece arrays)."""
 
-    def __init__(self, tree: Tree, frusta: tuple[np.ndarray, ...] | None = None) -> None:
+    def __init__(self, tree: Tree, frusta: tuple[np.ndarray, ...] | None = None, meshes: bool = True) -> None:
         self.keys: list[str | int] = [TRUNK] + [b.id for b in tree.branches]
-        self.meshes = MeshParts([_part_mesh(tree.trunk.mesh, tree.trunk.circles)]
-                                + [_part_mesh(b.mesh, b.circles) for b in tree.branches])
+        none = (np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+        self.meshes = MeshParts([_part_mesh(tree.trunk.mesh, tree.trunk.circles) if meshes else none]
+                                + [_part_mesh(b.mesh, b.circles) if meshes else none for b in tree.branches])
         self.frusta: FrustumParts | None = None
         if frusta is not None and len(frusta[1]):
             p0, r0, p1, r1, piece = (np.asarray(x) for x in frusta)
