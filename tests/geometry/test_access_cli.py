@@ -90,3 +90,38 @@ def test_batch_access_puts_the_reachable_share_in_the_table(capsys, shield_dir, 
     reached = sum(c["access"]["reachable"] for c in plan["cuts"])
     assert float(rows[0]["reachable_share"]) == round(reached / len(plan["cuts"]), 4)
     assert "reachable_share" in (out / "summary.md").read_text()
+
+
+def test_the_obstacle_model_of_a_citrus_tree_blocks_until_its_branch_is_cut(capsys, tmp_path):
+    """A fat secondary piece of the obstacle model (obstacles/obstacles.json), grown on branch 1, wraps the
+    cut point of branch 2: 2 is blocked by 1 until 1 is cut; without the model both are clear at once."""
+    import numpy as np
+
+    from prunevis.model import Branch, Tree
+    from prunevis.stereo.obstacle import ObstacleModel
+    from prunevis.stereo.obstacle_io import obstacle_files
+
+    from .access_trees import straight
+
+    base = shield_tree()
+    thin = Branch(1, straight([0.055, 0.0, 1.0], [1, 0, 0], 0.4, 0.01))
+    tree = Tree("citrus", base.trunk, (thin, base.branch(2)))
+    plain = write_tree_dir(tree, tmp_path / "plain")
+    model = ObstacleModel(np.array([[0.06, 0.0, 1.0]]), np.array([0.07]), np.array([[0.3, 0.0, 1.0]]),
+                          np.array([0.07]), np.array([5]))
+    extra = {f"obstacles/{k}": v for k, v in obstacle_files(model).items()}
+    citrus = write_tree_dir(tree, tmp_path / "citrus", extra=extra)
+    argv = ["--diameter", "0", "50", "--access", "--json", "-"]
+    free = run_json(capsys, ["prune", str(plain), *argv])
+    assert all(c["access"]["reachable"] for c in free["cuts"])
+    doc = run_json(capsys, ["prune", str(citrus), *argv])
+    assert [(c["branch"], c["access"]["reachable"]) for c in doc["cuts"]] == [(1, True), (2, True)]
+    from prunevis.access import access_table, tree_frusta
+    from prunevis.geometry.access import Tool
+    from prunevis.model import load_tree
+
+    loaded = load_tree(citrus)
+    assert tree_frusta(loaded) is not None
+    table = access_table(loaded, [2], Tool())
+    ok, _, _, blocked = table.check(2)
+    assert not ok and blocked == (1,)

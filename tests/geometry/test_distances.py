@@ -24,7 +24,7 @@ def random_frusta(rng, m):
     return p0, rng.uniform(0.002, 0.02, m), p1, rng.uniform(0.002, 0.02, m)
 
 
-def test_frustum_parts_match_the_dense_matrix():
+def test_frustum_parts_bound_the_exact_distances_from_below():
     rng = np.random.default_rng(1)
     p0, r0, p1, r1 = random_frusta(rng, 3000)
     part = rng.integers(0, 5, 3000)
@@ -33,9 +33,16 @@ def test_frustum_parts_match_the_dense_matrix():
     e, length = frustum_axes(p0, p1)
     dense = point_frustum_distance(pts[:, None], p0[None], e[None], length[None], r0[None], r1[None])
     want = np.stack([np.minimum(dense[:, part == p].min(axis=1), 0.05) for p in range(5)], axis=1)
-    assert np.allclose(fp.distances(pts, 0.05), want)
+    inside = np.stack([(dense[:, part == p] == 0).any(axis=1) for p in range(5)], axis=1)
+    slack = 0.036 * max(r0.max(), r1.max()) + 1e-5  # the 12-gon circumscribes the circle
+    got = fp.distances(pts, 0.05)
+    outside = ~inside
+    assert np.all(np.abs(got - want)[outside] <= slack)
+    clear = want >= slack  # outside the circumscribing prisms: a lower bound
+    assert np.all(got[clear] <= want[clear] + 1e-5)
+    assert (fp.inside(pts) == inside).all() and inside.any()
     parts = rng.integers(0, 5, 400)
-    assert np.allclose(fp.pair_distances(pts, parts, 0.05), want[np.arange(400), parts])
+    assert np.allclose(fp.pair_distances(pts, parts, 0.05), got[np.arange(400), parts], atol=1e-6)
 
 
 def test_capsule_frustum_distance_is_the_segment_distance_less_the_radius():

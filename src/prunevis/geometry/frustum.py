@@ -113,19 +113,38 @@ def capsule_frustum_distance(a: np.ndarray, b: np.ndarray, radius_m: float, p0: 
     return segment_frustum_distance(a, b, p0, r0, p1, r1)[0] - float(radius_m)
 
 
+def closed_frustum_mesh(p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray, sides: int = 12
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Closed ``sides``-gonal prisms circumscribing the frusta (p0, p1 (m, 3), r0, r1 (m,) metres): vertices
+    (m * 2 * sides, 3) and faces (m * (4 * sides - 4), 3), walls and end caps. Each solid contains its
+    frustum and lies within r (1 / cos(pi / sides) - 1) of it (3.5 % of the radius at 12 sides)."""
+    from ..model.frustum import frustum_modules
+
+    grow = 1.0 / np.cos(np.pi / sides)
+    verts, walls = frustum_modules(p0, np.asarray(r0) * grow, p1, np.asarray(r1) * grow, sides)
+    k = np.arange(1, sides - 1)
+    fan = np.concatenate([np.stack([np.zeros_like(k), k + 1, k], 1),  # first ring, facing back
+                          np.stack([np.zeros_like(k), k, k + 1], 1) + sides])  # second ring
+    caps = (fan[None] + (np.arange(len(np.atleast_1d(r0))) * 2 * sides)[:, None, None]).reshape(-1, 3)
+    return verts, np.concatenate([walls.astype(np.int64), caps])
+
+
 class FrustumParts:
     """Frusta grouped into parts (``part`` (m,) int in [0, n_parts)): capped point distances per part.
 
-    p0, p1 (m, 3), r0, r1 (m,) metres. Each part keeps a KD-tree of its frustum centres (built on first
-    use); a point is measured against its K nearest centres, which is exact once the K-th centre is farther
-    than the best distance plus the part's largest bounding sphere (else, or beyond K, every frustum whose
-    sphere comes within the horizon is measured).
+    p0, p1 (m, 3), r0, r1 (m,) metres. Distances are measured on a BVH per part (``MeshParts``) of the
+    closed 12-sided prisms circumscribing the frusta: within 3.5 % of a frustum's radius of the distance to
+    the frusta, and below it outside the prisms (so a path that keeps R from the prisms keeps R from the
+    frusta). Whether a point lies inside is decided exactly (the closed form,
+    candidates from a KD-tree of frustum centres).
     """
 
-    K = 8
+    SIDES = 12
 
     def __init__(self, p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray, part: np.ndarray,
                  n_parts: int) -> None:
+        from .mesh import MeshParts
+
         self.p0, self.p1 = np.asarray(p0, np.float64).reshape(-1, 3), np.asarray(p1, np.float64).reshape(-1, 3)
         self.r0, self.r1 = np.asarray(r0, np.float64).reshape(-1), np.asarray(r1, np.float64).reshape(-1)
         self.part = np.asarray(part, np.int64).reshape(-1)
@@ -133,64 +152,38 @@ class FrustumParts:
         self.e, self.length = frustum_axes(self.p0, self.p1)
         self.centre = 0.5 * (self.p0 + self.p1)
         self.sphere = np.hypot(0.5 * self.length, np.maximum(self.r0, self.r1))
-        self.members = [np.flatnonzero(self.part == k) for k in range(self.n_parts)]
-        self.reach = np.array([self.sphere[m].max() if len(m) else 0.0 for m in self.members])
-        big = np.array([np.inf] * 3)
-        self.lo = np.array([(self.centre[m] - self.sphere[m, None]).min(0) if len(m) else big
-                            for m in self.members]).reshape(-1, 3)
-        self.hi = np.array([(self.centre[m] + self.sphere[m, None]).max(0) if len(m) else -big
-                            for m in self.members]).reshape(-1, 3)
-        self._trees: dict[int, Any] = {}
-
-    def _measure(self, q: np.ndarray, mi: np.ndarray) -> np.ndarray:
-        return point_frustum_distance(q, self.p0[mi], self.e[mi], self.length[mi], self.r0[mi], self.r1[mi])
-
-    def part_distance(self, k: int, points: np.ndarray, horizon_m: float) -> np.ndarray:
-        """(n,) metres: min(distance of points (n, 3) to the frusta of part ``k``, ``horizon_m``), exact."""
-        members = self.members[k]
-        out = np.full(len(points), float(horizon_m))
-        if len(members) == 0 or len(points) == 0:
-            return out
-        if k not in self._trees:
-            from scipy.spatial import cKDTree
-
-            self._trees[k] = cKDTree(self.centre[members])
-        tree, bound = self._trees[k], horizon_m + self.reach[k]
-        kk = min(self.K, len(members))
-        dc, j = tree.query(points, k=kk, distance_upper_bound=bound)
-        dc, j = dc.reshape(len(points), kk), j.reshape(len(points), kk)
-        found = j < len(members)
-        mi = members[np.where(found, j, 0)]
-        d = np.where(found, self._measure(points[:, None], mi), np.inf)
-        out = np.minimum(d.min(axis=1), horizon_m)
-        unsure = np.flatnonzero(np.isfinite(dc[:, -1]) & (out > dc[:, -1] - self.reach[k]))
-        if len(unsure):  # more candidates than K: every frustum within reach
-            lists = tree.query_ball_point(points[unsure], bound)
-            counts = np.fromiter((len(x) for x in lists), np.int64, len(unsure))
-            pi = np.repeat(unsure, counts)
-            mj = members[np.fromiter(itertools.chain.from_iterable(lists), np.int64, int(counts.sum()))]
-            np.minimum.at(out, pi, self._measure(points[pi], mj))
-        return out
+        meshes = []
+        for k in range(self.n_parts):
+            rows = np.flatnonzero(self.part == k)
+            meshes.append(closed_frustum_mesh(self.p0[rows], self.r0[rows], self.p1[rows], self.r1[rows],
+                                              self.SIDES) if len(rows) else (np.zeros((0, 3)), np.zeros((0, 3))))
+        self.meshes = MeshParts(meshes)
+        self._tree: Any = None
 
     def distances(self, points: np.ndarray, horizon_m: float) -> np.ndarray:
         """(n, n_parts) metres: min(distance of each point (n, 3) to each part's frusta, ``horizon_m``)."""
-        from .mesh import point_box_distance
-
-        points = np.asarray(points, np.float64).reshape(-1, 3)
-        out = np.full((len(points), self.n_parts), float(horizon_m))
-        if len(points) == 0:
-            return out
-        near = point_box_distance(points, self.lo, self.hi) < horizon_m
-        for k in np.flatnonzero(near.any(axis=0)):
-            rows = np.flatnonzero(near[:, k])
-            out[rows, k] = self.part_distance(int(k), points[rows], horizon_m)
-        return out
+        return self.meshes.distances(points, horizon_m)
 
     def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:
         """(n,) metres: min(distance of each point (n, 3) to the frusta of part ``parts`` (n,), ``horizon_m``)."""
+        return self.meshes.pair_distances(points, parts, horizon_m)
+
+    def inside(self, points: np.ndarray) -> np.ndarray:
+        """(n, n_parts) bool: points (n, 3) inside (or on) a frustum of the part."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
-        out = np.full(len(points), float(horizon_m))
-        for k in np.unique(parts):
-            rows = np.flatnonzero(parts == k)
-            out[rows] = self.part_distance(int(k), points[rows], horizon_m)
+        out = np.zeros((len(points), self.n_parts), bool)
+        if len(self.r0) == 0 or len(points) == 0:
+            return out
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            self._tree = cKDTree(self.centre)
+        lists = self._tree.query_ball_point(points, float(self.sphere.max()))
+        counts = np.fromiter((len(x) for x in lists), np.int64, len(points))
+        pi = np.repeat(np.arange(len(points)), counts)
+        mi = np.fromiter(itertools.chain.from_iterable(lists), np.int64, int(counts.sum()))
+        keep = np.linalg.norm(points[pi] - self.centre[mi], axis=1) <= self.sphere[mi]
+        pi, mi = pi[keep], mi[keep]
+        d = point_frustum_distance(points[pi], self.p0[mi], self.e[mi], self.length[mi], self.r0[mi], self.r1[mi])
+        out[pi[d <= 0.0], self.part[mi[d <= 0.0]]] = True
         return out

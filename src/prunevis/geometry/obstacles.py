@@ -79,5 +79,6 @@ class TreeObstacles:
         return out
 
     def inside(self, points: np.ndarray) -> np.ndarray:
-        """(n, parts) bool: points (n, 3) inside a part's mesh (a frustum's inside is already at distance 0)."""
-        return self.meshes.inside(points)
+        """(n, parts) bool: points (n, 3) inside a part's mesh or one of its frusta."""
+        out = self.meshes.inside(points)
+        return out | self.frusta.inside(points) if self.frusta is not None else out
