@@ -12,7 +12,8 @@ In one run this prints, for the workload (all LTR cuts x 256 directions, tool R 
   measured against every part (no culling, no horizon, no refinement), on a subset of the directions,
   scaled per path to the full workload; the ratio is baseline / ours;
 - the greedy order against brute force over all orders on small crowded trees (reachable cuts, ratio).
-Timings are wall times on this machine, as loaded as it is during the run.
+Timings are wall times (and the process's CPU time, all threads) on this machine, as loaded as it is during
+the run; the load average is printed first.
 """
 
 from __future__ import annotations
@@ -88,18 +89,19 @@ def run_workload(label: str, tree, ids, obstacles, frusta: bool, repeats: int, b
     t = time.perf_counter()
     table = access_table(tree, ids, tool, obstacles=obstacles)
     cold = time.perf_counter() - t
-    times = []
+    times, cpu = [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         table = access_table(tree, ids, tool, obstacles=obstacles)
         found = table.cutting_order(ids)
         times.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
     paths = table.directions.shape[0] * table.directions.shape[1]
     ours = min(times)
     brute = brute_per_path(obstacles, table, frusta, brute_dirs) * paths
     reach = sum(c.reachable for c in found)
-    say(f"{label}: {len(ids)} cuts x 256 directions = {paths} paths; ours {ours:.3f} s (best of {repeats}; "
-        f"cold {cold:.3f} s), brute force {brute:.2f} s (from {brute_dirs} directions per cut) -> "
+    say(f"{label}: {len(ids)} cuts x 256 directions = {paths} paths; ours {ours:.3f} s wall, {min(cpu):.3f} s CPU "
+        f"(best of {repeats}; cold {cold:.3f} s), brute force {brute:.2f} s (from {brute_dirs} directions per cut) -> "
         f"{brute / ours:.0f}x; {reach}/{len(ids)} cuts reachable")
 
 
@@ -141,6 +143,9 @@ def main() -> None:
     ids = ltr_algorithm(measure_tree(tree), 1.0)
     verts = len(tree.trunk.mesh.vertices if tree.trunk.mesh else []) + sum(len(b.mesh.vertices) for b in tree.branches
                                                                             if b.mesh is not None)
+    import os
+
+    say(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     say(f"tree1: {len(tree.branches)} branches, {verts} mesh vertices loaded; LTR 1.0 cuts {ids}")
     repeats = 1 if args.quick else 3
     run_workload("meshes", tree, ids, TreeObstacles(tree), False, repeats, 4 if args.quick else 8)

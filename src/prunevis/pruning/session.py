@@ -11,6 +11,7 @@ from collections.abc import Iterable
 from ..errors import PruningError
 from ..model.tree import Tree
 from . import measure as _measure
+from .algorithms import Reachable
 from .criteria import Criteria, select_by_criteria
 from .events import Emitter, SessionEvent
 from .settings import Settings
@@ -129,9 +130,10 @@ class PruningSession:
         self._check(ids)
         self._set_selected(list(dict.fromkeys(ids)))
 
-    def apply_criteria(self, criteria: Criteria) -> list[int]:
-        """Select the remaining branches the criteria pick (thickest first); returns their ids."""
-        ids = select_by_criteria(self.measures, criteria, self._cut)
+    def apply_criteria(self, criteria: Criteria, reachable: Reachable | None = None) -> list[int]:
+        """Select the remaining branches the criteria pick (thickest first); returns their ids
+        (``reachable``: the LTR / MLD rule skips branches the tool cannot reach)."""
+        ids = select_by_criteria(self.measures, criteria, self._cut, reachable)
         self.set_selection(ids)
         return ids
 
