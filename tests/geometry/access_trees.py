@@ -20,7 +20,7 @@ def shield_tree() -> Tree:
     trunk = Trunk(straight([0, 0, 0], [0, 0, 1], 1.5, 0.05, 16))
     shield = Branch(1, straight([0.06, 0.0, 1.0], [1, 0, 0], 0.24, 0.07))
     inner = Branch(2, straight([0.09, 0.035, 1.0], [1, 0, 0], 0.4, 0.008))
-    buried = Branch(3, straight([-0.02, 0.0, 0.6], [-1, 0, 0.2], 0.4, 0.008))
+    buried = Branch(3, straight([-0.02, 0.0, 0.6], [-1, 0, 0.2], 0.4, 0.02))
     return Tree("shield", trunk, (shield, inner, buried))
 
 

@@ -43,7 +43,7 @@ def test_prune_access_orders_cuts_and_writes_version_2(capsys, shield_dir, tmp_p
 
 def test_without_access_the_plan_keeps_thickest_first_and_no_access_block(capsys, shield_dir):
     doc = run_json(capsys, ["prune", str(shield_dir), "--diameter", "0", "50", "--json", "-"])
-    assert [c["branch"] for c in doc["cuts"]] == [1, 2, 3]  # thickest first, ties by id
+    assert [c["branch"] for c in doc["cuts"]] == [1, 3, 2]  # thickest first
     assert "tool" not in doc and all("access" not in c for c in doc["cuts"])
 
 

@@ -110,6 +110,9 @@ class AutoPanel(QWidget):
         ltr_row.addWidget(QLabel("target"))
         ltr_row.addWidget(self.target)
         grid.addLayout(ltr_row)
+        self.only_reachable = QCheckBox("Only reachable (the LTR / MLD rule skips branches the tool cannot reach)",
+                                        box)
+        grid.addWidget(self.only_reachable)
         self.and_check = QCheckBox("AND (a branch must meet every switched-on criterion; off: any of them)", box)
         self.and_check.setChecked(True)
         grid.addWidget(self.and_check)

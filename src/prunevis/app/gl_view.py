@@ -53,6 +53,7 @@ class TreeGLView(QOpenGLWidget):
         self.setMouseTracking(True)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setMinimumSize(320, 240)
+        self.access_marks: tuple | None = None  # (plan cuts, tool, current id) drawn by access_overlay
 
     # ---- data ------------------------------------------------------------------------------------
     @staticmethod
@@ -131,6 +132,8 @@ class TreeGLView(QOpenGLWidget):
             self.renderer.draw(w, h, self.camera, self.state, framebuffer=self.defaultFramebufferObject())
             if self.state.show_ids:
                 self._draw_ids()
+            if self.access_marks is not None:
+                self._draw_access()
         else:
             from OpenGL import GL
 
@@ -163,6 +166,16 @@ class TreeGLView(QOpenGLWidget):
                 painter.fillRect(box, QColor(0, 0, 0, 150))
                 painter.setPen(QColor(*(round(c * 255) for c in LABEL)))
                 painter.drawText(box, Qt.AlignmentFlag.AlignCenter, text)
+        finally:
+            painter.end()
+
+    def _draw_access(self) -> None:
+        from .access_overlay import paint_access
+
+        painter = QPainter(self)
+        try:
+            cuts, tool, current = self.access_marks or ((), None, None)
+            paint_access(painter, self.project, cuts, tool, current, self.camera.view_matrix()[0, :3])
         finally:
             painter.end()
 

@@ -15,6 +15,7 @@ from PySide6.QtWidgets import QFileDialog, QMainWindow, QMessageBox, QSplitter, 
 
 from ..errors import PrunevisError
 from ..render.state import ViewState
+from .access_controller import AccessController
 from .auto_panel import AutoPanel
 from .branch_info import branch_summary
 from .branch_table import BranchTable
@@ -50,6 +51,7 @@ class MainWindow(QMainWindow):
         self.tree: Any = None
         self.hover_id: int | None = None
         self.applied_criteria: Any = None
+        self.applied_only_reachable = False
         self.manual = SessionBridge("manual", self)
         self.auto = SessionBridge("automatic", self)
         self.active = self.manual
@@ -104,6 +106,8 @@ class MainWindow(QMainWindow):
         for bridge in (self.manual, self.auto):
             bridge.changed.connect(lambda kind, b=bridge: self._on_session_changed(b, kind))
         self.auto_panel.applyRequested.connect(self.apply_criteria)
+        self.access = AccessController(self)
+        self.actions["show_access"].toggled.connect(lambda *_: self.access.refresh())
         for name in ("analyze", "highlight_rank", "show_ids"):
             self.actions[name].toggled.connect(self._update_view)
         self._update_actions()
@@ -198,6 +202,7 @@ class MainWindow(QMainWindow):
         self.tables.setCurrentIndex(index)
         self._update_view()
         self._update_actions()
+        self.access.refresh()
 
     def _on_view_clicked(self, branch_id: int | None, toggle: bool) -> None:
         session = self.session
@@ -225,6 +230,7 @@ class MainWindow(QMainWindow):
         if bridge is self.active:
             self._update_view()
             self._update_actions()
+            self.access.refresh()
 
     def view_state(self) -> ViewState:
         """What the view shows for the active session and the View switches."""
@@ -271,12 +277,14 @@ class MainWindow(QMainWindow):
             return
         try:
             criteria = self.auto_panel.criteria()
-            ids = session.apply_criteria(criteria)
+            only = self.auto_panel.only_reachable.isChecked()
+            ids = session.apply_criteria(criteria, self.access.reachable(session) if only else None)
         except PrunevisError as exc:
             self.statusBar().showMessage(str(exc))
             QMessageBox.information(self, "Apply Criteria", str(exc))
             return
         self.applied_criteria = criteria
+        self.applied_only_reachable = only
         self.statusBar().showMessage(f"{len(ids)} branch(es) meet the criteria")
 
     # ---- files -----------------------------------------------------------------------------------
@@ -304,8 +312,13 @@ class MainWindow(QMainWindow):
         rule = None
         if self.active is self.auto and self.applied_criteria is not None:
             rule = {"kind": "criteria", **self.applied_criteria.to_dict()}
+            if self.applied_only_reachable:
+                rule["only_reachable"] = True
         try:
-            plan = make_plan(session.tree, order, measures=session.measures, rule=rule, settings=self.settings)
+            if self.access.on or (rule or {}).get("only_reachable"):
+                plan = self.access.plan(session, order, rule)
+            else:
+                plan = make_plan(session.tree, order, measures=session.measures, rule=rule, settings=self.settings)
             write_plan(plan, Path(path))
         except (PrunevisError, OSError) as exc:
             report_error(self, "Export pruning plan", exc)

@@ -56,6 +56,8 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
         "highlight_rank": _action(window, "Highlight Diameter Rank", shortcut="H", checkable=True,
                                   tip="Contours from red (thickest) to green (thinnest)"),
         "show_ids": _action(window, "Show Branch IDs", shortcut="I", checkable=True),
+        "show_access": _action(window, "Tool Access", shortcut="T", checkable=True,
+                               tip="Mark each selected (else cut) branch: reachable, or blocked and by what"),
         "show_truth": _action(window, "Show Ground Truth", shortcut="G", checkable=True,
                               tip="Draw the compared true tree over this one as a translucent ghost"),
         "manual_mode": _action(window, "Manual Mode", lambda: window.tabs.setCurrentIndex(0), "Ctrl+1"),
@@ -83,7 +85,8 @@ def build_menus(window: MainWindow) -> None:
     for name in ("undo", "redo", None, "cut_current", "cut_selected", "reset", None, "severity", "mld"):
         edit.addSeparator() if name is None else edit.addAction(a[name])
     view = bar.addMenu("&View")
-    for name in ("reset_view", None, "analyze", "highlight_rank", "show_ids", "show_truth", None, "manual_mode",
+    for name in ("reset_view", None, "analyze", "highlight_rank", "show_ids", "show_access", "show_truth", None,
+                 "manual_mode",
                  "auto_mode"):
         view.addSeparator() if name is None else view.addAction(a[name])
     bar.addMenu("&Help").addAction(a["shortcuts"])
