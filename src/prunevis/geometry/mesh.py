@@ -27,6 +27,10 @@ class MeshParts:
         self.lo = np.array([b[0] for b in bounds]).reshape(-1, 3)
         self.hi = np.array([b[1] for b in bounds]).reshape(-1, 3)
         self._scenes: dict[int, tuple[Any, np.ndarray]] = {}
+        self._vertex_trees: dict[int, Any] = {}
+        # every surface point lies within its triangle's longest edge / sqrt(3) of one of its vertices
+        self.reach = np.array([float(np.linalg.norm(v[f] - v[np.roll(f, 1, axis=1)], axis=2).max()) / np.sqrt(3.0)
+                               if len(f) else 0.0 for v, f in self.meshes])
 
     def _scene(self, part: int) -> tuple[Any, np.ndarray]:
         """The part's RaycastingScene and the origin its float32 vertices are relative to."""
@@ -62,8 +66,19 @@ class MeshParts:
         near = point_box_distance(points, self.lo, self.hi) < horizon_m
         for part in np.flatnonzero(near.any(axis=0)):
             rows = np.flatnonzero(near[:, part])
+            rows = rows[self._vertex_bound(int(part), points[rows], horizon_m) < horizon_m]
             out[rows, part] = np.minimum(self.part_distance(int(part), points[rows]), horizon_m)
         return out
+
+    def _vertex_bound(self, part: int, points: np.ndarray, horizon_m: float) -> np.ndarray:
+        """(n,) metres: a lower bound on the distance to the part's surface, from its nearest vertex (a
+        KD-tree, built on first use): distance to that vertex minus the part's ``reach``."""
+        if part not in self._vertex_trees:
+            from scipy.spatial import cKDTree
+
+            self._vertex_trees[part] = cKDTree(self.meshes[part][0])
+        d, _ = self._vertex_trees[part].query(points, distance_upper_bound=horizon_m + self.reach[part])
+        return np.asarray(d) - self.reach[part]
 
     def inside(self, points: np.ndarray) -> np.ndarray:
         """(n, n_parts) bool: points (n, 3) inside a part's mesh (majority of 3 ray-parity votes, so a mesh
