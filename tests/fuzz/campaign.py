@@ -32,7 +32,14 @@ from pathlib import Path
 
 from prunevis.errors import PrunevisError
 
+from .qsm_targets import QSM_FILES, qsm_folders, read_qsm_target, target_name
+
 REAL = Path(__file__).resolve().parents[2].parent / "shared" / "real"
+TREEVIZ_SMALL = Path(__file__).resolve().parents[1] / "fixtures" / "treeviz-small"  # when tree4 is absent
+# readers fuzzed only on real files, and the file or folder each needs (reported when it is missing)
+REAL_INPUTS = {"obj": REAL / "treeviz" / "tree4" / "tree.obj", "qsm": REAL / "qsm" / "Tree_1_TreeQSM.txt",
+               "capture": REAL / "datr-apple", "rgbd": REAL / "datr-apple", "cloud.ply": REAL / "datr-apple",
+               "cloud.pcd": REAL / "treeviz" / "tree1" / "BranchCircles" / "layers10" / "layer_0.pcd"}
 TIME_LIMIT_S = 10.0
 CONFIRM_START_S = 20.0  # a fresh interpreter imports numpy, Open3D, ... first
 MEMORY_LIMIT_BYTES = 8 * 1024**3
@@ -137,6 +144,8 @@ def read_target(name: str, root: Path) -> object:
         return read_obj(root / "tree.obj")
     if name == "qsm":
         return load_tree(root / "tree_qsm.txt")
+    if target_name(name) in QSM_FILES:
+        return read_qsm_target(name, root)
     if name == "capture":
         from prunevis.recon.capture import read_capture
 
@@ -169,11 +178,11 @@ def build_targets(work: Path) -> list[Target]:
     targets.append(Target("canonical", canonical, _files(canonical), load_tree))
     plan = write_plan(make_plan(tree, [tree.branches[0].id]), work / "plan" / "plan.json")
     targets.append(Target("plan", plan.parent, [plan], lambda root: read_plan(root / "plan.json")))
+    tv = work / "treeviz"
+    shutil.copytree(REAL / "treeviz" / "tree4" if (REAL / "treeviz" / "tree4").is_dir() else TREEVIZ_SMALL, tv)
+    (tv / "tree.obj").unlink(missing_ok=True)  # meshes are fuzzed below, through the PLY parts and the OBJ target
+    targets.append(Target("treeviz", tv, _files(tv, 400_000), load_tree))
     if (REAL / "treeviz" / "tree4").is_dir():
-        tv = work / "treeviz"
-        shutil.copytree(REAL / "treeviz" / "tree4", tv)
-        (tv / "tree.obj").unlink()  # meshes are fuzzed below, through the PLY parts and the OBJ target
-        targets.append(Target("treeviz", tv, _files(tv, 400_000), load_tree))
         obj = work / "obj"
         obj.mkdir()
         shutil.copy(REAL / "treeviz" / "tree4" / "tree.obj", obj / "tree.obj")
@@ -185,6 +194,8 @@ def build_targets(work: Path) -> list[Target]:
         q.mkdir()
         shutil.copy(REAL / "qsm" / "Tree_1_TreeQSM.txt", q / "tree_qsm.txt")
         targets.append(Target("qsm", q, [q / "tree_qsm.txt"], lambda root: load_tree(root / "tree_qsm.txt")))
+    for name, folder, path in qsm_folders(work, REAL):
+        targets.append(Target(name, folder, [path], functools.partial(read_qsm_target, name)))
     targets += _cloud_and_capture_targets(work)
     targets += _stereo_targets(work)
     return targets
@@ -331,7 +342,9 @@ def run_case(target: Target, rng: random.Random) -> tuple[str, str, str]:
 
 def campaign(cases: int, seed: int, only: str | None = None) -> tuple[Counter, list[str], float]:
     with tempfile.TemporaryDirectory(prefix="prunevis-fuzz-") as tmp:
-        targets = [t for t in build_targets(Path(tmp)) if only is None or t.name == only]
+        targets = [t for t in build_targets(Path(tmp)) if only in (None, t.name, target_name(t.name))]
+        if not targets:
+            raise SystemExit(f"no reader named {only!r} has inputs here (see --help)")
         counts: Counter = Counter()
         findings: list[str] = []
         start = time.perf_counter()
@@ -366,7 +379,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", type=int, default=10_000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--confirm", nargs=2, metavar=("READER", "ROOT"), help=argparse.SUPPRESS)
-    parser.add_argument("--only", help="one reader (canonical, plan, treeviz, obj, qsm, capture, cloud.pcd, ...)")
+    parser.add_argument("--only", help="one reader (canonical, plan, treeviz, obj, qsm, treeqsm-mat, simpleforest, "
+                        "archi, appleqsm, capture, cloud.pcd, ...; archi also runs archi.generated)")
     args = parser.parse_args(argv)
     if args.confirm:
         name, root = args.confirm
@@ -378,6 +392,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\n{sum(counts.values())} cases in {seconds:.1f} s, {len(findings)} findings")
     for line in findings[:50]:
         print(" -", line)
+    covered = sorted({name for name, _ in counts})
+    missing = {} if args.only else {n: p for n, p in REAL_INPUTS.items() if n not in covered}
+    print(f"readers covered ({len(covered)}): {', '.join(covered)}")
+    for name, path in sorted(missing.items()):
+        print(f"reader not covered: {name} (its real input {path} is missing)")
+    if missing and os.environ.get("CI"):
+        print("CI must cover every reader: the real data in shared/real is missing")
+        return 1
     return 1 if findings else 0
 
 

@@ -6,11 +6,14 @@ Arrays are float64 unless stated otherwise.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+
+from .fit import TreeFit
 
 # Where a primary branch is measured: this far along its axis from the trunk surface (horticulture's LCSA
 # point, 2.5 cm from the union). Synthetic trees put their first circle there, reconstructions cut their
@@ -199,7 +202,10 @@ class GroundTruth:
 
 @dataclass(frozen=True, eq=False)
 class Tree:
-    """A trunk and its primary branches, in metres with +z up; ``ground_z`` is the ground's height."""
+    """A trunk and its primary branches, in metres with +z up; ``ground_z`` is the ground's height.
+
+    ``metadata`` holds what the source tool itself reported (e.g. TreeQSM's DBH), units in the key names.
+    """
 
     name: str
     trunk: Trunk
@@ -210,6 +216,8 @@ class Tree:
     truth: GroundTruth | None = None
     path: Path | None = None
     warnings: tuple[str, ...] = ()
+    metadata: Mapping[str, object] = field(default_factory=dict)
+    fit: TreeFit | None = None  # how well it explains the cloud it was made from (model/fit.py)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "branches", tuple(self.branches))
