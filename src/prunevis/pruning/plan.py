@@ -32,8 +32,8 @@ PLAN_FORMAT = "prunevis-plan"
 PLAN_VERSION = 2
 CSV_COLUMNS = ("branch", "diameter_cm", "lcsa_cm2", "angle_deg", "ratio", "union_height_m",
                "cut_point_x_m", "cut_point_y_m", "cut_point_z_m", "cut_normal_x", "cut_normal_y", "cut_normal_z",
-               "approach_x", "approach_y", "approach_z", "low_support", "order", "reachable", "clearance_m",
-               "blocked_by")
+               "approach_x", "approach_y", "approach_z", "order", "reachable", "clearance_m", "blocked_by",
+               "low_support")
 
 
 @dataclass(frozen=True)
@@ -204,8 +204,8 @@ def plan_to_csv(plan: Plan) -> str:
     for c in plan.cuts:
         writer.writerow([c["branch"], c["diameter_cm"], c.get("lcsa_cm2", ""), c.get("angle_deg", ""),
                          c.get("ratio", ""), c.get("union_height_m", ""), *c["cut_point_m"], *c["cut_normal"],
-                         *c["approach"], "true" if c.get("low_support") else "",
-                         *_access_columns(c.get("access"))])
+                         *c["approach"], *_access_columns(c.get("access")),
+                         "true" if c.get("low_support") else ""])
     return buf.getvalue()
 
 
