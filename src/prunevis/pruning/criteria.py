@@ -11,7 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import PruningError
-from .algorithms import batch_ltr_algorithm, batch_mld_algorithm, check_target, in_thickness_order
+from .algorithms import (
+    Reachable,
+    batch_ltr_algorithm,
+    batch_mld_algorithm,
+    check_target,
+    in_thickness_order,
+    ltr_algorithm,
+    mld_algorithm,
+)
 from .measure import BatchMeasures, TreeMeasures, require_tcsa
 from .settings import MldCoefficients
 
@@ -105,22 +113,35 @@ def _combine(masks: list[np.ndarray], combine: str) -> np.ndarray:
     return out
 
 
-def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> np.ndarray:
+def criteria_mask(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = (),
+                  reachable: Reachable | None = None) -> np.ndarray:
     """(n,) bool over ``measures.arrays`` (tree order): the remaining branches the criteria pick;
-    ``batch_criteria_mask`` on the tree as a batch of one."""
-    return _one_tree(measures, criteria, measures.cut_mask(cut_ids))
+    ``batch_criteria_mask`` on the tree as a batch of one (``reachable``: the LTR / MLD rule skips
+    branches the tool cannot reach)."""
+    gone = [int(c) for c in cut_ids]
+    return _one_tree(measures, criteria, gone, reachable)
 
 
-def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = ()) -> list[int]:
+def select_by_criteria(measures: TreeMeasures, criteria: Criteria, cut_ids: Iterable[int] = (),
+                       reachable: Reachable | None = None) -> list[int]:
     """Ids of the remaining branches the criteria pick, thickest first (ties: smaller id first)."""
-    cut = measures.cut_mask(cut_ids)
-    return in_thickness_order(measures, _one_tree(measures, criteria, cut), cut)
+    gone = [int(c) for c in cut_ids]
+    return in_thickness_order(measures, _one_tree(measures, criteria, gone, reachable), measures.cut_mask(gone))
 
 
-def _one_tree(measures: TreeMeasures, criteria: Criteria, cut: np.ndarray) -> np.ndarray:
+def _one_tree(measures: TreeMeasures, criteria: Criteria, gone: list[int], reachable: Reachable | None = None
+              ) -> np.ndarray:
+    cut = measures.cut_mask(gone)
     if criteria.ltr is not None and not cut.all():
         require_tcsa(measures)  # one tree: a zero TCSA is an error, not a NaN LTR
-    return batch_criteria_mask(measures.batch, criteria, cut)[0]
+    if reachable is None or criteria.ltr is None:
+        return batch_criteria_mask(measures.batch, criteria, cut)[0]
+    rule, arr = criteria.ltr, measures.arrays
+    ids = (ltr_algorithm(measures, rule.target, gone, reachable) if rule.algorithm == "ltr"
+           else mld_algorithm(measures, rule.target, rule.coefficients, gone, reachable))
+    picked = np.zeros(len(arr), dtype=bool)
+    picked[arr.index_of(ids)] = True
+    return _combine(_range_masks(criteria, arr.diameter, arr.angle, arr.ratio) + [picked], criteria.combine) & ~cut[0]
 
 
 def batch_criteria_mask(bm: BatchMeasures, criteria: Criteria, cut: np.ndarray | None = None) -> np.ndarray:
