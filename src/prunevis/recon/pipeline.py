@@ -216,6 +216,7 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
     tree_name = name or (Path(source).name if kind == "capture" and Path(source).name != "capture"
                          else Path(source).stem)
     tree = Tree(tree_name, trunk, tuple(branches), ground_z, source=f"reconstructed from {source}")
+    tree, fit_doc = reconstruction_fit(tree, views, levelled, merged, cfg)  # in the frame of its points
     if kind == "cloud":  # back from the recentred frame to the cloud's own
         back = meta["heading"].T  # the turn about +z undone: the cloud's own frame, turned up
         tree = moved(tree, back, back @ levelled[0].transform[:3, :3] @ meta["origin_m"])
@@ -234,5 +235,5 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
         "result": {"trunk_circles": len(trunk.circles), "branch_pieces": len(seg.branch_points),
                    "branches": len(branches), "merged_points": int(len(merged))},
     }
-    tree, provenance["fit"] = reconstruction_fit(tree, views, levelled, merged, cfg)
+    provenance["fit"] = fit_doc
     return ReconResult(tree, provenance, inter, segmentation)
