@@ -26,6 +26,7 @@ from PySide6.QtWidgets import (
 
 from ..errors import PrunevisError
 from ..render.state import ViewState
+from .access_controller import AccessController
 from .auto_panel import AutoPanel
 from .branch_info import branch_summary
 from .branch_table import BranchTable
@@ -121,6 +122,8 @@ class MainWindow(QMainWindow):
         self.view.hovered.connect(self.model.set_hover)
         self.view.cameraChanged.connect(self.photo.set_azimuth)
         self.auto_panel.applyRequested.connect(self.apply_criteria)
+        self.access = AccessController(self)  # View > Tool Access, Only reachable (app/access_controller.py)
+        self.action["show_access"].toggled.connect(lambda *_: self.access.refresh())
         self._update_actions()
         self.statusBar().showMessage("Open a tree directory (File > Open Directory)")
 
@@ -245,6 +248,7 @@ class MainWindow(QMainWindow):
             return
         if kind in ("mode", "session", "review"):
             self._update_actions()
+            self.access.refresh()
         self._update_view()
 
     def _on_view_clicked(self, branch_id: int | None, toggle: bool) -> None:
@@ -292,7 +296,9 @@ class MainWindow(QMainWindow):
         if self.model.session_of("automatic") is None:
             return
         try:
-            ids = self.model.apply_criteria(self.auto_panel.criteria())
+            session = self.model.session_of("automatic")
+            reachable = self.access.reachable(session) if self.auto_panel.only_reachable.isChecked() else None
+            ids = self.model.apply_criteria(self.auto_panel.criteria(), reachable)
         except PrunevisError as exc:
             self.statusBar().showMessage(str(exc))
             QMessageBox.information(self, "Apply Criteria", str(exc))
@@ -323,7 +329,10 @@ class MainWindow(QMainWindow):
         order = sorted(chosen, key=lambda b: (-session.measures.branches[b].diameter, b))
         rule = self.model.plan_rule(chosen)
         try:
-            plan = make_plan(session.tree, order, measures=session.measures, rule=rule, settings=self.settings)
+            if self.access.on or (rule or {}).get("only_reachable"):
+                plan = self.access.plan(session, order, rule)
+            else:
+                plan = make_plan(session.tree, order, measures=session.measures, rule=rule, settings=self.settings)
             write_plan(plan, Path(path))
         except (PrunevisError, OSError) as exc:
             report_error(self, "Export pruning plan", exc)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import partial
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from ..pruning.events import EventEmitter, SessionEvent
 from ..render.state import ViewState
@@ -92,6 +92,7 @@ class AppliedCriteria:
 
     criteria: Criteria
     ids: frozenset[int]
+    only_reachable: bool = False
 
 
 class WindowModel:
@@ -217,8 +218,9 @@ class WindowModel:
         """The criteria whose selection the automatic session still shows (or cut), else None."""
         return None if self._applied is None else self._applied.criteria
 
-    def apply_criteria(self, criteria: Criteria) -> list[int]:
-        """Select on the automatic session what ``criteria`` pick; returns the ids (PrunevisError passes)."""
+    def apply_criteria(self, criteria: Criteria, reachable: Any = None) -> list[int]:
+        """Select on the automatic session what ``criteria`` pick; returns the ids (PrunevisError passes).
+        ``reachable``: the tool-access rule; the LTR / MLD rule then skips what the tool cannot reach."""
         session = self._sessions["automatic"]
         if session is None:
             return []
@@ -227,8 +229,8 @@ class WindowModel:
         if not isinstance(session, PruningSession):
             raise TypeError("the automatic mode holds a pruning session")
         self._set_applied(None)
-        ids = session.apply_criteria(criteria)
-        self._set_applied(AppliedCriteria(criteria, frozenset(ids)))
+        ids = session.apply_criteria(criteria, reachable)
+        self._set_applied(AppliedCriteria(criteria, frozenset(ids), reachable is not None))
         return ids
 
     def plan_rule(self, chosen: Iterable[int]) -> dict | None:
@@ -237,7 +239,8 @@ class WindowModel:
         applied = self._applied
         if self._mode != "automatic" or applied is None or frozenset(chosen) != applied.ids:
             return None
-        return {"kind": "criteria", **applied.criteria.to_dict()}
+        return {"kind": "criteria", **applied.criteria.to_dict()} | (
+            {"only_reachable": True} if applied.only_reachable else {})
 
     def _set_applied(self, applied: AppliedCriteria | None) -> None:
         if applied is not self._applied:

@@ -5,13 +5,16 @@ batch of trees; the single-tree forms run it on the tree as a batch of one (``Tr
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
 from ..errors import PruningError
-from .measure import BatchMeasures, TreeMeasures, batch_ltr, require_tcsa
+from .measure import BatchMeasures, TreeMeasures, batch_ltr, ltr, require_tcsa
 from .settings import MldCoefficients
+
+# reachable(branch_id, ids_gone) -> can the tool reach that branch's cut once ``ids_gone`` are cut
+Reachable = Callable[[int, Sequence[int]], bool]
 
 
 def check_target(target: float) -> float:
@@ -34,11 +37,23 @@ def in_thickness_order(measures: TreeMeasures, chosen: np.ndarray, cut: np.ndarr
     return [int(b) for b in measures.arrays.ids[order[chosen[order]]]]
 
 
-def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: Iterable[int] = ()) -> list[int]:
+def ltr_algorithm(measures: TreeMeasures, target: float, cut_ids: Iterable[int] = (),
+                  reachable: Reachable | None = None) -> list[int]:
     """Ids to cut, thickest first, so that LTR after them is <= ``target`` and LTR with the last of them kept
     is > ``target`` (empty when LTR is already at or below the target). ``cut_ids`` are already gone.
-    ``batch_ltr_algorithm`` on the tree as a batch of one."""
+    ``batch_ltr_algorithm`` on the tree as a batch of one. With ``reachable``, a branch the tool cannot
+    reach (given those gone and those chosen before it) is skipped and the next thickest is taken; the
+    target may then stay out of reach."""
     target = check_target(target)
+    if reachable is not None:
+        gone = [int(c) for c in cut_ids]
+        chosen: list[int] = []
+        for b in thickness_order(measures, gone):
+            if ltr(measures, gone + chosen) <= target:
+                break
+            if reachable(b, gone + chosen):
+                chosen.append(b)
+        return chosen
     cut = measures.cut_mask(cut_ids)
     if not cut.all():
         require_tcsa(measures)
@@ -57,11 +72,20 @@ def max_diameter_mm(tc_m: float, target: float, coefficients: MldCoefficients | 
 
 
 def mld_algorithm(measures: TreeMeasures, target: float, coefficients: MldCoefficients | None = None,
-                  cut_ids: Iterable[int] = ()) -> list[int]:
+                  cut_ids: Iterable[int] = (), reachable: Reachable | None = None) -> list[int]:
     """Ids of every remaining branch thicker than MD (diameter in mm > MD), thickest first;
-    ``batch_mld_algorithm`` on the tree as a batch of one."""
-    cut = measures.cut_mask(cut_ids)
-    return in_thickness_order(measures, batch_mld_algorithm(measures.batch, target, coefficients, cut)[0], cut)
+    ``batch_mld_algorithm`` on the tree as a batch of one. With ``reachable``, only those the tool reaches
+    (given those gone and those chosen before)."""
+    gone = [int(c) for c in cut_ids]
+    cut = measures.cut_mask(gone)
+    thick = in_thickness_order(measures, batch_mld_algorithm(measures.batch, target, coefficients, cut)[0], cut)
+    if reachable is None:
+        return thick
+    chosen: list[int] = []
+    for b in thick:
+        if reachable(b, gone + chosen):
+            chosen.append(b)
+    return chosen
 
 
 def batch_thickness_rank(bm: BatchMeasures, cut: np.ndarray | None = None) -> np.ndarray:
