@@ -7,27 +7,34 @@ are the engine's plan (``prunevis.access.plan_with_access``), never a second rul
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QObject, Qt
 from PySide6.QtWidgets import QApplication
 
 from ..errors import PrunevisError
 
+if TYPE_CHECKING:
+    from ..geometry.access import AccessTable
+    from ..pruning.algorithms import Reachable
+    from ..pruning.plan import Plan
+    from .main_window import MainWindow
+    from .window_model import Session
+
 
 class AccessController(QObject):
     """Holds the access tables by tree and pushes marks to the view while the action is checked."""
 
-    def __init__(self, window: Any) -> None:
+    def __init__(self, window: MainWindow) -> None:
         super().__init__(window)
         self.window = window
-        self._tables: dict[int, Any] = {}
+        self._tables: dict[int, AccessTable] = {}
 
     @property
     def on(self) -> bool:
         return bool(self.window.action["show_access"].isChecked())
 
-    def table(self, session: Any) -> Any:
+    def table(self, session: Session) -> AccessTable:
         """The access table over every branch of ``session``'s tree (computed on first use)."""
         from ..access import access_table, settings_tool
 
@@ -43,11 +50,11 @@ class AccessController(QObject):
                 QApplication.restoreOverrideCursor()
         return self._tables[key]
 
-    def reachable(self, session: Any) -> Any:
+    def reachable(self, session: Session) -> Reachable:
         """The engine's reachability rule for the LTR / MLD criteria of ``session``."""
         return self.table(session).reachable
 
-    def plan(self, session: Any, order: list[int], rule: dict | None) -> Any:
+    def plan(self, session: Session, order: list[int], rule: dict | None) -> Plan:
         """The plan of ``order`` with every cut checked and in cutting order (the session's other cuts gone)."""
         from ..access import plan_with_access, settings_tool
 

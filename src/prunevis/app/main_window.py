@@ -293,10 +293,10 @@ class MainWindow(QMainWindow):
 
     def apply_criteria(self) -> None:
         """Select on the automatic session what the engine selects for the panel's criteria."""
-        if self.model.session_of("automatic") is None:
+        session = self.model.session_of("automatic")
+        if session is None:
             return
         try:
-            session = self.model.session_of("automatic")
             reachable = self.access.reachable(session) if self.auto_panel.only_reachable.isChecked() else None
             ids = self.model.apply_criteria(self.auto_panel.criteria(), reachable)
         except PrunevisError as exc:

@@ -11,13 +11,14 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import partial
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from ..pruning.events import EventEmitter, SessionEvent
 from ..render.state import ViewState
 
 if TYPE_CHECKING:
     from ..model import Tree
+    from ..pruning.algorithms import Reachable
     from ..pruning.criteria import Criteria
     from ..pruning.events import Emitter
     from ..pruning.measure import TreeMeasures
@@ -218,7 +219,7 @@ class WindowModel:
         """The criteria whose selection the automatic session still shows (or cut), else None."""
         return None if self._applied is None else self._applied.criteria
 
-    def apply_criteria(self, criteria: Criteria, reachable: Any = None) -> list[int]:
+    def apply_criteria(self, criteria: Criteria, reachable: Reachable | None = None) -> list[int]:
         """Select on the automatic session what ``criteria`` pick; returns the ids (PrunevisError passes).
         ``reachable``: the tool-access rule; the LTR / MLD rule then skips what the tool cannot reach."""
         session = self._sessions["automatic"]
