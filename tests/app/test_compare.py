@@ -250,7 +250,7 @@ def test_the_chooser_takes_a_directory_or_a_file(qtbot, tmp_path) -> None:  # no
         dialog = compare_dialog.TruthDialog(None, str(tmp_path))
         qtbot.addWidget(dialog)
         dialog.selectFile(str(chosen))
-        assert dialog.chosen() == chosen
+        assert dialog.chosen() == [chosen]
         assert dialog.align.isVisibleTo(dialog) and not dialog.align.isChecked()
         dialog.accept()
         assert dialog.result() == QDialog.DialogCode.Accepted, chosen

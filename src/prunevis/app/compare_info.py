@@ -1,13 +1,22 @@
 """The comparison's rows in Current Branch Info: matched true branch, diameter error (mm), angle error
-(deg) and union height error (mm) of the current branch, or "no match"; hidden when nothing is compared."""
+(deg) and union height error (mm) of the current branch, or "no match"; hidden when nothing is compared.
+
+With several references each row holds one line per reference ("name: value"), in the order chosen: the
+point of comparing against several QSMs is to see, branch by branch, whether the tools agree with each
+other, which a first-reference-plus-count summary would hide.
+"""
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 from PySide6.QtCore import QObject
 from PySide6.QtWidgets import QLabel
+
+if TYPE_CHECKING:
+    from .compare_controller import CompareController
 
 NO_MATCH = "no match"
 TITLES = ("Matched true branch", "Diameter error (mm)", "Angle error (deg)", "Union height error (mm)")
@@ -32,7 +41,7 @@ class CompareRows(QObject):
     """Adds the four rows to ``box`` (a BranchInfoBox) and keeps them on the current branch of its bridge
     and on ``controller``'s comparison."""
 
-    def __init__(self, box: Any, controller: Any) -> None:
+    def __init__(self, box: Any, controller: CompareController) -> None:
         super().__init__(box)
         self.box = box
         self.controller = controller
@@ -45,14 +54,26 @@ class CompareRows(QObject):
         self.refresh()
 
     def refresh(self, *_: object) -> None:
-        shown = self.controller.result is not None
+        comparison = self.controller.comparison
         for label in self.labels:
-            self.box.form.setRowVisible(label, shown)
-        if not shown:
+            self.box.form.setRowVisible(label, comparison is not None)
+        if comparison is None:
             return
         session = self.box.bridge.session
         current = None if session is None else session.current
-        row = None if current is None else self.controller.row(current)
-        texts = ("-",) * 4 if current is None else error_texts(row) if row is not None else (NO_MATCH,) + ("-",) * 3
-        for label, text in zip(self.labels, texts):
+        rows = None if current is None else self.controller.rows(current)
+        for label, text in zip(self.labels, branch_texts(comparison.labels, rows)):
             label.setText(text)
+
+
+def branch_texts(names: Sequence[str], rows: Sequence[Any] | None) -> tuple[str, ...]:
+    """The four rows' texts for the current branch's ``rows`` (one evaluation BranchRow or None per
+    reference named in ``names``; None: no current branch). One reference: its texts; several: one
+    "name: text" line per reference."""
+    if rows is None:
+        return ("-",) * len(TITLES)
+    per_ref = [error_texts(row) if row is not None else (NO_MATCH,) + ("-",) * 3 for row in rows]
+    if len(per_ref) == 1:
+        return per_ref[0]
+    return tuple("\n".join(f"{name}: {texts[k]}" for name, texts in zip(names, per_ref))
+                 for k in range(len(TITLES)))

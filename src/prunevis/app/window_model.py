@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from ..pruning.events import Emitter
     from ..pruning.measure import TreeMeasures
     from ..pruning.settings import Settings
+    from .comparison import Comparison
 
 MODES = ("manual", "automatic", "training")
 PRUNING_MODES = MODES[:2]
@@ -76,7 +77,7 @@ class Review(Protocol):
 class WindowEvent:
     """What changed: ``kind`` is "mode", "session" (``mode``'s session, or one of its events: ``detail`` is
     the engine's kind, "session" for a new session), "hover", "switch" (``detail``: the switch's name),
-    "overlay", "criteria", "review" or "message" (``detail``: the text for the status bar)."""
+    "overlay", "comparison", "criteria", "review" or "message" (``detail``: the text for the status bar)."""
 
     kind: str
     mode: str = ""
@@ -102,6 +103,7 @@ class WindowModel:
         self._hover: int | None = None
         self._switches = dict.fromkeys(SWITCHES, False)
         self._truth: Tree | None = None
+        self._comparison: Comparison | None = None
         self._applied: AppliedCriteria | None = None
         self._review: Review | None = None
 
@@ -202,6 +204,17 @@ class WindowModel:
         self._truth = tree
         self.events.emit(WindowEvent("overlay", self._mode))
         self.set_switch("show_truth", tree is not None)
+
+    @property
+    def comparison(self) -> Comparison | None:
+        """The open tree against its references (File > Compare with Ground Truth...), or None."""
+        return self._comparison
+
+    def set_comparison(self, comparison: Comparison | None) -> None:
+        """Install a comparison (None: forget it); the ghost becomes its first reference tree."""
+        self._comparison = comparison
+        self.events.emit(WindowEvent("comparison", self._mode))
+        self.set_truth(None if comparison is None else comparison.ghost)
 
     @property
     def overlay(self) -> Tree | None:
