@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QListView
 
@@ -42,7 +43,9 @@ def test_compare_with_several_references(qtbot, make_window, dialogs, tmp_path, 
     recon_path, refs = write_references(tmp_path)
     window = make_window()
     open_and_wait(qtbot, window, recon_path)
+    width = window.width()
     compare_from_menu(qtbot, window, monkeypatch, refs)  # type: ignore[arg-type]
+    assert window.width() == width  # the longer summary does not widen the window
     assert not dialogs.calls
     expected = evaluate_many(load_tree(recon_path), [read_reference(p) for p in refs], window.settings.target_ltr,
                              window.settings.mld)
@@ -86,7 +89,8 @@ def test_compare_with_several_references(qtbot, make_window, dialogs, tmp_path, 
     assert "\n" not in "".join(shown_texts(window))
 
 
-def test_the_chooser_takes_several_entries_clicked_with_ctrl(qtbot, tmp_path) -> None:  # noqa: ANN001
+@pytest.mark.parametrize("clicks", [("qsm.mat", "tree"), ("tree", "apple.json", "qsm.mat")])
+def test_the_chooser_takes_several_entries_clicked_with_ctrl(qtbot, tmp_path, clicks) -> None:  # noqa: ANN001
     folder = tmp_path / "tree"
     folder.mkdir()
     (tmp_path / "qsm.mat").write_bytes(b"")
@@ -101,11 +105,12 @@ def test_the_chooser_takes_several_entries_clicked_with_ctrl(qtbot, tmp_path) ->
     index = {view.model().index(r, 0, view.rootIndex()).data(): view.model().index(r, 0, view.rootIndex())
              for r in range(3)}
     assert set(index) == {"tree", "qsm.mat", "apple.json"}
-    for name, modifier in (("qsm.mat", Qt.KeyboardModifier.NoModifier), ("tree", Qt.KeyboardModifier.ControlModifier)):
+    for k, name in enumerate(clicks):  # a click, then Ctrl-clicks
+        modifier = Qt.KeyboardModifier.ControlModifier if k else Qt.KeyboardModifier.NoModifier
         view.scrollTo(index[name])
         qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton, modifier, view.visualRect(index[name]).center())
-    assert view.selectionModel().isSelected(index["qsm.mat"]) and view.selectionModel().isSelected(index["tree"])
-    assert set(dialog.chosen()) == {tmp_path / "qsm.mat", folder}
+    assert all(view.selectionModel().isSelected(index[name]) for name in clicks)
+    assert dialog.chosen() == [tmp_path / name for name in clicks]  # in the order clicked: the first leads
     qtbot.mouseClick(dialog.align, Qt.MouseButton.LeftButton)
     button = dialog.findChild(QDialogButtonBox).button(QDialogButtonBox.StandardButton.Open)
     assert button.text() == "Compare" and button.isEnabled()

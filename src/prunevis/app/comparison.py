@@ -59,11 +59,12 @@ class Comparison:
         return tuple(rows.get(int(recon_id)) for rows in self._rows)
 
     def status_line(self) -> str:
-        """The status bar's line: the first reference's figures, then (several) how the references agree."""
+        """The status bar's text: the first reference's figures; with several, a second line on how the
+        references agree (two lines rather than one: the window must not widen to fit them)."""
         from ..evaluate.multi import spread_line
 
         line = f"Ground truth {summary_line(self.first.summary)}"
-        return f"{line} | {spread_line(self.multi.spread)}" if self.several else line
+        return f"{line}\n{spread_line(self.multi.spread)}" if self.several else line
 
 
 def _fmt(value: float | None, spec: str, scale: float = 1.0, suffix: str = "") -> str:
