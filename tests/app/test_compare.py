@@ -260,19 +260,19 @@ def test_a_comparison_finishing_after_another_tree_opened_is_dropped(qtbot, make
                                                                      monkeypatch) -> None:  # noqa: ANN001
     import threading
 
-    import prunevis.evaluate.metrics as metrics
+    import prunevis.evaluate.multi as multi
 
     recon_path, truth_path = write_pair(tmp_path)
     window = make_window()
     open_and_wait(qtbot, window, recon_path)
     release = threading.Event()
-    real_evaluate = metrics.evaluate
+    real_evaluate = multi.evaluate
 
     def held_evaluate(*args, **kw):  # noqa: ANN002, ANN003, ANN202 - waits until the test lets it finish
         assert release.wait(30)
         return real_evaluate(*args, **kw)
 
-    monkeypatch.setattr(metrics, "evaluate", held_evaluate)
+    monkeypatch.setattr(multi, "evaluate", held_evaluate)  # what evaluate_many calls
     monkeypatch.setattr(compare_dialog, "ask_truth_path", lambda parent, start="": (truth_path, False))
     window.actions["compare"].trigger()
     assert window.compare.busy
