@@ -116,3 +116,23 @@ def test_the_chooser_takes_several_entries_clicked_with_ctrl(qtbot, tmp_path, cl
     assert button.text() == "Compare" and button.isEnabled()
     qtbot.mouseClick(button, Qt.MouseButton.LeftButton)
     assert dialog.result() == QDialog.DialogCode.Accepted and dialog.align.isChecked()
+
+
+def test_compare_a_real_qsm_with_the_other_tools(qtbot, make_window, dialogs, monkeypatch) -> None:  # noqa: ANN001
+    """The real tree of shared/real/qsm-formats: the TreeQSM model open, SimpleForest's and aRchi's chosen."""
+    from prunevis.evaluate.multi import evaluate_many, read_reference, spread_line
+    from tests.conftest import real_path
+
+    mat = real_path("qsm-formats", "treeqsm_QSM.mat")
+    refs = [real_path("qsm-formats", "simpleforest_QSM.csv"), real_path("qsm-formats", "archi_QSM2.csv")]
+    window = make_window()
+    open_and_wait(qtbot, window, mat)
+    compare_from_menu(qtbot, window, monkeypatch, refs, align=True)  # type: ignore[arg-type]
+    assert not dialogs.calls
+    expected = evaluate_many(window.tree, [read_reference(p) for p in refs], window.settings.target_ltr,
+                             window.settings.mld, align=True)
+    assert [e.summary for e in window.model.comparison.multi.evaluations] == [e.summary for e in expected.evaluations]
+    assert expected.spread["branches"]["values"] == [18, 19]  # SimpleForest 18 primaries, aRchi 19
+    assert spread_line(expected.spread) in window.compare.label.text()
+    ghost = window.view.state.overlay
+    assert ghost is not None and len(ghost.branches) == 18  # the first reference, SimpleForest's
