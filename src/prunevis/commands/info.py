@@ -43,6 +43,10 @@ def info_dict(tree: Tree, measures: TreeMeasures, settings: Settings) -> dict:
     }
     if tree.metadata:
         document["metadata"] = dict(tree.metadata)  # what the source tool itself reported
+    from ..recon.frame_fit import recorded_frame_fit
+
+    if (fit := recorded_frame_fit(tree.path if tree.path is not None and tree.path.is_dir() else None)) is not None:
+        document["frame_fit"] = fit  # how well the model explains the RGB-D frame it came from
     return document
 
 
@@ -74,6 +78,10 @@ def run(args: argparse.Namespace) -> int:
     trunk = doc["trunk"]
     print(f"{tree.name}: {len(tree.branches)} primary branches; trunk {trunk['diameter_cm']:.2f} cm across "
           f"30 cm above the ground, TCSA {trunk['tcsa_cm2']:.2f} cm2")
+    if "frame_fit" in doc:
+        from ..recon.frame_fit import frame_fit_line
+
+        print(frame_fit_line(doc["frame_fit"]))
     print(f"LTR {doc['ltr']:.3f}: {doc['band']} (target {settings.target_ltr:g})")
     print(f"{'id':>4} {'diameter_cm':>12} {'lcsa_cm2':>9} {'angle_deg':>10} {'ratio':>7} {'union_height_m':>15}")
     for b in doc["branches"]:

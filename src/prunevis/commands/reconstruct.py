@@ -26,6 +26,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--merge", choices=["auto", "poses", "skeleton"], default="auto",
                         help="initial alignment of the views: poses when all have pose.json (auto), or the "
                         "skeleton features")
+    frame = parser.add_argument_group("the RGB-D frame a camera-frame cloud came from: report how well the model "
+                                      "explains it (docs/citrus-route.md)")
+    frame.add_argument("--color", metavar="PNG", help="colour image with the tree mask in its alpha channel")
+    frame.add_argument("--depth", metavar="PNG", help="16-bit depth image in millimetres")
+    frame.add_argument("--intrinsics", metavar="JSON", help="fx fy cx cy width height")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter of the config (docs/reconstruction.md), repeatable")
 
@@ -47,6 +52,29 @@ def _overrides(items: list[str]) -> dict[str, object]:
     return out
 
 
+def _frame_fit(args: argparse.Namespace, tree: object, sensor_to_tree: list) -> dict:
+    """The frame figures (recon.frame_fit) of ``tree`` against --color's mask and --depth."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from ..errors import PrunevisError
+    from ..recon.frame_fit import frame_figures, tree_parts
+    from ..stereo.camera import check_size, read_camera, read_color, read_depth_mm
+
+    if not (args.color and args.depth and args.intrinsics):
+        raise PrunevisError("give all of --color, --depth and --intrinsics for the frame figures")
+    camera = read_camera(Path(args.intrinsics))
+    _, mask = read_color(Path(args.color))
+    if mask is None:
+        raise PrunevisError(f"{args.color}: no alpha channel: the tree mask is read from it")
+    depth = read_depth_mm(Path(args.depth))
+    check_size(camera, mask.shape, Path(args.color))
+    check_size(camera, depth.shape, Path(args.depth))
+    fig = frame_figures(tree_parts(tree), np.asarray(sensor_to_tree), camera, mask, depth)  # type: ignore[arg-type]
+    return fig.as_dict()
+
+
 def run(args: argparse.Namespace) -> int:
     from ..recon.config import ReconConfig
     from ..recon.pipeline import reconstruct
@@ -59,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"reconstruct: [{i}/{n}] {stage} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
 
     result = reconstruct(args.input, cfg, args.units, args.up, progress)
+    if args.color or args.depth or args.intrinsics:
+        result.provenance["frame_fit"] = _frame_fit(args, result.tree, result.provenance["sensor_to_tree"])
     write_reconstruction(result, args.out, args.save_intermediate)
     prov = result.provenance
     for m in prov["merge"]:
@@ -68,6 +98,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.out}: trunk of {len(tree.trunk.circles)} circles "
           f"({200 * tree.trunk.circles.radii[0]:.2f} cm at the base), {len(tree.branches)} primary branches "
           f"in {time.perf_counter() - start:.1f} s")
+    if "frame_fit" in prov:
+        from ..recon.frame_fit import frame_fit_line
+
+        print(frame_fit_line(prov["frame_fit"]))
     for b in tree.branches:
         print(f"  branch {b.id}: diameter {100 * b.diameter:.2f} cm, {len(b.circles)} circles")
     return 0

@@ -40,9 +40,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
 
+    import numpy as np
+
     from ..errors import PrunevisError
     from ..model import write_tree_dir
     from ..stereo.camera import CAMERA_TO_ZUP
+    from ..stereo.frame_report import frame_line, frame_report
     from ..stereo.obstacle_io import obstacle_files
     from ..stereo.picture import centre_line_picture
     from ..stereo.pipeline import StereoOptions, run_binocular, run_rgbd
@@ -67,15 +70,16 @@ def run(args: argparse.Namespace) -> int:
     tree, obstacles, mapping = build_tree(result, args.name or out.name, args.sides)
     report = {"image": str(image), **result.report(), "sides": args.sides, "modules": len(obstacles),
               "primary_branches": len(tree.branches), **{k: len(v) for k, v in mapping.items()}}
-    c2t = result.camera.camera_to_tree
-    extra = {f"obstacles/{k}": v for k, v in obstacle_files(obstacles, args.sides,
-                                                             CAMERA_TO_ZUP if c2t is None else c2t).items()}
+    c2t = CAMERA_TO_ZUP if result.camera.camera_to_tree is None else np.asarray(result.camera.camera_to_tree)
+    report.update(frame_report(result, tree, obstacles, c2t, args.sides))
+    extra = {f"obstacles/{k}": v for k, v in obstacle_files(obstacles, args.sides, c2t).items()}
     extra["stereo_report.json"] = (json.dumps(report, indent=1) + "\n").encode()
     extra["centre_line.png"] = centre_line_picture(result)
     write_tree_dir(tree, out, sides=args.sides, extra=extra)
     print(f"{image}: {report['centre_line_px']} centre-line pixels -> {report['key_points']} key points "
           f"({report['reduction_ratio']:.1f}x fewer), {report['segments']} segments, largest deviation "
           f"{report['max_deviation_px']:.2f} px ({report['max_deviation_mm']:.1f} mm in 3D)")
+    print(frame_line(report))
     print(f"{report['pieces']} pieces ({report['junction_px']} junction pixels removed, "
           f"{report['short_shoots_removed']} short shoots removed): trunk from {report['trunk_pieces']}, "
           f"{len(tree.branches)} primary branches, {report['secondary_pieces']} secondary pieces in the obstacle "

@@ -120,10 +120,29 @@ def _round(values: Iterable[float], digits: int = 6) -> list[float]:
     return [round(float(v), digits) + 0.0 for v in values]  # + 0.0: no negative zeros
 
 
+RECORDS_WITH_SENSOR = ("reconstruction.json", "stereo_report.json")  # written beside a reconstructed tree
+
+
+def _recorded_sensor(tree: Tree) -> np.ndarray | None:
+    """The sensor_to_tree (4, 4) a reconstruction recorded in the tree's directory, or None."""
+    folder = None if tree.path is None else Path(tree.path)
+    for name in RECORDS_WITH_SENSOR if folder is not None and folder.is_dir() else ():
+        record = folder / name  # type: ignore[operator]
+        doc = read_json(record) if record.is_file() else None
+        if isinstance(doc, dict) and doc.get("sensor_to_tree") is not None:
+            arr = np.asarray(doc["sensor_to_tree"], dtype=float)
+            if arr.shape != (4, 4) or not np.isfinite(arr).all():
+                raise PrunevisError(f"{record}: sensor_to_tree must be a finite 4x4 matrix")
+            return arr
+    return None
+
+
 def tree_frame(tree: Tree) -> dict:
-    """The frame block of a plan: the tree directory's frame, with sensor_to_tree when the truth has it."""
-    s2t = None if tree.truth is None or tree.truth.sensor_to_tree is None else \
-        np.asarray(tree.truth.sensor_to_tree, dtype=float).reshape(4, 4).tolist()
+    """The frame block of a plan: the tree directory's frame, with sensor_to_tree when the truth has it
+    or the tree's reconstruction recorded it."""
+    s2t_arr = _recorded_sensor(tree) if tree.truth is None or tree.truth.sensor_to_tree is None else \
+        np.asarray(tree.truth.sensor_to_tree, dtype=float).reshape(4, 4)
+    s2t = None if s2t_arr is None else s2t_arr.tolist()
     return {"name": "tree", "description": "the tree directory's frame: metres, +z up",
             "units": "m", "up": [0.0, 0.0, 1.0], "ground_z_m": float(tree.ground_z), "sensor_to_tree": s2t}
 

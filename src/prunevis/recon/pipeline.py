@@ -22,6 +22,7 @@ from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
 from .cylinders import model_branch
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
+from .frame_fit import sensor_to_tree
 from .merge import merge_views, skeleton
 from .segment import noise_scaled, segment_tree
 
@@ -181,13 +182,15 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str = "m", 
     tree_name = name or (Path(source).name if kind == "capture" and Path(source).name != "capture"
                          else Path(source).stem)
     tree = Tree(tree_name, trunk, tuple(branches), ground_z, source=f"reconstructed from {source}")
+    sensors = sensor_to_tree(levelled, merges, None if kind == "capture" else up)
     provenance = {
         "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": kind,
         "units": units if kind == "cloud" else "m", "up": up if kind == "cloud" else "capture",
         "views": [{"name": v.name, "points_in": int(len(v.points)), "points_kept": int(len(lv.points)),
                    "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z,
-                   "to_frame": lv.transform.tolist()}
-                  for v, lv in zip(views, levelled)],
+                   "to_frame": lv.transform.tolist(), "sensor_to_tree": s2t.tolist()}
+                  for v, lv, s2t in zip(views, levelled, sensors)],
+        "sensor_to_tree": sensors[0].tolist(),
         "capture": {k: meta[k] for k in ("sensor", "noise", "fusion", "fusion_method", "seed") if k in meta},
         "merge": merges, "config": cfg.as_dict(), "timings_s": timings,
         "slice_spacing_m": spacing, "surface_noise_m": seg.noise, "point_spacing_m": seg.spacing,

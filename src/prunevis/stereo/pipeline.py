@@ -43,7 +43,8 @@ class StereoOptions:
 class StereoResult:
     """What the route found in one image. mask, skeleton : (h, w) bool; depth : (h, w) metres (filled
     inside the mask); pieces : the fitted pieces; seconds : wall time per step; trunk : the fitted trunk
-    path through the whole skeleton (``skeleton.trunk_path``), junctions included."""
+    path through the whole skeleton (``skeleton.trunk_path``), junctions included; measured : (h, w) the
+    depth as measured, metres, NaN where none."""
 
     camera: Camera
     mask: np.ndarray
@@ -54,6 +55,7 @@ class StereoResult:
     short_shoots: int
     seconds: dict[str, float]
     trunk: FittedPiece | None = None
+    measured: np.ndarray | None = None
 
     @property
     def centre_line_px(self) -> int:
@@ -112,7 +114,7 @@ def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stereo
     trunk = None if path is None else fit_piece(path, depth, filled, camera, options.tolerance_px,
                                                  2 * options.smooth_px + 1, (True, True), straighten=True)
     seconds["fitting"] = time.perf_counter() - t
-    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds, trunk)
+    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds, trunk, depth)
 
 
 def run_rgbd(color: Path, depth: Path, intrinsics: Path, options: StereoOptions = StereoOptions()) -> StereoResult:

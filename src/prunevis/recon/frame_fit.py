@@ -1,0 +1,160 @@
+"""How well a model explains one RGB-D frame: its silhouette and depth ray-cast into the camera.
+
+Both routes (``prunevis reconstruct`` on a frame's cloud, ``prunevis stereo --color``) report the same
+three figures through ``frame_figures``: the silhouette IoU against the tree mask, the fraction of mask
+pixels the model covers, and the median |model depth - measured depth| over mask pixels with depth.
+Ray casting is Open3D's RaycastingScene (CPU), one ray per pixel of the region the mask and the model's
+projection span, through the pixel's centre at integer (col, row) as the frame's points were projected.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from ..model.frustum import circles_to_mesh
+from ..model.tree import Tree
+from .clouds import up_rotation
+from .depth import LevelledCloud
+
+
+class Pinhole(Protocol):
+    """A pinhole camera (e.g. ``stereo.camera.Camera``): focal lengths, principal point, size in pixels."""
+
+    @property
+    def fx(self) -> float: ...
+    @property
+    def fy(self) -> float: ...
+    @property
+    def cx(self) -> float: ...
+    @property
+    def cy(self) -> float: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+
+
+@dataclass(frozen=True)
+class FrameFigures:
+    """iou, coverage in 0..1; depth_error_m the median absolute depth difference (m), None where no mask
+    pixel with depth is hit; the pixel counts behind them."""
+
+    iou: float
+    coverage: float
+    depth_error_m: float | None
+    mask_px: int
+    model_px: int
+    depth_px: int
+
+    def as_dict(self) -> dict[str, float | int | None]:
+        return {"silhouette_iou": round(self.iou, 4), "mask_covered": round(self.coverage, 4),
+                "median_depth_error_m": None if self.depth_error_m is None else round(self.depth_error_m, 5),
+                "mask_px": self.mask_px, "model_px": self.model_px, "mask_px_with_depth": self.depth_px}
+
+
+def tree_parts(tree: Tree, sides: int = 12) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(vertices (n, 3) metres, faces (m, 3)) of the trunk and every branch, in the tree's frame."""
+    meshes = [tree.trunk.mesh or circles_to_mesh(tree.trunk.circles, sides)]
+    meshes += [b.mesh or circles_to_mesh(b.circles, sides) for b in tree.branches]
+    return [(m.vertices, m.faces) for m in meshes]
+
+
+def model_depth(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: np.ndarray, camera: Pinhole,
+                region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """(height, width) depth along the optical axis (m) of the parts (tree frame) seen by ``camera``
+    whose sensor frame ``sensor_to_tree`` (4, 4) maps into the tree's; inf where no part is hit.
+    ``region`` (row0, row1, col0, col1) limits the rays cast; the rest stays inf."""
+    import open3d as o3d
+
+    out = np.full((camera.height, camera.width), np.inf)
+    if not parts:
+        return out
+    tree_to_sensor = np.linalg.inv(np.asarray(sensor_to_tree, dtype=np.float64))
+    scene = o3d.t.geometry.RaycastingScene()
+    for v, f in parts:
+        vs = np.asarray(v, np.float64) @ tree_to_sensor[:3, :3].T + tree_to_sensor[:3, 3]
+        scene.add_triangles(o3d.core.Tensor(vs.astype(np.float32)), o3d.core.Tensor(np.asarray(f, np.uint32)))
+    r0, r1, c0, c1 = region or (0, camera.height, 0, camera.width)
+    if r1 <= r0 or c1 <= c0:
+        return out
+    rows, cols = np.mgrid[r0:r1, c0:c1]
+    rays = np.zeros((r1 - r0, c1 - c0, 6), np.float32)
+    rays[..., 3] = (cols - camera.cx) / camera.fx
+    rays[..., 4] = (rows - camera.cy) / camera.fy
+    rays[..., 5] = 1.0  # unit z: the hit distance is the depth along the optical axis
+    hit = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
+    out[r0:r1, c0:c1] = hit
+    return out
+
+
+def _region(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: np.ndarray, camera: Pinhole,
+            mask: np.ndarray) -> tuple[int, int, int, int]:
+    """The pixel box spanning the mask and the projection of every vertex in front of the camera."""
+    rows, cols = [np.flatnonzero(mask.any(axis=k)) for k in (1, 0)]
+    box = [rows.min(), rows.max() + 1, cols.min(), cols.max() + 1] if len(rows) else [camera.height, 0,
+                                                                                      camera.width, 0]
+    tree_to_sensor = np.linalg.inv(np.asarray(sensor_to_tree, dtype=np.float64))
+    pts = np.concatenate([v for v, _ in parts]) @ tree_to_sensor[:3, :3].T + tree_to_sensor[:3, 3]
+    pts = pts[pts[:, 2] > 1e-3]
+    if len(pts):
+        u = pts[:, 0] / pts[:, 2] * camera.fx + camera.cx
+        w = pts[:, 1] / pts[:, 2] * camera.fy + camera.cy
+        box = [min(box[0], np.floor(w.min())), max(box[1], np.ceil(w.max()) + 1),
+               min(box[2], np.floor(u.min())), max(box[3], np.ceil(u.max()) + 1)]
+    return (int(np.clip(box[0], 0, camera.height)), int(np.clip(box[1], 0, camera.height)),
+            int(np.clip(box[2], 0, camera.width)), int(np.clip(box[3], 0, camera.width)))
+
+
+def frame_figures(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: np.ndarray, camera: Pinhole,
+                  mask: np.ndarray, depth_m: np.ndarray) -> FrameFigures:
+    """The three figures of a model (``tree_parts``, tree frame) against a frame: ``mask`` (h, w) bool,
+    ``depth_m`` (h, w) metres (NaN or <= 0: no depth)."""
+    mask = np.asarray(mask, bool)
+    if mask.shape != (camera.height, camera.width) or np.shape(depth_m) != mask.shape:
+        raise ValueError(f"mask {mask.shape} and depth {np.shape(depth_m)} must be {camera.height}x{camera.width}")
+    z = model_depth(parts, sensor_to_tree, camera, _region(parts, sensor_to_tree, camera, mask) if parts else None)
+    model = np.isfinite(z)
+    inter, union = int((model & mask).sum()), int((model | mask).sum())
+    measured = np.asarray(depth_m, np.float64)
+    with_depth = mask & np.isfinite(measured) & (measured > 0)
+    both = with_depth & model
+    error = float(np.median(np.abs(z[both] - measured[both]))) if both.any() else None
+    return FrameFigures(inter / union if union else 0.0, inter / max(int(mask.sum()), 1), error,
+                        int(mask.sum()), int(model.sum()), int(with_depth.sum()))
+
+
+def sensor_to_tree(levelled: Sequence[LevelledCloud], merges: Sequence[dict], up: str | None) -> list[np.ndarray]:
+    """Per view (4, 4): the input's sensor frame (metres; a cloud file's own axes, ``up`` not yet applied)
+    into the tree's frame: the levelling, after the up rotation of a cloud file, then the view's merge."""
+    first = np.eye(4)
+    if up is not None:
+        first[:3, :3] = up_rotation(up)
+    out = [levelled[0].transform @ first]
+    out += [np.asarray(m["transform"]) @ lv.transform for m, lv in zip(merges, levelled[1:])]
+    return out
+
+
+def recorded_frame_fit(folder: Path | None) -> dict | None:
+    """The frame figures (``FrameFigures.as_dict``) recorded beside a reconstructed tree directory:
+    reconstruction.json's or stereo_report.json's "frame_fit"; None where neither records them."""
+    from ..model.textio import read_json
+
+    for name in ("reconstruction.json", "stereo_report.json"):
+        record = None if folder is None else Path(folder) / name
+        doc = read_json(record) if record is not None and record.is_file() else None
+        if isinstance(doc, dict) and isinstance(doc.get("frame_fit"), dict):
+            return {"record": name, **doc["frame_fit"]}
+    return None
+
+
+def frame_fit_line(fit: dict) -> str:
+    """One terminal line of the figures."""
+    err = fit.get("median_depth_error_m")
+    return (f"frame fit ({fit.get('record', 'this run')}): silhouette IoU {fit['silhouette_iou']:.2f}, "
+            f"{100 * fit['mask_covered']:.0f}% of the mask covered, median depth error "
+            f"{'-' if err is None else f'{1000 * err:.1f} mm'}")
