@@ -107,7 +107,7 @@ def test_real_frame_by_the_image_route_reports_figures_and_its_camera(tmp_path) 
         fit = report[key]
         assert 0.3 < fit["silhouette_iou"] <= 1.0 and fit["median_depth_error_m"] < 0.02
         assert fit["mask_px_with_depth"] == 51103  # the frame's points, one per pixel with depth
-    assert report["frame_fit_obstacles"]["mask_covered"] >= report["frame_fit"]["mask_covered"]
+    assert report["frame_fit"]["silhouette_iou"] >= 0.6 and report["frame_fit"]["mask_covered"] >= 0.7  # targets
     assert main(["prune", str(tmp_path / "t"), "--diameter", "0", "100", "--json", str(tmp_path / "plan.json")]) == 0
     plan = json.loads((tmp_path / "plan.json").read_text())
     assert np.allclose(plan["frame"]["sensor_to_tree"], s2t)  # a robot maps the cuts back into its camera

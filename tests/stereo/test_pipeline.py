@@ -54,7 +54,8 @@ def test_known_branches_give_back_their_segments_and_radii() -> None:
         np.testing.assert_allclose(p.key_points[:, 2], Z + p.key_radii, atol=1e-9)
     assert sorted((k, len(v)) for k, v in found.items()) == [("branch", 1), ("shoot", 1), ("trunk", 2)]
     shoot = found["shoot"][0].key_points
-    np.testing.assert_allclose(shoot[:, 0], (250 - 150) * shoot[:, 2] / 500.0, atol=1e-3)
+    # within a pixel (skeletonize may run one pixel off the centre of a bar)
+    np.testing.assert_allclose(shoot[:, 0], (250 - 150) * shoot[:, 2] / 500.0, atol=1.01 * Z / 500.0)
     assert abs(abs(shoot[0, 1] - shoot[1, 1]) - 60 * Z / 500) < 10 * Z / 500  # thinning eats about a radius
     branch = found["branch"][0].key_points
     direction = (branch[1] - branch[0]) / np.linalg.norm(branch[1] - branch[0])

@@ -80,10 +80,12 @@ def run(args: argparse.Namespace) -> int:
           f"({report['reduction_ratio']:.1f}x fewer), {report['segments']} segments, largest deviation "
           f"{report['max_deviation_px']:.2f} px ({report['max_deviation_mm']:.1f} mm in 3D)")
     print(frame_line(report))
+    print(f"{len(mapping['detached_pieces'])} pieces detached from the trunk and its branches")
     print(f"{report['pieces']} pieces ({report['junction_px']} junction pixels removed, "
-          f"{report['short_shoots_removed']} short shoots removed): trunk from {report['trunk_pieces']}, "
-          f"{len(tree.branches)} primary branches, {report['secondary_pieces']} secondary pieces in the obstacle "
-          f"model only; {len(obstacles)} modules of {args.sides} sides -> {out}")
+          f"{report['short_shoots_removed']} short shoots): trunk from {report['trunk_pieces']}, "
+          f"{len(tree.branches)} primary branches, {report['secondary_pieces']} secondary pieces in the mesh "
+          f"of the part they grow from and the obstacle model; {len(obstacles)} modules of {args.sides} sides"
+          f" -> {out}")
     if args.arm_path:
         from ..model.textio import read_rows
 

@@ -56,6 +56,7 @@ class StereoResult:
     seconds: dict[str, float]
     trunk: FittedPiece | None = None
     measured: np.ndarray | None = None
+    short_pieces: list[FittedPiece] = field(default_factory=list)
 
     @property
     def centre_line_px(self) -> int:
@@ -105,16 +106,20 @@ def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stereo
     free = free_ends(ordered, skeleton, split)
     pieces, short = remove_short_shoots(ordered, options.min_length_to_radius, free)
     kept = {id(p) for p in pieces}
-    free = free[[id(p) in kept for p in ordered]]
+    all_free, free = free, free[[id(p) in kept for p in ordered]]
     seconds["pruning"] = time.perf_counter() - t
     t = time.perf_counter()
     fitted = [fit_piece(p, depth, filled, camera, options.tolerance_px, options.smooth_px, (bool(f[0]), bool(f[1])))
               for p, f in zip(pieces, free)]
+    shorts = [(p, f) for p, f in zip(ordered, all_free) if id(p) not in kept
+              and len(p.pixels) >= 2]
+    short_fitted = [fit_piece(p, depth, filled, camera, options.tolerance_px, options.smooth_px,
+                              (bool(f[0]), bool(f[1]))) for p, f in shorts]
     path = trunk_path(skeleton, edt)
     trunk = None if path is None else fit_piece(path, depth, filled, camera, options.tolerance_px,
                                                  2 * options.smooth_px + 1, (True, True), straighten=True)
     seconds["fitting"] = time.perf_counter() - t
-    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds, trunk, depth)
+    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds, trunk, depth, short_fitted)
 
 
 def run_rgbd(color: Path, depth: Path, intrinsics: Path, options: StereoOptions = StereoOptions()) -> StereoResult:

@@ -1,10 +1,13 @@
 """Steps 2-4 of the citrus route: distance transform, thinning, junction removal, short-shoot removal.
 
-Thinning is scikit-image's ``thin`` (Guo and Hall's two-subiteration parallel algorithm, as in Lam, Lee
-and Suen 1992). Like the paper's Yokoi connectivity-number thinning it deletes only simple pixels (the
-8-connectivity of the image is preserved), and it yields a strictly one-pixel-wide 8-connected line:
-unlike ``skeletonize`` (Zhang-Suen) it leaves no staircase corners with a redundant 4-neighbour, which
-would otherwise count as junctions (more than two neighbours) on every diagonal bend.
+Thinning is scikit-image's ``skeletonize`` (Zhang-Suen) followed by ``thin`` (Guo and Hall's
+two-subiteration parallel algorithm, as in Lam, Lee and Suen 1992) on its result. Both delete only simple
+pixels (the 8-connectivity of the image is preserved), as the paper's Yokoi connectivity-number thinning
+does. ``skeletonize`` alone leaves staircase corners with a redundant 4-neighbour, which would count as
+junctions (more than two neighbours) on every diagonal bend; ``thin`` alone yields a strictly
+one-pixel-wide line but needs one pass per pixel of half-width and takes about 15x longer on a
+2.3-megapixel mask. ``thin`` on the already thin ``skeletonize`` output converges in a few passes: the
+line of ``thin`` at the cost of ``skeletonize``.
 """
 
 from __future__ import annotations
@@ -21,17 +24,20 @@ EIGHT = np.ones((3, 3), bool)
 
 
 def centre_line(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Thinned centre line (h, w) bool and Euclidean distance transform (h, w) float, pixels, of ``mask``."""
+    """Thinned centre line (h, w) bool and Euclidean distance transform (h, w) float, pixels, of ``mask``
+    (its 3x3 maximum: the ridge value on a line one pixel off the centre)."""
     from scipy import ndimage
-    from skimage.morphology import thin
+    from skimage.morphology import skeletonize, thin
 
     mask = np.asarray(mask, bool)
     skeleton = np.zeros_like(mask)
     rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
     if len(rows):
         box = (slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2))
-        skeleton[box] = thin(mask[box])
-    return skeleton, ndimage.distance_transform_edt(mask)
+        skeleton[box] = thin(skeletonize(mask[box]))
+    edt = ndimage.distance_transform_edt(mask)
+    # the ridge of the distance transform within a pixel: skeletonize may run one pixel off the centre
+    return skeleton, np.where(mask, ndimage.maximum_filter(edt, size=3), 0.0)
 
 
 def neighbour_count(skeleton: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import PrunevisError
 from ..model import Branch, Cylinder, Mesh, StackedCircles, Tree, Trunk
+from .attach import attach
 from .camera import CAMERA_TO_ZUP
 from .fitting import point_segment_distance
 from .modules import paper_frustum_modules
@@ -31,6 +32,7 @@ from .obstacle import ObstacleModel
 from .pipeline import StereoResult
 
 MIN_BRANCH_LENGTH_TO_RADIUS = 4.0
+MIN_PRIMARY_LENGTH_M = 0.05  # shorter "primaries" are stubs: no pruning decision is made on them
 BASAL_LENGTH_M = 0.15
 COS_40, COS_50 = float(np.cos(np.radians(40.0))), float(np.cos(np.radians(50.0)))
 
@@ -49,7 +51,41 @@ def _to_tree(result: StereoResult, points: np.ndarray) -> np.ndarray:
 
 
 def _chains(result: StereoResult) -> list[Chain]:
-    return [Chain(_to_tree(result, p.key_points), p.key_radii, i) for i, p in enumerate(result.pieces)]
+    """Chains of the kept pieces (keys 0..n-1) then of the short shoots (keys n, n+1, ...)."""
+    fitted = list(result.pieces) + list(result.short_pieces)
+    return [Chain(_to_tree(result, p.key_points), p.key_radii, i) for i, p in enumerate(fitted)]
+
+
+def _pixels(result: StereoResult, key: int) -> tuple[np.ndarray, np.ndarray]:
+    fitted = list(result.pieces) + list(result.short_pieces)
+    return fitted[key].piece.pixels, fitted[key].piece.radius_px
+
+
+def _linked(result: StereoResult, trunk_pixels: np.ndarray, keys: list[int]) -> set[int]:
+    """The keys of pieces in the trunk's connected component of the mask."""
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(result.mask, structure=np.ones((3, 3), bool))
+    trunk_labels = set(np.unique(labels[trunk_pixels[:, 0], trunk_pixels[:, 1]]).tolist()) - {0}
+    return {k for k in keys if int(labels[tuple(_pixels(result, k)[0][0])]) in trunk_labels}
+
+
+def _plausible(c: Chain, trunk: Chain) -> Chain:
+    """The branch tapering (radii never growing away from the trunk) and no wider than the trunk where it
+    joins (the trunk's radius at its key point nearest the branch's first circle)."""
+    nearest = int(np.argmin(np.linalg.norm(trunk.points - c.points[0], axis=1)))
+    radii = np.minimum(np.minimum.accumulate(c.radii), float(trunk.radii[nearest]))
+    return Chain(c.points, radii, c.piece)
+
+
+def _joined(base: Mesh, parts: list[Chain], sides: int) -> Mesh:
+    """``base`` with the frustum modules of ``parts`` added (secondary shoots in their primary's mesh)."""
+    if not parts:
+        return base
+    meshes = [base] + [_mesh(c.points, c.radii, sides) for c in parts if len(c.points) >= 2]
+    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
+    return Mesh(np.concatenate([m.vertices for m in meshes]),
+                np.concatenate([m.faces + o for m, o in zip(meshes, offsets)]))
 
 
 def _on_trunk(result: StereoResult) -> np.ndarray:
@@ -165,10 +201,11 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     """The tree (trunk + primary branches, metres, +z up), the obstacle model of every piece (same frame)
     and the mapping {"trunk_pieces", "branch_pieces", "secondary_pieces"} (piece indices)."""
     chains = _chains(result)
-    if not chains and result.trunk is None:
+    n_kept = len(result.pieces)
+    if not n_kept and result.trunk is None:
         raise PrunevisError("no branch piece survived short-shoot removal; nothing to model")
-    trunk, pool = _trunk(result, chains)
-    trunk_ids = sorted(set(range(len(chains))) - set(pool))
+    trunk, pool = _trunk(result, chains[:n_kept])
+    trunk_ids = sorted(set(range(n_kept)) - set(pool))
     tp, tr = trunk.points, trunk.radii
     branches, branch_ids, secondary = [], [], []
     image_slack = _image_slack(result)
@@ -191,22 +228,35 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
         before = set(rest)
         branches[k] = _extend(branches[k], rest, True)
         branch_ids[k] += sorted(before - set(rest))
-    stubs = [k for k, b in enumerate(branches) if _length(b) < MIN_BRANCH_LENGTH_TO_RADIUS * float(b.radii[0])]
+    rest.update({n_kept + i: c for i, c in enumerate(chains[n_kept:])})
+    stubs = [k for k, b in enumerate(branches)
+             if _length(b) < max(MIN_BRANCH_LENGTH_TO_RADIUS * float(b.radii[0]), MIN_PRIMARY_LENGTH_M)]
     for k in stubs:
         rest.update({key: pool[key] for key in branch_ids[k]})
     branches = [b for k, b in enumerate(branches) if k not in stubs]
     branch_ids = [ids for k, ids in enumerate(branch_ids) if k not in stubs]
     secondary = sorted(rest)
+    branches = [_plausible(b, trunk) for b in branches]
+    trunk_px = (result.trunk.piece.pixels, result.trunk.piece.radius_px) if result.trunk is not None else \
+        (np.concatenate([_pixels(result, k)[0] for k in trunk_ids]), np.concatenate([_pixels(result, k)[1]
+                                                                                     for k in trunk_ids]))
+    owners = [trunk_px] + [(np.concatenate([_pixels(result, k)[0] for k in ids]),
+                            np.concatenate([_pixels(result, k)[1] for k in ids])) for ids in branch_ids]
+    linked = _linked(result, trunk_px[0], secondary)
+    owner_of, detached = attach(owners, {k: _pixels(result, k) for k in secondary}, linked)
+    shoots = [[rest[k] for k in secondary if owner_of.get(k) == j] for j in range(len(owners))]
     order = np.argsort([b.points[0, 2] for b in branches], kind="stable")
     tree_branches = []
     for new_id, k in enumerate(order, start=1):
         b = branches[k]
         axis, height = _basal_axis(b)
         cyl = Cylinder(b.points[0], axis, float(b.radii[0]), height)
-        tree_branches.append(Branch(new_id, StackedCircles(b.points, b.radii), cyl, _mesh(b.points, b.radii, sides)))
-    tree = Tree(name, Trunk(StackedCircles(tp, tr), _mesh(tp, tr, sides)), tuple(tree_branches),
+        mesh = _joined(_mesh(b.points, b.radii, sides), shoots[k + 1], sides)
+        tree_branches.append(Branch(new_id, StackedCircles(b.points, b.radii), cyl, mesh))
+    trunk_mesh = _joined(_mesh(tp, tr, sides), shoots[0], sides)
+    tree = Tree(name, Trunk(StackedCircles(tp, tr), trunk_mesh), tuple(tree_branches),
                 ground_z=float(tp[:, 2].min() - tr[0]), source="prunevis stereo (citrus route)")
-    kept = [chains[i] for i in sorted(pool)]
+    kept = [chains[i] for i in sorted(pool)] + chains[n_kept:]
     p0 = [c.points[:-1] for c in kept] + [tp[:-1]]
     p1 = [c.points[1:] for c in kept] + [tp[1:]]
     r0 = [c.radii[:-1] for c in kept] + [tr[:-1]]
@@ -215,5 +265,5 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     obstacles = ObstacleModel(np.concatenate(p0), np.concatenate(r0), np.concatenate(p1), np.concatenate(r1),
                               np.concatenate(piece), "tree")
     mapping = {"trunk_pieces": trunk_ids, "branch_pieces": [i for k in order for i in branch_ids[k]],
-               "secondary_pieces": secondary}
+               "secondary_pieces": secondary, "detached_pieces": detached}
     return tree, obstacles, mapping
