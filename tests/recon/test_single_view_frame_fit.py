@@ -108,6 +108,8 @@ def test_real_frame_by_the_image_route_reports_figures_and_its_camera(tmp_path) 
         assert 0.3 < fit["silhouette_iou"] <= 1.0 and fit["median_depth_error_m"] < 0.02
         assert fit["mask_px_with_depth"] == 51103  # the frame's points, one per pixel with depth
     assert report["frame_fit"]["silhouette_iou"] >= 0.6 and report["frame_fit"]["mask_covered"] >= 0.7  # targets
+    plaus = report["plausibility"]
+    assert plaus["thicker_than_trunk"] == 0 and plaus["shorter_than_5cm"] == 0 and plaus["primaries"] >= 5
     assert main(["prune", str(tmp_path / "t"), "--diameter", "0", "100", "--json", str(tmp_path / "plan.json")]) == 0
     plan = json.loads((tmp_path / "plan.json").read_text())
     assert np.allclose(plan["frame"]["sensor_to_tree"], s2t)  # a robot maps the cuts back into its camera
@@ -126,5 +128,6 @@ def test_real_frame_by_the_depth_route_reports_figures_and_its_camera(tmp_path) 
     s2t = np.array(prov["sensor_to_tree"])
     assert np.allclose(s2t, prov["views"][0]["sensor_to_tree"])
     fit = prov["frame_fit"]
+    assert prov["plausibility"]["primaries"] == prov["result"]["branches"]
     assert fit["silhouette_iou"] > 0.05  # a misplaced camera would put the model out of the mask, metres off
     assert fit["median_depth_error_m"] < 0.05

@@ -78,6 +78,7 @@ def _frame_fit(args: argparse.Namespace, tree: object, sensor_to_tree: list) -> 
 def run(args: argparse.Namespace) -> int:
     from ..recon.config import ReconConfig
     from ..recon.pipeline import reconstruct
+    from ..recon.single_view import plausibility
     from ..recon.writer import write_reconstruction
 
     cfg = ReconConfig(seed=args.seed, merge_initial=args.merge).replace(**_overrides(args.set))
@@ -89,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     result = reconstruct(args.input, cfg, args.units, args.up, progress)
     if args.color or args.depth or args.intrinsics:
         result.provenance["frame_fit"] = _frame_fit(args, result.tree, result.provenance["sensor_to_tree"])
+        result.provenance["plausibility"] = plausibility(result.tree)
     write_reconstruction(result, args.out, args.save_intermediate)
     prov = result.provenance
     for m in prov["merge"]:
@@ -100,8 +102,10 @@ def run(args: argparse.Namespace) -> int:
           f"in {time.perf_counter() - start:.1f} s")
     if "frame_fit" in prov:
         from ..recon.frame_fit import frame_fit_line
+        from ..recon.single_view import plausibility_line
 
         print(frame_fit_line(prov["frame_fit"]))
+        print(plausibility_line(prov["plausibility"]))
     for b in tree.branches:
         print(f"  branch {b.id}: diameter {100 * b.diameter:.2f} cm, {len(b.circles)} circles")
     return 0
