@@ -119,8 +119,8 @@ def test_real_frame_by_the_image_route_reports_figures_and_its_camera(tmp_path) 
 
 
 def test_real_frame_by_the_depth_route_reports_figures_and_its_camera(tmp_path) -> None:
-    color, depth, intr = _frame("00025")
-    cloud = str(real_path(*DATR, "frame_00025_points.ply"))
+    color, depth, intr = _frame("00001")
+    cloud = str(real_path(*DATR, "frame_00001_points.ply"))
     out = tmp_path / "t"
     assert main(["reconstruct", cloud, "--units", "mm", "--up=-y", "--out", str(out), "--color", color,
                  "--depth", depth, "--intrinsics", intr]) == 0

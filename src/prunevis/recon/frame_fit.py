@@ -18,7 +18,6 @@ import numpy as np
 
 from ..model.frustum import circles_to_mesh
 from ..model.tree import Tree
-from .clouds import up_rotation
 from .depth import LevelledCloud
 
 
@@ -128,13 +127,16 @@ def frame_figures(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree
                         int(mask.sum()), int(model.sum()), int(with_depth.sum()))
 
 
-def sensor_to_tree(levelled: Sequence[LevelledCloud], merges: Sequence[dict], up: str | None) -> list[np.ndarray]:
-    """Per view (4, 4): the input's sensor frame (metres; a cloud file's own axes, ``up`` not yet applied)
-    into the tree's frame: the levelling, after the up rotation of a cloud file, then the view's merge."""
-    first = np.eye(4)
-    if up is not None:
-        first[:3, :3] = up_rotation(up)
-    out = [levelled[0].transform @ first]
+def sensor_to_tree(levelled: Sequence[LevelledCloud], merges: Sequence[dict], turn: np.ndarray | None = None,
+                   back: np.ndarray | None = None) -> list[np.ndarray]:
+    """Per view (4, 4): the input's sensor frame (metres; a cloud file's own axes) into the tree's frame.
+    A cloud file's points are turned (``turn`` (3, 3), up to +z) and recentred, levelled
+    (``LevelledCloud.transform``) and the tree turned ``back`` (3, 3) about +z and moved back by the
+    recentring, which cancels; a capture's later views are merged (each merge's "transform")."""
+    first, last = np.eye(4), np.eye(4)
+    first[:3, :3] = np.eye(3) if turn is None else turn
+    last[:3, :3] = np.eye(3) if back is None else back
+    out = [last @ levelled[0].transform @ first]
     out += [np.asarray(m["transform"]) @ lv.transform for m, lv in zip(merges, levelled[1:])]
     return out
 

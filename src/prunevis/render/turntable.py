@@ -1,54 +1,41 @@
-"""Turntables (frames all round a tree) and PNG encoding for headless output."""
+"""Turntables: frames all round a tree, as PNG files, a GIF or an MP4."""
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
-import io
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-
-import numpy as np
 
 from ..errors import PrunevisError
 from ..model import Tree
 from ..model.atomic import write_bytes_atomic
-from .camera import default_camera
-from .headless import HeadlessContext
+from ..model.images import encode_png
+from .camera import OrbitCamera, default_camera
+from .headless import render_frames
 from .labels import draw_labels
 from .state import ViewState
-
-
-def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of an (h, w, 3) uint8 RGB image."""
-    from PIL import Image
-
-    buffer = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8)).save(buffer, format="PNG", compress_level=3)
-    return buffer.getvalue()
 
 
 def turntable_frames(tree: Tree, frames: int, size: tuple[int, int] = (640, 400), state: ViewState | None = None,
                      elevation_deg: float | None = None, backend: str = "auto", azimuth_deg: float | None = None):
     """Yield ``frames`` (h, w, 3) uint8 images, the camera turning 360/frames degrees counter-clockwise
     each, starting at ``azimuth_deg`` (default -90: seen from -y)."""
-    from .renderer import TreeRenderer
-
     if frames < 1:
         raise PrunevisError("a turntable needs at least one frame")
-    camera = default_camera(tree, -90.0 if azimuth_deg is None else azimuth_deg, elevation_deg)
-    with HeadlessContext(size, backend) as ctx:
-        renderer = TreeRenderer()
-        try:
-            renderer.set_tree(tree)
-            state = state or ViewState()
-            for _ in range(frames):
-                renderer.draw(ctx.width, ctx.height, camera, state, ctx.fbo)
-                image = ctx.read()
-                yield draw_labels(image, tree, camera, state) if state.show_ids else image
-                camera.orbit(360.0 / frames, 0.0)
-        finally:
-            renderer.release()
+    camera = default_camera(tree, -90.0 if azimuth_deg is None else azimuth_deg, elevation_deg, size[0] / size[1])
+    state = state or ViewState()
+
+    def turns() -> Iterator[OrbitCamera]:
+        for _ in range(frames):
+            yield camera
+            camera.orbit(360.0 / frames, 0.0)
+
+    with contextlib.closing(render_frames(tree, turns(), state, size, backend)) as images:
+        for image, _ in images:
+            yield draw_labels(image, tree, camera, state) if state.show_ids else image
 
 
 def write_turntable(tree: Tree, out: Path, frames: int, size: tuple[int, int], state: ViewState | None = None,
@@ -67,7 +54,7 @@ def write_turntable(tree: Tree, out: Path, frames: int, size: tuple[int, int], s
     paths = []
     for k, image in enumerate(images):
         path = out / f"frame_{k:04d}.png"
-        write_bytes_atomic(path, encode_png(image))
+        write_bytes_atomic(path, encode_png(image, compress_level=3))
         paths.append(path)
     return paths
 
