@@ -73,6 +73,8 @@ LEVELS = (
     # real orchard shapes (28-45 primaries, 3.2 m) at the default noise: the real-shape targets
     Level("apple-qsm", shapes=APPLE_QSM, targets=(("within_5mm_fraction", 0.90, "min"),
                                                    ("recall_1cm", 0.90, "min"))),
+    # one Kinect view (synth --views front), as an orchard robot sees a tree: what one side costs
+    Level("single-view", views="front"),
 )
 
 
