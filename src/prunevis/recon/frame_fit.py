@@ -3,8 +3,9 @@
 Both routes (``prunevis reconstruct`` on a frame's cloud, ``prunevis stereo --color``) report the same
 three figures through ``frame_figures``: the silhouette IoU against the tree mask, the fraction of mask
 pixels the model covers, and the median |model depth - measured depth| over mask pixels with depth.
-Ray casting is Open3D's RaycastingScene (CPU), one ray per pixel of the region the mask and the model's
-projection span, through the pixel's centre at integer (col, row) as the frame's points were projected.
+Ray casting is Open3D's RaycastingScene (CPU), one ray per pixel of the 8 x 8 tiles the mask and the
+model's projected triangles touch, through the pixel's centre at integer (col, row), as the frame's
+points were projected.
 """
 
 from __future__ import annotations
@@ -63,11 +64,15 @@ def tree_parts(tree: Tree, sides: int = 12) -> list[tuple[np.ndarray, np.ndarray
     return [(m.vertices, m.faces) for m in meshes]
 
 
+TILE_PX = 8
+
+
 def model_depth(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: np.ndarray, camera: Pinhole,
-                region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+                keep: np.ndarray | None = None) -> np.ndarray:
     """(height, width) depth along the optical axis (m) of the parts (tree frame) seen by ``camera``
     whose sensor frame ``sensor_to_tree`` (4, 4) maps into the tree's; inf where no part is hit.
-    ``region`` (row0, row1, col0, col1) limits the rays cast; the rest stays inf."""
+    Rays are cast only in the 8 x 8 pixel tiles that a triangle's projected bounding box touches, and in
+    those where ``keep`` (h, w) bool is set."""
     import open3d as o3d
 
     out = np.full((camera.height, camera.width), np.inf)
@@ -75,38 +80,60 @@ def model_depth(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: 
         return out
     tree_to_sensor = np.linalg.inv(np.asarray(sensor_to_tree, dtype=np.float64))
     scene = o3d.t.geometry.RaycastingScene()
+    moved = []
     for v, f in parts:
         vs = np.asarray(v, np.float64) @ tree_to_sensor[:3, :3].T + tree_to_sensor[:3, 3]
-        scene.add_triangles(o3d.core.Tensor(vs.astype(np.float32)), o3d.core.Tensor(np.asarray(f, np.uint32)))
-    r0, r1, c0, c1 = region or (0, camera.height, 0, camera.width)
-    if r1 <= r0 or c1 <= c0:
+        moved.append((vs, np.asarray(f, np.int64)))
+        scene.add_triangles(o3d.core.Tensor(vs.astype(np.float32)), o3d.core.Tensor(moved[-1][1].astype(np.uint32)))
+    tiles = _tiles(moved, camera)
+    if keep is not None:
+        th, tw = tiles.shape
+        pad = np.zeros((th * TILE_PX, tw * TILE_PX), bool)
+        pad[:camera.height, :camera.width] = keep
+        tiles |= pad.reshape(th, TILE_PX, tw, TILE_PX).any(axis=(1, 3))
+    ti, tj = np.nonzero(tiles)
+    if not len(ti):
         return out
-    rows, cols = np.mgrid[r0:r1, c0:c1]
-    rays = np.zeros((r1 - r0, c1 - c0, 6), np.float32)
-    rays[..., 3] = (cols - camera.cx) / camera.fx
-    rays[..., 4] = (rows - camera.cy) / camera.fy
-    rays[..., 5] = 1.0  # unit z: the hit distance is the depth along the optical axis
-    hit = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
-    out[r0:r1, c0:c1] = hit
+    dr, dc = np.mgrid[0:TILE_PX, 0:TILE_PX]
+    rows = (ti[:, None, None] * TILE_PX + dr[None]).reshape(-1)
+    cols = (tj[:, None, None] * TILE_PX + dc[None]).reshape(-1)
+    inside = (rows < camera.height) & (cols < camera.width)
+    rows, cols = rows[inside], cols[inside]
+    rays = np.zeros((len(rows), 6), np.float32)
+    rays[:, 3] = (cols - camera.cx) / camera.fx
+    rays[:, 4] = (rows - camera.cy) / camera.fy
+    rays[:, 5] = 1.0  # unit z: the hit distance is the depth along the optical axis
+    out[rows, cols] = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
     return out
 
 
-def _region(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: np.ndarray, camera: Pinhole,
-            mask: np.ndarray) -> tuple[int, int, int, int]:
-    """The pixel box spanning the mask and the projection of every vertex in front of the camera."""
-    rows, cols = [np.flatnonzero(mask.any(axis=k)) for k in (1, 0)]
-    box = [rows.min(), rows.max() + 1, cols.min(), cols.max() + 1] if len(rows) else [camera.height, 0,
-                                                                                      camera.width, 0]
-    tree_to_sensor = np.linalg.inv(np.asarray(sensor_to_tree, dtype=np.float64))
-    pts = np.concatenate([v for v, _ in parts]) @ tree_to_sensor[:3, :3].T + tree_to_sensor[:3, 3]
-    pts = pts[pts[:, 2] > 1e-3]
-    if len(pts):
-        u = pts[:, 0] / pts[:, 2] * camera.fx + camera.cx
-        w = pts[:, 1] / pts[:, 2] * camera.fy + camera.cy
-        box = [min(box[0], np.floor(w.min())), max(box[1], np.ceil(w.max()) + 1),
-               min(box[2], np.floor(u.min())), max(box[3], np.ceil(u.max()) + 1)]
-    return (int(np.clip(box[0], 0, camera.height)), int(np.clip(box[1], 0, camera.height)),
-            int(np.clip(box[2], 0, camera.width)), int(np.clip(box[3], 0, camera.width)))
+def _tiles(parts: list[tuple[np.ndarray, np.ndarray]], camera: Pinhole) -> np.ndarray:
+    """(ceil(h / 8), ceil(w / 8)) bool: the tiles touched by the projected bounding box of a triangle;
+    every tile where a triangle reaches behind the camera or spans more than 16 tiles."""
+    th, tw = -(-camera.height // TILE_PX), -(-camera.width // TILE_PX)
+    tiles = np.zeros((th, tw), bool)
+    for vs, f in parts:
+        z = vs[:, 2]
+        if (z[f] <= 1e-3).any():
+            tiles[:] = True
+            return tiles
+        u = (vs[:, 0] / z * camera.fx + camera.cx)[f]
+        w = (vs[:, 1] / z * camera.fy + camera.cy)[f]
+        r0, r1 = np.floor(w.min(axis=1) / TILE_PX).astype(np.int64), np.floor(w.max(axis=1) / TILE_PX + 1.0)
+        c0, c1 = np.floor(u.min(axis=1) / TILE_PX).astype(np.int64), np.floor(u.max(axis=1) / TILE_PX + 1.0)
+        r1, c1 = r1.astype(np.int64), c1.astype(np.int64)
+        seen = (r1 >= 0) & (r0 < th) & (c1 >= 0) & (c0 < tw)
+        r0, r1 = np.clip(r0[seen], 0, th - 1), np.clip(r1[seen], 0, th - 1)
+        c0, c1 = np.clip(c0[seen], 0, tw - 1), np.clip(c1[seen], 0, tw - 1)
+        span = int(max((r1 - r0).max(initial=0), (c1 - c0).max(initial=0)))
+        if span > 16:
+            tiles[:] = True
+            return tiles
+        for a in range(span + 1):
+            for b in range(span + 1):
+                ok = (r0 + a <= r1) & (c0 + b <= c1)
+                tiles[r0[ok] + a, c0[ok] + b] = True
+    return tiles
 
 
 def frame_figures(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: np.ndarray, camera: Pinhole,
@@ -116,7 +143,7 @@ def frame_figures(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree
     mask = np.asarray(mask, bool)
     if mask.shape != (camera.height, camera.width) or np.shape(depth_m) != mask.shape:
         raise ValueError(f"mask {mask.shape} and depth {np.shape(depth_m)} must be {camera.height}x{camera.width}")
-    z = model_depth(parts, sensor_to_tree, camera, _region(parts, sensor_to_tree, camera, mask) if parts else None)
+    z = model_depth(parts, sensor_to_tree, camera, keep=mask)
     model = np.isfinite(z)
     inter, union = int((model & mask).sum()), int((model | mask).sum())
     measured = np.asarray(depth_m, np.float64)
