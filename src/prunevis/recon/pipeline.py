@@ -23,6 +23,7 @@ from .clouds import read_cloud, to_metres_z_up, up_rotation
 from .config import ReconConfig
 from .depth import LevelledCloud, clip_range, depth_to_points, level_cloud, thin, thin_and_denoise
 from .fit_figures import reconstruction_fit
+from .frame_fit import sensor_to_tree
 from .merge import merge_views, skeleton
 from .orient import moved
 from .segment import noise_scaled, segment_tree, trunk_seed
@@ -220,6 +221,7 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
     if kind == "cloud":  # back from the recentred frame to the cloud's own
         back = meta["heading"].T  # the turn about +z undone: the cloud's own frame, turned up
         tree = moved(tree, back, back @ levelled[0].transform[:3, :3] @ meta["origin_m"])
+    sensors = sensor_to_tree(levelled, merges, meta.get("turn"), meta["heading"].T if kind == "cloud" else None)
     provenance = {
         "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": kind,
         "units": meta.get("units", "m"), "up": up if kind == "cloud" and up else
@@ -227,8 +229,9 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
         "origin_m": np.asarray(meta.get("origin_m", np.zeros(3))).tolist(),
         "views": [{"name": v.name, "points_in": int(len(v.points)), "points_kept": int(len(lv.points)),
                    "pose": v.pose is not None, "floor_found": lv.floor_found, "ground_z_m": lv.ground_z,
-                   "to_frame": lv.transform.tolist()}
-                  for v, lv in zip(views, levelled)],
+                   "to_frame": lv.transform.tolist(), "sensor_to_tree": s2t.tolist()}
+                  for v, lv, s2t in zip(views, levelled, sensors)],
+        "sensor_to_tree": sensors[0].tolist(),
         "capture": {k: meta[k] for k in ("sensor", "noise", "fusion", "fusion_method", "seed") if k in meta},
         "merge": merges, "config": cfg.as_dict(), "timings_s": timings,
         "slice_spacing_m": spacing, "surface_noise_m": seg.noise, "point_spacing_m": seg.spacing,
