@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     print("prunevis view: no display (or no window toolkit): showing the tree's summary instead", file=sys.stderr)
     from . import info
 
-    code = info.run(argparse.Namespace(tree=path, json=None, settings=settings))
+    code = info.run(argparse.Namespace(tree=path, json=None, settings=settings, cloud=None))
     written = write_picture(path, getattr(args, "picture", None))
     if written is not None:
         print(f"picture: {written}")
