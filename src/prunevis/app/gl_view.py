@@ -59,6 +59,7 @@ class TreeGLView(QOpenGLWidget):
         self.setMouseTracking(True)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setMinimumSize(320, 240)
+        self.access_marks: tuple | None = None  # (plan cuts, tool, current id) drawn by access_overlay
 
     # ---- data ------------------------------------------------------------------------------------
     @staticmethod
@@ -138,6 +139,8 @@ class TreeGLView(QOpenGLWidget):
             self.renderer.draw(w, h, self.camera, self.state, framebuffer=self.defaultFramebufferObject())
             if self.state.show_ids:
                 self._draw_ids()
+            if self.access_marks is not None:
+                self._draw_access()
         else:
             from OpenGL import GL
 
@@ -150,6 +153,8 @@ class TreeGLView(QOpenGLWidget):
     def label_points(self) -> dict[int, np.ndarray]:
         """{branch id: (2,) widget position} of the id labels of the branches drawn now."""
         state, tree = self.state, self.tree
+        if tree is None:
+            return {}
         ids = [b.id for b in tree.branches if b.id not in state.cut and (not state.analyze or b.id in state.selected)]
         if not ids:
             return {}
@@ -170,6 +175,16 @@ class TreeGLView(QOpenGLWidget):
                 painter.fillRect(box, QColor(0, 0, 0, 150))
                 painter.setPen(QColor(*(round(c * 255) for c in LABEL)))
                 painter.drawText(box, Qt.AlignmentFlag.AlignCenter, text)
+        finally:
+            painter.end()
+
+    def _draw_access(self) -> None:
+        from .access_overlay import paint_access
+
+        painter = QPainter(self)
+        try:
+            cuts, tool, current = self.access_marks or ((), None, None)
+            paint_access(painter, self.project, cuts, tool, current, self.camera.view_matrix()[0, :3])
         finally:
             painter.end()
 
@@ -197,7 +212,7 @@ class TreeGLView(QOpenGLWidget):
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
         pos = event.position().toPoint()
         buttons = event.buttons()
-        if buttons == Qt.MouseButton.NoButton:
+        if not buttons:  # no button held: a hover
             self._hover_pos = pos
             self._hover_timer.start()
             return

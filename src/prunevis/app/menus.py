@@ -60,6 +60,8 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
         "highlight_rank": make_action(window, "Highlight Diameter Rank", shortcut="H", checkable=True,
                                   tip="Contours from red (thickest) to green (thinnest)"),
         "show_ids": make_action(window, "Show Branch IDs", shortcut="I", checkable=True),
+        "show_access": make_action(window, "Tool Access", shortcut="T", checkable=True,
+                                   tip="Mark each selected (else cut) branch: reachable, or blocked and by what"),
         "show_truth": make_action(window, "Show Ground Truth", shortcut="G", checkable=True,
                               tip="Draw the compared true tree over this one as a translucent ghost"),
         "manual_mode": make_action(window, "Manual Mode", partial(window.model.set_mode, "manual"), "Ctrl+1"),
@@ -70,7 +72,7 @@ def build_actions(window: MainWindow) -> dict[str, QAction]:
 
 
 def build_menus(window: MainWindow) -> None:
-    a = window.actions
+    a = window.action
     bar = window.menuBar()
     file_menu = bar.addMenu("&File")
     file_menu.addAction(a["open"])
@@ -88,8 +90,8 @@ def build_menus(window: MainWindow) -> None:
     for name in ("undo", "redo", None, "cut_current", "cut_selected", "reset", None, "severity", "mld"):
         edit.addSeparator() if name is None else edit.addAction(a[name])
     view = bar.addMenu("&View")
-    for name in ("reset_view", None, "analyze", "highlight_rank", "show_ids", "show_truth", None, "manual_mode",
-                 "auto_mode"):
+    for name in ("reset_view", None, "analyze", "highlight_rank", "show_ids", "show_access", "show_truth", None,
+                 "manual_mode", "auto_mode"):
         view.addSeparator() if name is None else view.addAction(a[name])
     bar.addMenu("&Help").addAction(a["shortcuts"])
 
@@ -124,7 +126,7 @@ def edit_mld(window: MainWindow) -> None:
 def show_shortcuts(window: MainWindow) -> None:
     from .shortcuts_dialog import ShortcutsDialog
 
-    dialog = ShortcutsDialog(window.actions.values(), window)
+    dialog = ShortcutsDialog(window.action.values(), window)
     dialog.exec()
     dialog.deleteLater()
 

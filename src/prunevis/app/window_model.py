@@ -18,10 +18,13 @@ from ..render.state import ViewState
 
 if TYPE_CHECKING:
     from ..model import Tree
+    from ..pruning.algorithms import Reachable
     from ..pruning.criteria import Criteria
     from ..pruning.events import Emitter
     from ..pruning.measure import TreeMeasures
     from ..pruning.settings import Settings
+    from ..pruning.severity import Band
+    from .comparison import Comparison
 
 MODES = ("manual", "automatic", "training")
 PRUNING_MODES = MODES[:2]
@@ -51,6 +54,8 @@ class Session(Protocol):
     @property
     def can_redo(self) -> bool: ...
 
+    def ltr(self) -> float: ...
+    def band(self) -> Band: ...
     def select(self, branch_id: int) -> None: ...
     def toggle(self, branch_id: int) -> None: ...
     def clear_selection(self) -> None: ...
@@ -76,7 +81,7 @@ class Review(Protocol):
 class WindowEvent:
     """What changed: ``kind`` is "mode", "session" (``mode``'s session, or one of its events: ``detail`` is
     the engine's kind, "session" for a new session), "hover", "switch" (``detail``: the switch's name),
-    "overlay", "criteria", "review" or "message" (``detail``: the text for the status bar)."""
+    "overlay", "comparison", "criteria", "review" or "message" (``detail``: the text for the status bar)."""
 
     kind: str
     mode: str = ""
@@ -89,6 +94,7 @@ class AppliedCriteria:
 
     criteria: Criteria
     ids: frozenset[int]
+    only_reachable: bool = False
 
 
 class WindowModel:
@@ -102,6 +108,7 @@ class WindowModel:
         self._hover: int | None = None
         self._switches = dict.fromkeys(SWITCHES, False)
         self._truth: Tree | None = None
+        self._comparison: Comparison | None = None
         self._applied: AppliedCriteria | None = None
         self._review: Review | None = None
 
@@ -204,6 +211,17 @@ class WindowModel:
         self.set_switch("show_truth", tree is not None)
 
     @property
+    def comparison(self) -> Comparison | None:
+        """The open tree against its references (File > Compare with Ground Truth...), or None."""
+        return self._comparison
+
+    def set_comparison(self, comparison: Comparison | None) -> None:
+        """Install a comparison (None: forget it); the ghost becomes its first reference tree."""
+        self._comparison = comparison
+        self.events.emit(WindowEvent("comparison", self._mode))
+        self.set_truth(None if comparison is None else comparison.ghost)
+
+    @property
     def overlay(self) -> Tree | None:
         """The tree drawn as a ghost over the open one: the truth while "show_truth" is on."""
         return self._truth if self._switches["show_truth"] else None
@@ -214,8 +232,9 @@ class WindowModel:
         """The criteria whose selection the automatic session still shows (or cut), else None."""
         return None if self._applied is None else self._applied.criteria
 
-    def apply_criteria(self, criteria: Criteria) -> list[int]:
-        """Select on the automatic session what ``criteria`` pick; returns the ids (PrunevisError passes)."""
+    def apply_criteria(self, criteria: Criteria, reachable: Reachable | None = None) -> list[int]:
+        """Select on the automatic session what ``criteria`` pick; returns the ids (PrunevisError passes).
+        ``reachable``: the tool-access rule; the LTR / MLD rule then skips what the tool cannot reach."""
         session = self._sessions["automatic"]
         if session is None:
             return []
@@ -224,8 +243,8 @@ class WindowModel:
         if not isinstance(session, PruningSession):
             raise TypeError("the automatic mode holds a pruning session")
         self._set_applied(None)
-        ids = session.apply_criteria(criteria)
-        self._set_applied(AppliedCriteria(criteria, frozenset(ids)))
+        ids = session.apply_criteria(criteria, reachable)
+        self._set_applied(AppliedCriteria(criteria, frozenset(ids), reachable is not None))
         return ids
 
     def plan_rule(self, chosen: Iterable[int]) -> dict | None:
@@ -234,7 +253,8 @@ class WindowModel:
         applied = self._applied
         if self._mode != "automatic" or applied is None or frozenset(chosen) != applied.ids:
             return None
-        return {"kind": "criteria", **applied.criteria.to_dict()}
+        return {"kind": "criteria", **applied.criteria.to_dict()} | (
+            {"only_reachable": True} if applied.only_reachable else {})
 
     def _set_applied(self, applied: AppliedCriteria | None) -> None:
         if applied is not self._applied:

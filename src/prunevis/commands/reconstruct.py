@@ -17,15 +17,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", help="capture directory, tree directory holding capture/, or a point-cloud "
                         "file (.ply .pcd .xyz .las) or directory of them")
     parser.add_argument("--out", required=True, metavar="TREE_DIR", help="tree directory to write")
-    parser.add_argument("--units", choices=["m", "cm", "mm"], default="m", help="units of a point-cloud file")
-    parser.add_argument("--up", default="+z", choices=["+x", "-x", "+y", "-y", "+z", "-z"],
-                        help="axis of a point-cloud file that points up (the DATR cloud: -y)")
+    parser.add_argument("--units", choices=["m", "cm", "mm"], default=None,
+                        help="units of a point-cloud file (default: chosen from its extent, with a warning)")
+    parser.add_argument("--up", default=None, choices=["+x", "-x", "+y", "-y", "+z", "-z"],
+                        help="axis of a point-cloud file that points up (the DATR cloud: -y; default: found "
+                        "from the trunk, with a warning)")
     parser.add_argument("--save-intermediate", action="store_true",
                         help="also write intermediate/*.ply (levelled views, skeletons, merged cloud, parts)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     parser.add_argument("--merge", choices=["auto", "poses", "skeleton"], default="auto",
                         help="initial alignment of the views: poses when all have pose.json (auto), or the "
                         "skeleton features")
+    frame = parser.add_argument_group("the RGB-D frame a camera-frame cloud came from: report how well the model "
+                                      "explains it (docs/citrus-route.md)")
+    frame.add_argument("--color", metavar="PNG", help="colour image with the tree mask in its alpha channel")
+    frame.add_argument("--depth", metavar="PNG", help="16-bit depth image in millimetres")
+    frame.add_argument("--intrinsics", metavar="JSON", help="fx fy cx cy width height")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter of the config (docs/reconstruction.md), repeatable")
 
@@ -47,9 +54,33 @@ def _overrides(items: list[str]) -> dict[str, object]:
     return out
 
 
+def _frame_fit(args: argparse.Namespace, tree: object, sensor_to_tree: list) -> dict:
+    """The frame figures (recon.frame_fit) of ``tree`` against --color's mask and --depth."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from ..errors import PrunevisError
+    from ..recon.frame_fit import frame_figures, tree_parts
+    from ..stereo.camera import check_size, read_camera, read_color, read_depth_mm
+
+    if not (args.color and args.depth and args.intrinsics):
+        raise PrunevisError("give all of --color, --depth and --intrinsics for the frame figures")
+    camera = read_camera(Path(args.intrinsics))
+    _, mask = read_color(Path(args.color))
+    if mask is None:
+        raise PrunevisError(f"{args.color}: no alpha channel: the tree mask is read from it")
+    depth = read_depth_mm(Path(args.depth))
+    check_size(camera, mask.shape, Path(args.color))
+    check_size(camera, depth.shape, Path(args.depth))
+    fig = frame_figures(tree_parts(tree), np.asarray(sensor_to_tree), camera, mask, depth)  # type: ignore[arg-type]
+    return fig.as_dict()
+
+
 def run(args: argparse.Namespace) -> int:
     from ..recon.config import ReconConfig
     from ..recon.pipeline import reconstruct
+    from ..recon.single_view import plausibility
     from ..recon.writer import write_reconstruction
 
     cfg = ReconConfig(seed=args.seed, merge_initial=args.merge).replace(**_overrides(args.set))
@@ -59,8 +90,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"reconstruct: [{i}/{n}] {stage} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
 
     result = reconstruct(args.input, cfg, args.units, args.up, progress)
-    write_reconstruction(result, args.out, args.save_intermediate)
+    if args.color or args.depth or args.intrinsics:
+        result.provenance["frame_fit"] = _frame_fit(args, result.tree, result.provenance["sensor_to_tree"])
+        result.provenance["plausibility"] = plausibility(result.tree)
     prov = result.provenance
+    for key, value in prov.get("chosen", {}).items():
+        print(f"reconstruct: warning: no --{key} given; chose {value} "
+              f"({'from the extent' if key == 'units' else 'from the trunk, as a direction in the file'})",
+              file=sys.stderr)
+    write_reconstruction(result, args.out, args.save_intermediate)
     for m in prov["merge"]:
         print(f"merge {m['view']}: initial {m['initial']}, residual {100 * m['residual_m']:.2f} cm, "
               f"overlap {100 * m['overlap']:.0f}%")
@@ -68,6 +106,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.out}: trunk of {len(tree.trunk.circles)} circles "
           f"({200 * tree.trunk.circles.radii[0]:.2f} cm at the base), {len(tree.branches)} primary branches "
           f"in {time.perf_counter() - start:.1f} s")
+    if "frame_fit" in prov:
+        from ..recon.frame_fit import frame_fit_line
+        from ..recon.single_view import plausibility_line
+
+        print(frame_fit_line(prov["frame_fit"]))
+        print(plausibility_line(prov["plausibility"]))
     for b in tree.branches:
         print(f"  branch {b.id}: diameter {100 * b.diameter:.2f} cm, {len(b.circles)} circles")
     return 0
