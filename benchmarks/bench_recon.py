@@ -11,7 +11,8 @@ the primary branches, the median absolute diameter error and the median angle be
 reconstructed and true basal cylinder axes. Each capture is also reconstructed with its poses
 withheld, to measure the skeleton-feature merge: the turn left in the back view's recovered pose
 and how far that error moves the tree's points. Then the real scans against their QSMs, and with
-``BENCH_RECON_AGAINST=<rev>`` the pipeline's time beside that revision (benchmarks/recon_real.py).
+``BENCH_RECON_AGAINST=<rev>`` the pipeline's time beside that revision (benchmarks/recon_real.py;
+``--against-only`` runs just that: targets 1 s for 15k points, 3 s for a fused two-view capture).
 """
 
 from __future__ import annotations
@@ -98,8 +99,17 @@ def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--fusion", type=int, default=0, help="frames fused per view (default: single frames)")
     parser.add_argument("--noise", default="default")
+    parser.add_argument("--against-only", action="store_true",
+                        help="only the timing beside BENCH_RECON_AGAINST (targets: 15k points <= 1 s, "
+                             "a fused two-view capture <= 3 s)")
     args = parser.parse_args()
     out = sys.stdout
+    against = os.environ.get("BENCH_RECON_AGAINST")
+    if args.against_only:
+        if not against:
+            parser.error("--against-only needs BENCH_RECON_AGAINST=<git revision>")
+        against_revision(against, lambda line: out.write(line + "\n"))
+        return 0
     out.write(f"captures: front+back, fusion {args.fusion or 'off (single frames)'}, noise {args.noise}\n")
     out.write(f"{'seed':>4} {'branches':>8} {'raycast ms':>10} " + " ".join(f"{s:>9}" for s in STAGES)
               + f" {'total s':>8} {'x base':>7} {'peak MiB':>8} {'recall':>6} {'med |dD| mm':>11} {'axis deg':>8}\n")
@@ -143,7 +153,6 @@ def main() -> int:
               f"mean recall {np.mean(recalls):.2f}; median |diameter error| {1000 * np.nanmedian(errors):.1f} mm; "
               f"median axis error {np.degrees(np.nanmedian(axes)):.1f} deg\n")
     real_figures(lambda line: out.write(line + "\n"))
-    against = os.environ.get("BENCH_RECON_AGAINST")
     if against:
         against_revision(against, lambda line: out.write(line + "\n"))
     return 0

@@ -89,10 +89,10 @@ def time_child(source: str) -> None:
     """Run in a fresh process: the pipeline's wall time on ``source`` (imports excluded)."""
     from prunevis.recon.pipeline import reconstruct
 
-    cloud = Path(source).is_file()
-    reconstruct(Path(source), None, "m", "+z") if cloud else None  # warm imports and caches
+    args = (None, "m", "+z") if Path(source).is_file() else ()
+    reconstruct(Path(source), *args)  # warm imports and caches
     t0 = time.perf_counter()
-    reconstruct(Path(source), None, "m", "+z") if cloud else reconstruct(Path(source))
+    reconstruct(Path(source), *args)
     sys.stdout.write(f"TIME {time.perf_counter() - t0:.3f}\n")
 
 
@@ -120,8 +120,10 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
                                          check=True, capture_output=True, text=True).stdout
                     times[key].append(float(out.split("TIME", 1)[1].split()[0]))
             mine, theirs = min(times["this"]), min(times[rev])
+            target = 1.0 if "15k" in label else 3.0
             say(f"{label}: this tree {mine:.2f} s, {rev} {theirs:.2f} s = {theirs / mine:.2f}x "
-                f"(best of {rounds}, fresh processes taking turns)")
+                f"(best of {rounds}, fresh processes taking turns; target {target:.0f} s: "
+                f"{'met' if mine <= target else 'not met'})")
 
 
 if __name__ == "__main__" and sys.argv[1:2] == ["--time-child"]:

@@ -45,19 +45,26 @@ def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations:
     """
     c = np.asarray(center, dtype=np.float64).copy()
     r = float(radius)
+    x, y = xy[:, 0], xy[:, 1]
+    n = float(len(xy))
+    pc, pr, w = prior if prior is not None else (np.zeros(2), 0.0, 0.0)
     for _ in range(iterations):
-        diff = xy - c
-        dist = np.maximum(np.linalg.norm(diff, axis=1), 1e-12)
-        jac = np.column_stack([-diff / dist[:, None], -np.ones(len(xy))])
+        dx, dy = x - c[0], y - c[1]
+        dist = np.maximum(np.sqrt(dx * dx + dy * dy), 1e-12)
+        u = np.stack([dx / dist, dy / dist])
         res = dist - r
-        if prior is not None:
-            pc, pr, w = prior
-            sw = np.sqrt(w)
-            jac = np.vstack([jac, sw * np.eye(3)])
-            res = np.concatenate([res, sw * np.array([c[0] - pc[0], c[1] - pc[1], r - pr])])
-        step, *_ = np.linalg.lstsq(jac, -res, rcond=None)
+        # normal equations of the Jacobian [-ux, -uy, -1]: a 3x3 solve, not a least-squares one on n x 3
+        (sxx, sxy), (_, syy) = (u @ u.T).tolist()
+        sx, sy = u.sum(axis=1).tolist()
+        rx, ry = (u @ res).tolist()
+        jtj = np.array([[sxx + w, sxy, sx], [sxy, syy + w, sy], [sx, sy, n + w]])
+        rhs = np.array([rx - w * (c[0] - pc[0]), ry - w * (c[1] - pc[1]), float(res.sum()) - w * (r - pr)])
+        try:
+            step = np.linalg.solve(jtj, rhs)
+        except np.linalg.LinAlgError:  # degenerate points: the least-norm step
+            step = np.linalg.lstsq(jtj, rhs, rcond=None)[0]
         c += step[:2]
-        r += step[2]
+        r += float(step[2])
         if np.abs(step).max() < 1e-7:
             break
     return c, abs(r)
@@ -80,7 +87,9 @@ def ransac_circle(xy: np.ndarray, rng: np.random.Generator, iterations: int = 20
     if not ok.any():
         return None
     centers, radii = centers[ok], radii[ok]
-    dist = np.linalg.norm(xy[None, :, :] - centers[:, None, :], axis=2)
+    dx = xy[None, :, 0] - centers[:, 0, None]
+    dy = xy[None, :, 1] - centers[:, 1, None]
+    dist = np.sqrt(dx * dx + dy * dy)  # (hypotheses, n)
     score = (np.abs(dist - radii[:, None]) < inlier_m).sum(axis=1).astype(np.float64)
     if prior is not None:
         pc, pr, w = prior
@@ -122,8 +131,10 @@ def _predict(centers: list[np.ndarray], z: float, span: int = 6) -> np.ndarray:
     if len(last) < 3:
         return last[-1, :2]
     zz = last[:, 2] - last[-1, 2]
-    coef = np.polyfit(zz, last[:, :2], 1)
-    return coef[0] * (z - last[-1, 2]) + coef[1]
+    dz = zz - zz.mean()
+    mean = last[:, :2].mean(axis=0)
+    slope = dz @ (last[:, :2] - mean) / (dz @ dz)  # the least-squares line (np.polyfit, degree 1)
+    return mean + slope * (z - last[-1, 2] - zz.mean())
 
 
 def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
