@@ -59,10 +59,11 @@ class SegmentTree:
 def voxelise(points: np.ndarray, voxel_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Points (n, 3) to voxels of ``voxel_m``: (voxel of each point (n,), centroids (v, 3), counts (v,))."""
     keys = np.floor((points - points.min(axis=0)) / voxel_m).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    size = keys.max(axis=0) + 1 if len(keys) else np.ones(3, np.int64)
+    flat = (keys[:, 0] * size[1] + keys[:, 1]) * size[2] + keys[:, 2]  # row order = lexicographic (x, y, z)
+    _, inverse, counts = np.unique(flat, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
-    centres = np.zeros((len(counts), 3))
-    np.add.at(centres, inverse, points)
+    centres = np.column_stack([np.bincount(inverse, weights=points[:, k], minlength=len(counts)) for k in range(3)])
     return inverse, centres / counts[:, None], counts
 
 

@@ -54,8 +54,7 @@ def _axis_samples(pts: np.ndarray, attach: np.ndarray, d: np.ndarray, camera: np
     bins = np.floor(t / 0.01).astype(np.int64)
     uniq, inv = np.unique(bins, return_inverse=True)
     cnt = np.bincount(inv, minlength=len(uniq))
-    sums = np.zeros((len(uniq), 3))
-    np.add.at(sums, inv, pts)
+    sums = np.column_stack([np.bincount(inv, weights=pts[:, k], minlength=len(uniq)) for k in range(3)])
     means = sums / cnt[:, None]
     if camera is None:
         return means[cnt >= 3]
