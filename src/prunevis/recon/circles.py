@@ -36,6 +36,19 @@ def circumcircles(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarr
     return centers, radii
 
 
+def _solve3(a: float, b: float, d: float, f: float, g: float, k: float,
+            p: float, q: float, s: float) -> np.ndarray:
+    """(3,) x with [[a, b, d], [b, f, g], [d, g, k]] x = (p, q, s) (symmetric; Cramer's rule; the least-norm
+    solution when singular)."""
+    c0, c1, c2 = f * k - g * g, d * g - b * k, b * g - d * f
+    det = a * c0 + b * c1 + d * c2
+    if det == 0.0 or not np.isfinite(det):
+        m = np.array([[a, b, d], [b, f, g], [d, g, k]])
+        return np.linalg.lstsq(m, np.array([p, q, s]), rcond=None)[0]
+    return np.array([c0 * p + c1 * q + c2 * s, c1 * p + (a * k - d * d) * q + (b * d - a * g) * s,
+                     c2 * p + (b * d - a * g) * q + (a * f - b * b) * s]) / det
+
+
 def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations: int = 10,
                   prior: tuple[np.ndarray, float, float] | None = None) -> tuple[np.ndarray, float]:
     """Geometric least-squares circle (Gauss-Newton) from a start. xy : (n, 2) metres.
@@ -46,26 +59,20 @@ def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations:
     c = np.asarray(center, dtype=np.float64).copy()
     r = float(radius)
     x, y = xy[:, 0], xy[:, 1]
-    n = float(len(xy))
     pc, pr, w = prior if prior is not None else (np.zeros(2), 0.0, 0.0)
+    rows = np.ones((4, len(xy)))  # ux, uy, 1, residual: the Jacobian's columns (negated) and the residuals
     for _ in range(iterations):
         dx, dy = x - c[0], y - c[1]
         dist = np.maximum(np.sqrt(dx * dx + dy * dy), 1e-12)
-        u = np.stack([dx / dist, dy / dist])
-        res = dist - r
+        np.divide(dx, dist, out=rows[0])
+        np.divide(dy, dist, out=rows[1])
+        np.subtract(dist, r, out=rows[3])
         # normal equations of the Jacobian [-ux, -uy, -1]: a 3x3 solve, not a least-squares one on n x 3
-        (sxx, sxy), (_, syy) = (u @ u.T).tolist()
-        sx, sy = u.sum(axis=1).tolist()
-        rx, ry = (u @ res).tolist()
-        jtj = np.array([[sxx + w, sxy, sx], [sxy, syy + w, sy], [sx, sy, n + w]])
-        rhs = np.array([rx - w * (c[0] - pc[0]), ry - w * (c[1] - pc[1]), float(res.sum()) - w * (r - pr)])
-        try:
-            step = np.linalg.solve(jtj, rhs)
-        except np.linalg.LinAlgError:  # degenerate points: the least-norm step
-            step = np.linalg.lstsq(jtj, rhs, rcond=None)[0]
+        (a, b, d, e), (_, f, g, h), (_, _, k, m) = (rows[:3] @ rows.T).tolist()
+        step = _solve3(a + w, b, d, f + w, g, k + w, e - w * (c[0] - pc[0]), h - w * (c[1] - pc[1]), m - w * (r - pr))
         c += step[:2]
-        r += float(step[2])
-        if np.abs(step).max() < 1e-7:
+        r += step[2]
+        if max(abs(step[0]), abs(step[1]), abs(step[2])) < 1e-7:
             break
     return c, abs(r)
 
