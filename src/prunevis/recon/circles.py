@@ -36,6 +36,19 @@ def circumcircles(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarr
     return centers, radii
 
 
+def _solve3(a: float, b: float, d: float, f: float, g: float, k: float,
+            p: float, q: float, s: float) -> np.ndarray:
+    """(3,) x with [[a, b, d], [b, f, g], [d, g, k]] x = (p, q, s) (symmetric; Cramer's rule; the least-norm
+    solution when singular)."""
+    c0, c1, c2 = f * k - g * g, d * g - b * k, b * g - d * f
+    det = a * c0 + b * c1 + d * c2
+    if det == 0.0 or not np.isfinite(det):
+        m = np.array([[a, b, d], [b, f, g], [d, g, k]])
+        return np.linalg.lstsq(m, np.array([p, q, s]), rcond=None)[0]
+    return np.array([c0 * p + c1 * q + c2 * s, c1 * p + (a * k - d * d) * q + (b * d - a * g) * s,
+                     c2 * p + (b * d - a * g) * q + (a * f - b * b) * s]) / det
+
+
 def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations: int = 10,
                   prior: tuple[np.ndarray, float, float] | None = None) -> tuple[np.ndarray, float]:
     """Geometric least-squares circle (Gauss-Newton) from a start. xy : (n, 2) metres.
@@ -45,20 +58,21 @@ def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations:
     """
     c = np.asarray(center, dtype=np.float64).copy()
     r = float(radius)
+    x, y = xy[:, 0], xy[:, 1]
+    pc, pr, w = prior if prior is not None else (np.zeros(2), 0.0, 0.0)
+    rows = np.ones((4, len(xy)))  # ux, uy, 1, residual: the Jacobian's columns (negated) and the residuals
     for _ in range(iterations):
-        diff = xy - c
-        dist = np.maximum(np.linalg.norm(diff, axis=1), 1e-12)
-        jac = np.column_stack([-diff / dist[:, None], -np.ones(len(xy))])
-        res = dist - r
-        if prior is not None:
-            pc, pr, w = prior
-            sw = np.sqrt(w)
-            jac = np.vstack([jac, sw * np.eye(3)])
-            res = np.concatenate([res, sw * np.array([c[0] - pc[0], c[1] - pc[1], r - pr])])
-        step, *_ = np.linalg.lstsq(jac, -res, rcond=None)
+        dx, dy = x - c[0], y - c[1]
+        dist = np.maximum(np.sqrt(dx * dx + dy * dy), 1e-12)
+        np.divide(dx, dist, out=rows[0])
+        np.divide(dy, dist, out=rows[1])
+        np.subtract(dist, r, out=rows[3])
+        # normal equations of the Jacobian [-ux, -uy, -1]: a 3x3 solve, not a least-squares one on n x 3
+        (a, b, d, e), (_, f, g, h), (_, _, k, m) = (rows[:3] @ rows.T).tolist()
+        step = _solve3(a + w, b, d, f + w, g, k + w, e - w * (c[0] - pc[0]), h - w * (c[1] - pc[1]), m - w * (r - pr))
         c += step[:2]
         r += step[2]
-        if np.abs(step).max() < 1e-7:
+        if max(abs(step[0]), abs(step[1]), abs(step[2])) < 1e-7:
             break
     return c, abs(r)
 
@@ -80,7 +94,9 @@ def ransac_circle(xy: np.ndarray, rng: np.random.Generator, iterations: int = 20
     if not ok.any():
         return None
     centers, radii = centers[ok], radii[ok]
-    dist = np.linalg.norm(xy[None, :, :] - centers[:, None, :], axis=2)
+    dx = xy[None, :, 0] - centers[:, 0, None]
+    dy = xy[None, :, 1] - centers[:, 1, None]
+    dist = np.sqrt(dx * dx + dy * dy)  # (hypotheses, n)
     score = (np.abs(dist - radii[:, None]) < inlier_m).sum(axis=1).astype(np.float64)
     if prior is not None:
         pc, pr, w = prior
@@ -122,8 +138,10 @@ def _predict(centers: list[np.ndarray], z: float, span: int = 6) -> np.ndarray:
     if len(last) < 3:
         return last[-1, :2]
     zz = last[:, 2] - last[-1, 2]
-    coef = np.polyfit(zz, last[:, :2], 1)
-    return coef[0] * (z - last[-1, 2]) + coef[1]
+    dz = zz - zz.mean()
+    mean = last[:, :2].mean(axis=0)
+    slope = dz @ (last[:, :2] - mean) / (dz @ dz)  # the least-squares line (np.polyfit, degree 1)
+    return mean + slope * (z - last[-1, 2] - zz.mean())
 
 
 def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
