@@ -183,8 +183,8 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
         merged = thin_and_denoise(np.concatenate(parts), cfg, std=4.0)
     inter["merged"] = merged
     timings["merge"] = time.perf_counter() - t
-    if spacing is None:  # pre-cut slices are one part already; a house or a wall gets one line here
-        require_woody(merged, source, cfg.seed)
+    if spacing is None and kind != "capture":  # a house or a wall gets one line here (a capture's low
+        require_woody(merged, source, cfg.seed)  # branches widen its base band: its segmentation says)
 
     t = stage(3)
     if spacing is not None:  # one layer per slice
