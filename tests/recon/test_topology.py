@@ -68,3 +68,34 @@ def test_a_moved_or_turned_cloud_gives_the_same_tree(tmp_path, seed) -> None:
         angle = [np.degrees(np.arccos(abs(t @ c.cylinder.axis) / np.linalg.norm(t)))
                  for t, c in ((ta, x), (tb, y))]
         assert abs(angle[0] - angle[1]) < 1.0
+
+
+def _tube(rng, start, axis, length, radius, spacing=0.003) -> np.ndarray:
+    """Points on the surface of a cylinder (about one per ``spacing`` squared) from ``start`` along ``axis``."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    u = np.cross(axis, [0.0, 0.0, 1.0] if abs(axis[2]) < 0.9 else [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    n = int(2 * np.pi * radius * length / spacing**2)
+    t, a = rng.uniform(0, length, n), rng.uniform(0, 2 * np.pi, n)
+    return np.asarray(start) + t[:, None] * axis + radius * (np.cos(a)[:, None] * u + np.sin(a)[:, None] * v)
+
+
+def test_a_short_stub_on_the_trunk_is_a_primary() -> None:
+    """A pruned stub reaching 2.7 trunk radii out (an apple tree's heading cut) is a branch, not a bump;
+    a 5 mm wart is not."""
+    from prunevis.recon.config import ReconConfig
+    from prunevis.recon.topology import segment_by_topology
+
+    rng = np.random.default_rng(3)
+    r = 0.03
+    cloud = np.concatenate([
+        _tube(rng, [0, 0, 0.0], [0, 0, 1], 1.2, r),
+        _tube(rng, [r - 0.004, 0, 0.5], [1, 0, 0.2], 0.5, 0.012),  # a long branch
+        _tube(rng, [-r + 0.004, 0, 0.8], [-1, 0.3, 0.1], 0.004 + 0.08, 0.01),  # a stub, 8 cm past the bark
+        _tube(rng, [0, r - 0.002, 0.3], [0, 1, 0], 0.007, 0.006),  # a wart, 5 mm past it
+    ])
+    seg, _, _ = segment_by_topology(cloud, 0.0, ReconConfig(), np.random.default_rng(0))
+    assert len(seg.branch_points) == 2
+    heights = sorted(float(np.median(p[:, 2])) for p in seg.branch_points)
+    assert abs(heights[0] - 0.55) < 0.1 and abs(heights[1] - 0.81) < 0.05
