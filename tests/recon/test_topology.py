@@ -81,9 +81,9 @@ def _tube(rng, start, axis, length, radius, spacing=0.003) -> np.ndarray:
     return np.asarray(start) + t[:, None] * axis + radius * (np.cos(a)[:, None] * u + np.sin(a)[:, None] * v)
 
 
-def test_a_short_stub_on_the_trunk_is_a_primary() -> None:
-    """A pruned stub reaching 2.7 trunk radii out (an apple tree's heading cut) is a branch, not a bump;
-    a 5 mm wart is not."""
+def test_a_short_stub_on_the_trunk_is_a_primary_when_the_length_gate_allows() -> None:
+    """With ``primary_length_factor`` 2, a pruned stub reaching 2.7 trunk radii past the bark (an apple
+    tree's heading cut) is a branch and a 5 mm wart is not: the reach is measured from the trunk surface."""
     from prunevis.recon.config import ReconConfig
     from prunevis.recon.topology import segment_by_topology
 
@@ -95,7 +95,7 @@ def test_a_short_stub_on_the_trunk_is_a_primary() -> None:
         _tube(rng, [-r + 0.004, 0, 0.8], [-1, 0.3, 0.1], 0.004 + 0.08, 0.01),  # a stub, 8 cm past the bark
         _tube(rng, [0, r - 0.002, 0.3], [0, 1, 0], 0.007, 0.006),  # a wart, 5 mm past it
     ])
-    seg, _, _ = segment_by_topology(cloud, 0.0, ReconConfig(), np.random.default_rng(0))
+    seg, _, _ = segment_by_topology(cloud, 0.0, ReconConfig(primary_length_factor=2.0), np.random.default_rng(0))
     assert len(seg.branch_points) == 2
     heights = sorted(float(np.median(p[:, 2])) for p in seg.branch_points)
     assert abs(heights[0] - 0.55) < 0.1 and abs(heights[1] - 0.81) < 0.05

@@ -102,7 +102,7 @@ class ReconConfig:
     cluster_eps_m: float = 0.012
     cluster_spacing_factor: float = 3.5
     min_branch_points: int = 30
-    primary_length_factor: float = 2.0
+    primary_length_factor: float = 4.0
     attach_distance_m: float = 0.04
     bridge_m: float = 0.07
     union_merge_m: float = 0.04
