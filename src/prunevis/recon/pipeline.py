@@ -183,8 +183,14 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
         merged = thin_and_denoise(np.concatenate(parts), cfg, std=4.0)
     inter["merged"] = merged
     timings["merge"] = time.perf_counter() - t
-    if spacing is None and kind != "capture":  # a house or a wall gets one line here (a capture's low
-        require_woody(merged, source, cfg.seed)  # branches widen its base band: its segmentation says)
+    not_woody: PrunevisError | None = None
+    if spacing is None:  # a house or a wall gets one line here; a capture only if its segmentation fails
+        try:  # too (a young tree's low branches widen the base band the check looks at)
+            require_woody(merged, source, cfg.seed)
+        except PrunevisError as exc:
+            if kind != "capture":
+                raise
+            not_woody = exc
 
     t = stage(3)
     if spacing is not None:  # one layer per slice
@@ -196,7 +202,12 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
     if spacing is not None:  # pre-cut slices hold no topology to follow: the trunk column and its pieces
         seg = segment_tree(merged, ground_z, cfg, rng)
     else:
-        seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
+        try:
+            seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
+        except PrunevisError:
+            if not_woody is None:
+                raise
+            raise not_woody from None
         assert seg.labels is not None
         segmentation = {"points": merged, "labels": seg.labels, "voxel_centres": graph.centres,
                         "voxel_of_point": graph.voxel_of_point, "edges": graph.edges,
