@@ -21,7 +21,6 @@ def qsm_primaries(path) -> int:
 
 
 def test_archi_tree1_has_treeqsms_primaries_and_saves_its_segmentation(tmp_path) -> None:
-    pytest.importorskip("laspy", reason="reading LAS needs the laspy package (the recon extra)")
     cloud = real_path("clouds", "archi-tree1", "Tree_1_point_cloud.las")
     qsm = real_path("qsm", "Tree_1_TreeQSM.txt")
     out = tmp_path / "recon"

@@ -36,15 +36,10 @@ def draw_access(image: np.ndarray, camera: OrbitCamera, cuts: Sequence[dict], to
                 current: int | None = None) -> np.ndarray:
     """A copy of ``image`` (h, w, 3) uint8 with the marks of ``cuts`` (plan cut dicts with "access") and,
     for the cut of branch ``current`` (None: the first in order), the tool as a capsule along its path."""
-    from PIL import Image, ImageDraw, ImageFont
+    from .labels import text_canvas
 
     h, w = image.shape[:2]
-    picture = Image.fromarray(image)
-    draw = ImageDraw.Draw(picture, "RGBA")
-    try:
-        font = ImageFont.load_default(size=max(10, h // 50))
-    except TypeError:  # Pillow without scalable default font
-        font = ImageFont.load_default()
+    picture, draw, font = text_canvas(image, h // 50)
     checked = [c for c in cuts if "access" in c]
     if current is None and checked:
         current = int(checked[0]["branch"])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..model import Branch, Tree
@@ -30,17 +32,24 @@ def visible_labels(tree: Tree, camera: OrbitCamera, state: ViewState, width: int
     return {b.id: (float(x), float(y)) for b, (x, y) in zip(branches, xy)}
 
 
-def draw_labels(image: np.ndarray, tree: Tree, camera: OrbitCamera, state: ViewState) -> np.ndarray:
-    """A copy of ``image`` (h, w, 3) uint8 with each drawn branch's id in a dark box at its anchor."""
+def text_canvas(image: np.ndarray, font_px: int) -> tuple[Any, Any, Any]:
+    """A PIL picture of ``image`` (h, w, 3) uint8, an RGBA drawer on it and the default font at ``font_px``
+    (at least 10) pixels, for the marks drawn over a rendered frame."""
     from PIL import Image, ImageDraw, ImageFont
 
-    h, w = image.shape[:2]
     picture = Image.fromarray(image)
     draw = ImageDraw.Draw(picture, "RGBA")
     try:
-        font = ImageFont.load_default(size=max(10, h // 45))
+        font = ImageFont.load_default(size=max(10, font_px))
     except TypeError:  # Pillow without scalable default font
         font = ImageFont.load_default()
+    return picture, draw, font
+
+
+def draw_labels(image: np.ndarray, tree: Tree, camera: OrbitCamera, state: ViewState) -> np.ndarray:
+    """A copy of ``image`` (h, w, 3) uint8 with each drawn branch's id in a dark box at its anchor."""
+    h, w = image.shape[:2]
+    picture, draw, font = text_canvas(image, h // 45)
     ink = tuple(round(c * 255) for c in colors.LABEL)
     for bid, (x, y) in visible_labels(tree, camera, state, w, h).items():
         left, top, right, bottom = draw.textbbox((x, y), str(bid), font=font, anchor="mm")
