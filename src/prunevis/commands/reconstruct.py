@@ -6,6 +6,7 @@ import argparse
 import re
 import sys
 import time
+from pathlib import Path
 
 HELP = "reconstruct a stacked-circle tree from a capture (front/back depth views) or a point cloud"
 
@@ -54,14 +55,11 @@ def _overrides(items: list[str]) -> dict[str, object]:
     return out
 
 
-def _frame_fit(args: argparse.Namespace, tree: object, sensor_to_tree: list) -> dict:
-    """The frame figures (recon.frame_fit) of ``tree`` against --color's mask and --depth."""
+def _read_frame(args: argparse.Namespace) -> tuple:
+    """(camera, mask (h, w) bool, depth (h, w) metres) of --intrinsics, --color's alpha and --depth."""
     from pathlib import Path
 
-    import numpy as np
-
     from ..errors import PrunevisError
-    from ..recon.frame_fit import frame_figures, tree_parts
     from ..stereo.camera import check_size, read_camera, read_color, read_depth_mm
 
     if not (args.color and args.depth and args.intrinsics):
@@ -73,6 +71,16 @@ def _frame_fit(args: argparse.Namespace, tree: object, sensor_to_tree: list) -> 
     depth = read_depth_mm(Path(args.depth))
     check_size(camera, mask.shape, Path(args.color))
     check_size(camera, depth.shape, Path(args.depth))
+    return camera, mask, depth
+
+
+def _frame_fit(frame: tuple, tree: object, sensor_to_tree: list) -> dict:
+    """The frame figures (recon.frame_fit) of ``tree`` against the frame's mask and depth."""
+    import numpy as np
+
+    from ..recon.frame_fit import frame_figures, tree_parts
+
+    camera, mask, depth = frame
     fig = frame_figures(tree_parts(tree), np.asarray(sensor_to_tree), camera, mask, depth)  # type: ignore[arg-type]
     return fig.as_dict()
 
@@ -89,9 +97,17 @@ def run(args: argparse.Namespace) -> int:
     def progress(i: int, n: int, stage: str) -> None:
         print(f"reconstruct: [{i}/{n}] {stage} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
 
-    result = reconstruct(args.input, cfg, args.units, args.up, progress)
-    if args.color or args.depth or args.intrinsics:
-        result.provenance["frame_fit"] = _frame_fit(args, result.tree, result.provenance["sensor_to_tree"])
+    frame = _read_frame(args) if args.color or args.depth or args.intrinsics else None
+    if frame is not None and Path(args.input).is_file():  # one camera view: the one-sided fit
+        from ..recon.single_view import reconstruct_frame
+
+        result = reconstruct_frame(Path(args.input), frame[0], frame[1], args.units, args.up)
+    else:
+        result = reconstruct(args.input, cfg, args.units, args.up, progress)
+    if frame is not None:
+        t = time.perf_counter()
+        result.provenance["frame_fit"] = _frame_fit(frame, result.tree, result.provenance["sensor_to_tree"])
+        result.provenance["timings_s"]["frame_fit"] = time.perf_counter() - t
         result.provenance["plausibility"] = plausibility(result.tree)
     prov = result.provenance
     for key, value in prov.get("chosen", {}).items():

@@ -71,11 +71,24 @@ def _linked(result: StereoResult, trunk_pixels: np.ndarray, keys: list[int]) -> 
 
 
 def _plausible(c: Chain, trunk: Chain) -> Chain:
-    """The branch tapering (radii never growing away from the trunk) and no wider than the trunk where it
-    joins (the trunk's radius at its key point nearest the branch's first circle)."""
+    """The branch tapering (radii never growing away from the trunk) and no wider than the trunk's radius at
+    its key point nearest the branch's first circle (``build_tree`` then caps it at the union point)."""
     nearest = int(np.argmin(np.linalg.norm(trunk.points - c.points[0], axis=1)))
     radii = np.minimum(np.minimum.accumulate(c.radii), float(trunk.radii[nearest]))
     return Chain(c.points, radii, c.piece)
+
+
+def _trunk_radius_at_union(trunk: Trunk, branches: list[Chain], axes: list[tuple[np.ndarray, float]]) -> np.ndarray:
+    """(n,) the trunk's radius (m) where each branch joins it, measured as the pruning engine measures the
+    diameter ratio (``pruning.measure``: at the union point of the branch's axis), so that the ratio of a
+    branch capped to it is at most 1."""
+    from ..pruning.measure import measure_tree
+
+    if not branches:
+        return np.zeros(0)
+    parts = tuple(Branch(i, StackedCircles(b.points, b.radii), Cylinder(b.points[0], a, float(b.radii[0]), h))
+                  for i, (b, (a, h)) in enumerate(zip(branches, axes)))
+    return 0.5 * measure_tree(Tree("t", trunk, parts)).arrays.trunk_diameter_at_union
 
 
 def _joined(base: Mesh, parts: list[Chain], sides: int) -> Mesh:
@@ -246,13 +259,15 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     owner_of, detached = attach(owners, {k: _pixels(result, k) for k in secondary}, linked)
     shoots = [[rest[k] for k in secondary if owner_of.get(k) == j] for j in range(len(owners))]
     order = np.argsort([b.points[0, 2] for b in branches], kind="stable")
+    axes = [_basal_axis(branches[k]) for k in order]
+    at_union = _trunk_radius_at_union(Trunk(StackedCircles(tp, tr)), [branches[k] for k in order], axes)
     tree_branches = []
-    for new_id, k in enumerate(order, start=1):
+    for new_id, (k, (axis, height), cap) in enumerate(zip(order, axes, at_union), start=1):
         b = branches[k]
-        axis, height = _basal_axis(b)
-        cyl = Cylinder(b.points[0], axis, float(b.radii[0]), height)
-        mesh = _joined(_mesh(b.points, b.radii, sides), shoots[k + 1], sides)
-        tree_branches.append(Branch(new_id, StackedCircles(b.points, b.radii), cyl, mesh))
+        radii = np.minimum(b.radii, cap)
+        cyl = Cylinder(b.points[0], axis, float(radii[0]), height)
+        mesh = _joined(_mesh(b.points, radii, sides), shoots[k + 1], sides)
+        tree_branches.append(Branch(new_id, StackedCircles(b.points, radii), cyl, mesh))
     trunk_mesh = _joined(_mesh(tp, tr, sides), shoots[0], sides)
     tree = Tree(name, Trunk(StackedCircles(tp, tr), trunk_mesh), tuple(tree_branches),
                 ground_z=float(tp[:, 2].min() - tr[0]), source="prunevis stereo (citrus route)")
