@@ -20,36 +20,46 @@ def attach(owners: list[tuple[np.ndarray, np.ndarray]], pieces: dict[int, tuple[
            linked: set[int] | None = None) -> tuple[dict[int, int], list[int]]:
     """``owners``: per part (pixels (n, 2) rows, cols; radius_px (n,)) of the trunk and each primary;
     ``pieces``: by key, the same of each other piece; ``linked``: keys the mask joins to the trunk.
-    Returns {key: owner index} and the detached keys."""
+    Returns {key: owner index} and the detached keys.
+
+    Each piece end keeps its nearest member pixel (distance, that pixel's radius, its owner), updated
+    against each piece that joins, so a join costs one query of the pieces' ends against the new piece."""
     from scipy.spatial import cKDTree
 
+    keys = list(pieces)
+    if not keys:
+        return {}, []
+    ends = np.stack([np.asarray(pieces[k][0], float)[[0, -1]] for k in keys])  # (L, 2 ends, 2)
+    dist = np.full((len(keys), 2), np.inf)
+    rad = np.zeros((len(keys), 2))
+    owner = np.full((len(keys), 2), -1)
+
+    def absorb(px: np.ndarray, r: np.ndarray, who: int) -> None:
+        if not len(px):
+            return
+        d, j = cKDTree(np.asarray(px, float)).query(ends.reshape(-1, 2))
+        d, j = d.reshape(-1, 2), j.reshape(-1, 2)
+        closer = d < dist
+        dist[closer], rad[closer], owner[closer] = d[closer], np.asarray(r)[j[closer]], who
+
+    for k, (px, r) in enumerate(owners):
+        absorb(px, r, k)
+    left = np.ones(len(keys), bool)
+    is_linked = np.array([k in (linked or ()) for k in keys])
     owner_of: dict[int, int] = {}
-    left = dict(pieces)
-    members: list[tuple[np.ndarray, np.ndarray, int]] = [(px, r, k) for k, (px, r) in enumerate(owners) if len(px)]
-    while left and members:
-        pix = np.concatenate([m[0] for m in members]).astype(float)
-        rad = np.concatenate([m[1] for m in members])
-        idx = np.concatenate([np.full(len(m[0]), m[2]) for m in members])
-        tree = cKDTree(pix)
-        best: tuple[float, int, int] | None = None
-        touching = True
-        for key, (px, _) in left.items():
-            dist, j = tree.query(px[[0, -1]].astype(float))
-            slack = dist - 2.0 * rad[j] - GAP_PX
-            e = int(np.argmin(slack))
-            if slack[e] <= 0 and (best is None or slack[e] < best[0]):
-                best = (float(slack[e]), key, int(idx[j[e]]))
-        if best is None:  # none touches: the nearest piece the mask links to the trunk
-            touching = False
-        for key, (px, _) in left.items() if not touching else ():
-            dist, j = tree.query(px[[0, -1]].astype(float))
-            e = int(np.argmin(dist))
-            if key in (linked or ()) and (best is None or dist[e] < best[0]):
-                best = (float(slack[e]), key, int(idx[j[e]]))
-        if best is None:
-            break
-        _, key, owner = best
-        owner_of[key] = owner
-        px, r = left.pop(key)
-        members.append((px, r, owner))
-    return owner_of, sorted(left)
+    while left.any():
+        slack = dist - 2.0 * rad - GAP_PX
+        end = np.argmin(slack, axis=1)
+        best = np.where(left, slack[np.arange(len(keys)), end], np.inf)
+        i = int(np.argmin(best))
+        if not best[i] <= 0:  # none touches: the nearest piece the mask links to the trunk
+            end = np.argmin(dist, axis=1)
+            near = np.where(left & is_linked, dist[np.arange(len(keys)), end], np.inf)
+            i = int(np.argmin(near))
+            if not np.isfinite(near[i]):
+                break
+        who = int(owner[i, end[i]])
+        owner_of[keys[i]] = who
+        left[i] = False
+        absorb(*pieces[keys[i]], who)
+    return owner_of, sorted(k for k, still in zip(keys, left) if still)

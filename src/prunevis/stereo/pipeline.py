@@ -9,7 +9,7 @@ key points (data reduction) and the largest deviation of the fitted segments.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +18,7 @@ from ..errors import PrunevisError
 from .camera import Camera, check_size, read_camera, read_color, read_depth_mm
 from .depth import drop_background_depth, fill_depth, sgbm_depth
 from .fitting import FittedPiece, fit_piece
-from .segment import BarkColour, segment_branches
+from .segment import BarkColour, mask_box, segment_branches
 from .skeleton import centre_line, free_ends, order_pieces, remove_junctions, remove_short_shoots, trunk_path
 
 
@@ -92,10 +92,37 @@ class StereoResult:
 
 def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: StereoOptions = StereoOptions(),
             seconds: dict[str, float] | None = None) -> StereoResult:
-    """Steps 2-5 on a binary mask (h, w) and a depth image (h, w) metres (NaN = none)."""
-    seconds = dict(seconds or {})
+    """Steps 2-5 on a binary mask (h, w) and a depth image (h, w) metres (NaN = none).
+
+    The steps run on the mask's bounding box (4 px wider), seen by the camera shifted to it: every distance
+    transform and filter of a 2.3-megapixel frame then covers the tree only; the result is in the frame."""
     if not mask.any():
         raise PrunevisError("segmentation found no branch pixels")
+    rs, cs = mask_box(mask, 4)
+    if (rs.stop - rs.start, cs.stop - cs.start) == mask.shape:
+        return _process(mask, depth, camera, options, seconds)
+    sub = replace(camera, cx=camera.cx - cs.start, cy=camera.cy - rs.start, width=cs.stop - cs.start,
+                  height=rs.stop - rs.start)
+    r = _process(mask[rs, cs], depth[rs, cs], sub, options, seconds)
+    offset = np.array([rs.start, cs.start])
+
+    def full(a: np.ndarray, fill: float | bool) -> np.ndarray:
+        out = np.full(mask.shape, fill, dtype=a.dtype)
+        out[rs, cs] = a
+        return out
+
+    def moved(p: FittedPiece) -> FittedPiece:
+        return replace(p, piece=replace(p.piece, pixels=p.piece.pixels + offset))
+
+    return replace(r, camera=camera, mask=full(r.mask, False), skeleton=full(r.skeleton, False),
+                   depth=full(r.depth, np.nan), measured=None if r.measured is None else full(r.measured, np.nan),
+                   pieces=[moved(p) for p in r.pieces], short_pieces=[moved(p) for p in r.short_pieces],
+                   trunk=None if r.trunk is None else moved(r.trunk))
+
+
+def _process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: StereoOptions,
+             seconds: dict[str, float] | None) -> StereoResult:
+    seconds = dict(seconds or {})
     t = time.perf_counter()
     filled = fill_depth(depth, mask)
     skeleton, edt = centre_line(mask)  # thinning is the slow step: done on the mask's bounding box

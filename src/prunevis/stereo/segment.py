@@ -31,6 +31,16 @@ def bark_mask(rgb: np.ndarray, colour: BarkColour = BarkColour()) -> np.ndarray:
     return cv2.inRange(hsv, lo, hi) > 0
 
 
+def mask_box(mask: np.ndarray, margin: int) -> tuple[slice, slice]:
+    """The rows and columns of ``mask``'s bounding box widened by ``margin`` pixels (within the image)."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if not len(rows):
+        return slice(0, 0), slice(0, 0)
+    h, w = mask.shape
+    return (slice(max(rows[0] - margin, 0), min(rows[-1] + margin + 1, h)),
+            slice(max(cols[0] - margin, 0), min(cols[-1] + margin + 1, w)))
+
+
 def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40, max_slit_px: float = 2.0
                ) -> np.ndarray:
     """(h, w) bool: ``mask`` after a 3x3 closing, without components under ``min_area_px`` (8-connected),
@@ -39,6 +49,11 @@ def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40, m
     centre line and a cluster of junctions on the trunk; real gaps between branches are wider."""
     from scipy import ndimage
 
+    rs, cs = mask_box(mask, 4)  # on the bounding box: the same result, the tree's pixels only
+    if (rs.stop - rs.start, cs.stop - cs.start) != mask.shape:
+        out = np.zeros(mask.shape, bool)
+        out[rs, cs] = clean_mask(mask[rs, cs], min_area_px, max_hole_px, max_slit_px)
+        return out
     eight = np.ones((3, 3), bool)
     mask = ndimage.binary_closing(mask, structure=eight, border_value=0) | mask
     labels, n = ndimage.label(mask, structure=eight)

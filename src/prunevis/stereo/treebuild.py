@@ -175,34 +175,38 @@ def _flip(c: Chain) -> Chain:
 
 
 def _extend(trunk: Chain, pool: dict[int, Chain], upward: bool) -> Chain:
-    while True:
+    """``trunk`` grown at its top (``upward``) or bottom end through the pieces of ``pool`` (taken out of it)
+    that continue it, best first: gap under 6 end radii + 2 cm, chord within 40 degrees of the end
+    direction and starting ahead of it, first radius at least 40 % of the end's; score radius x alignment
+    / (1 + gap / end radius). Every piece is tried both ways round, all at once."""
+    while pool:
         end = trunk.points[-1] if upward else trunk.points[0]
         inner = trunk.points[-2] if upward else trunk.points[1]
         r_end = float(trunk.radii[-1] if upward else trunk.radii[0])
         d = end - inner
         d /= max(float(np.linalg.norm(d)), 1e-12)
-        best, best_score = None, -np.inf
-        for key, c in pool.items():
-            for cand in (c, _flip(c)):
-                step = cand.points[0] - end
-                gap = float(np.linalg.norm(step))
-                chord = cand.points[-1] - cand.points[0]
-                align = float(chord @ d) / max(float(np.linalg.norm(chord)), 1e-12)
-                ahead = float(step @ d) / max(gap, 1e-12) if gap > 2 * r_end else 1.0
-                if gap > 6 * r_end + 0.02 or align < COS_40 or ahead < COS_50 or cand.radii[0] < 0.4 * r_end:
-                    continue
-                score = float(cand.radii[0]) * align / (1.0 + gap / max(r_end, 1e-6))
-                if score > best_score:
-                    best, best_score = (key, cand), score
-        if best is None:
+        keys = list(pool)
+        firsts = np.array([p for k in keys for p in (pool[k].points[0], pool[k].points[-1])])  # (2L, 3)
+        lasts = np.array([p for k in keys for p in (pool[k].points[-1], pool[k].points[0])])
+        r0 = np.array([r for k in keys for r in (pool[k].radii[0], pool[k].radii[-1])])
+        step = firsts - end
+        gap = np.linalg.norm(step, axis=1)
+        chord = lasts - firsts
+        align = chord @ d / np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
+        ahead = np.where(gap > 2 * r_end, step @ d / np.maximum(gap, 1e-12), 1.0)
+        ok = (gap <= 6 * r_end + 0.02) & (align >= COS_40) & (ahead >= COS_50) & (r0 >= 0.4 * r_end)
+        if not ok.any():
             return trunk
-        key, cand = best
-        del pool[key]
+        score = np.where(ok, r0 * align / (1.0 + gap / max(r_end, 1e-6)), -np.inf)
+        best = int(np.argmax(score))
+        cand = pool.pop(keys[best // 2])
+        cand = cand if best % 2 == 0 else _flip(cand)
         if upward:
             trunk = Chain(np.concatenate([trunk.points, cand.points]), np.concatenate([trunk.radii, cand.radii]), -1)
         else:
             cand = _flip(cand)
             trunk = Chain(np.concatenate([cand.points, trunk.points]), np.concatenate([cand.radii, trunk.radii]), -1)
+    return trunk
 
 
 def _mesh(points: np.ndarray, radii: np.ndarray, sides: int) -> Mesh:
@@ -224,7 +228,7 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     image_slack = _image_slack(result)
     for key, c in sorted(pool.items()):
         ends = np.stack([c.points[0], c.points[-1]])
-        dist = np.stack([point_segment_distance(ends, tp[j], tp[j + 1]) for j in range(len(tp) - 1)], 1)
+        dist = point_segment_distance(ends[:, None], tp[None, :-1], tp[None, 1:])  # (2 ends, trunk segments)
         j = np.argmin(dist, axis=1)
         slack = dist[[0, 1], j] - 2 * np.maximum(tr[j], tr[j + 1]) - 0.01
         if image_slack is not None:  # in the image where there is a trunk path: depth noise cannot part them
