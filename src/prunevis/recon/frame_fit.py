@@ -108,32 +108,24 @@ def model_depth(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: 
 
 
 def _tiles(parts: list[tuple[np.ndarray, np.ndarray]], camera: Pinhole) -> np.ndarray:
-    """(ceil(h / 8), ceil(w / 8)) bool: the tiles touched by the projected bounding box of a triangle;
-    every tile where a triangle reaches behind the camera or spans more than 16 tiles."""
+    """(ceil(h / 8), ceil(w / 8)) bool: the tiles touched by the projected bounding box of a triangle (boxes
+    summed into a difference image, any size); every tile where a triangle reaches behind the camera."""
     th, tw = -(-camera.height // TILE_PX), -(-camera.width // TILE_PX)
-    tiles = np.zeros((th, tw), bool)
+    count = np.zeros((th + 1, tw + 1), np.int64)
     for vs, f in parts:
         z = vs[:, 2]
         if (z[f] <= 1e-3).any():
-            tiles[:] = True
-            return tiles
+            return np.ones((th, tw), bool)
         u = (vs[:, 0] / z * camera.fx + camera.cx)[f]
         w = (vs[:, 1] / z * camera.fy + camera.cy)[f]
-        r0, r1 = np.floor(w.min(axis=1) / TILE_PX).astype(np.int64), np.floor(w.max(axis=1) / TILE_PX + 1.0)
-        c0, c1 = np.floor(u.min(axis=1) / TILE_PX).astype(np.int64), np.floor(u.max(axis=1) / TILE_PX + 1.0)
-        r1, c1 = r1.astype(np.int64), c1.astype(np.int64)
+        r0, r1 = np.floor(w.min(axis=1) / TILE_PX), np.floor(w.max(axis=1) / TILE_PX)
+        c0, c1 = np.floor(u.min(axis=1) / TILE_PX), np.floor(u.max(axis=1) / TILE_PX)
         seen = (r1 >= 0) & (r0 < th) & (c1 >= 0) & (c0 < tw)
-        r0, r1 = np.clip(r0[seen], 0, th - 1), np.clip(r1[seen], 0, th - 1)
-        c0, c1 = np.clip(c0[seen], 0, tw - 1), np.clip(c1[seen], 0, tw - 1)
-        span = int(max((r1 - r0).max(initial=0), (c1 - c0).max(initial=0)))
-        if span > 16:
-            tiles[:] = True
-            return tiles
-        for a in range(span + 1):
-            for b in range(span + 1):
-                ok = (r0 + a <= r1) & (c0 + b <= c1)
-                tiles[r0[ok] + a, c0[ok] + b] = True
-    return tiles
+        r0, r1 = np.clip(r0[seen], 0, th - 1).astype(np.int64), np.clip(r1[seen], 0, th - 1).astype(np.int64) + 1
+        c0, c1 = np.clip(c0[seen], 0, tw - 1).astype(np.int64), np.clip(c1[seen], 0, tw - 1).astype(np.int64) + 1
+        for rr, cc, sign in ((r0, c0, 1), (r0, c1, -1), (r1, c0, -1), (r1, c1, 1)):
+            np.add.at(count, (rr, cc), sign)
+    return count.cumsum(axis=0).cumsum(axis=1)[:th, :tw] > 0
 
 
 def frame_figures(parts: Sequence[tuple[np.ndarray, np.ndarray]], sensor_to_tree: np.ndarray, camera: Pinhole,

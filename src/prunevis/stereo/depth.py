@@ -41,14 +41,17 @@ def fill_depth(depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
     Pixels outside ``mask`` become NaN. Raises PrunevisError when no mask pixel has a depth.
     """
-    from scipy import ndimage
+    from scipy.spatial import cKDTree
 
     valid = mask & np.isfinite(depth)
     if not valid.any():
         raise PrunevisError("no pixel of the branch mask has a depth")
-    _, (rows, cols) = ndimage.distance_transform_edt(~valid, return_indices=True)
-    filled = depth[rows, cols]
-    return np.where(mask, filled, np.nan)
+    filled = np.where(valid, depth, np.nan)
+    known, missing = np.argwhere(valid), np.argwhere(mask & ~valid)
+    if len(missing):
+        _, nearest = cKDTree(known).query(missing)
+        filled[missing[:, 0], missing[:, 1]] = depth[known[nearest, 0], known[nearest, 1]]
+    return filled
 
 
 def drop_background_depth(depth: np.ndarray, mask: np.ndarray, camera: Camera, margin_px: float = 2.0,

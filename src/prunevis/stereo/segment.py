@@ -65,11 +65,15 @@ def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40, m
     holes, m = ndimage.label(~mask)
     if m:
         area = np.bincount(holes.ravel(), minlength=m + 1)
-        inscribed = np.asarray(ndimage.maximum(ndimage.distance_transform_edt(~mask), labels=holes,
-                                               index=np.arange(m + 1)), float)
-        small = (area < max_hole_px) | (inscribed <= max_slit_px)
+        small = area < max_hole_px
         small[0] = False
         border = np.unique(np.concatenate([holes[0], holes[-1], holes[:, 0], holes[:, -1]]))
+        small[border] = False
+        for label, box in enumerate(ndimage.find_objects(holes), start=1):  # the larger holes: a slit?
+            if box is None or small[label] or label in border:
+                continue
+            hole = np.pad(holes[box] == label, 1)  # its own inscribed disc: the edge of the hole is mask
+            small[label] = float(ndimage.distance_transform_edt(hole).max()) <= max_slit_px
         small[border] = False
         mask = mask | small[holes]
     return mask

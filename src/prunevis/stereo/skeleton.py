@@ -56,13 +56,16 @@ def remove_junctions(skeleton: np.ndarray, edt: np.ndarray | None = None) -> tup
     (closer to the junction than its distance to the edge) go too: there a thin branch's centre line runs
     inside its parent and its distance transform measures the parent, not itself.
     """
-    from scipy import ndimage
+    from scipy.spatial import cKDTree
 
     junction = skeleton & (neighbour_count(skeleton) > 2)
     out = skeleton & ~junction
     if edt is not None and junction.any():
-        dist, (rows, cols) = ndimage.distance_transform_edt(~junction, return_indices=True)
-        out &= ~(dist < edt[rows, cols])
+        centres = np.argwhere(junction)
+        line = np.argwhere(out)
+        dist, nearest = cKDTree(centres).query(line)  # each centre-line pixel's nearest junction
+        inside = dist < edt[centres[nearest, 0], centres[nearest, 1]]
+        out[line[inside, 0], line[inside, 1]] = False
     return out, int(junction.sum())
 
 
