@@ -68,114 +68,142 @@ def cloud_depth(points: np.ndarray, camera: Pinhole) -> np.ndarray:
     return flat.reshape(camera.height, camera.width)
 
 
-def _arc(x: np.ndarray, z: np.ndarray) -> tuple[float, float, float]:
-    """Circle through points (x, z) (n,) metres: (centre depth, radius, radius standard error), algebraic
-    fit then three Gauss-Newton steps on the geometric distance; NaN where it is degenerate."""
-    mx, mz = x.mean(), z.mean()
-    u, v = x - mx, z - mz
-    a = np.column_stack([u, v, np.ones_like(u)])
-    sol, *_ = np.linalg.lstsq(a, u * u + v * v, rcond=None)
-    c = np.array([sol[0] / 2, sol[1] / 2, 0.0])
-    c[2] = np.sqrt(max(sol[2] + c[0] ** 2 + c[1] ** 2, 0.0))
-    for _ in range(3):
-        du, dv = u - c[0], v - c[1]
+def _row_median(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(k,) the median of each row of ``values`` (k, m) over its ``valid`` entries (NaN where none)."""
+    v = np.sort(np.where(valid, values, np.inf), axis=1)
+    n = valid.sum(axis=1)
+    lo, hi = np.maximum((n - 1) // 2, 0), np.maximum(n // 2, 0)
+    rows = np.arange(len(v))
+    return np.where(n > 0, 0.5 * (v[rows, lo] + v[rows, hi]), np.nan)
+
+
+def _gram(a: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) a^T a of each (m, 3) row block of ``a`` (k, m, 3)."""
+    return np.matmul(a.transpose(0, 2, 1), a)
+
+
+def _project(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k, 3) a^T b of each block of ``a`` (k, m, 3) and ``b`` (k, m)."""
+    return np.matmul(a.transpose(0, 2, 1), b[:, :, None])[:, :, 0]
+
+
+def _solve(m: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k, 3) solutions of the (k, 3, 3) systems m x = b (k, 3); least-norm where one is singular."""
+    return np.einsum("kij,kj->ki", np.linalg.pinv(m), b)
+
+
+def _arcs(x: np.ndarray, z: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Circles through the points (x, z) (k, m) metres where the weight w (k, m) is 1, one per row: (centre
+    depth, radius, radius standard error), each (k,): the algebraic fit, then three Gauss-Newton steps on the
+    geometric distance. The standard error is the covariance's, but at least one point's residual: the depth
+    noise of neighbouring pixels is not independent (millimetre steps, the sensor's smoothing)."""
+    n = np.maximum(w.sum(axis=1), 1.0)
+    mx, mz = (w * x).sum(axis=1) / n, (w * z).sum(axis=1) / n
+    u, v = (x - mx[:, None]) * w, (z - mz[:, None]) * w
+    a = np.stack([u, v, w], axis=2)
+    sol = _solve(_gram(a), _project(a, (u * u + v * v) * w))
+    c = np.column_stack([sol[:, 0] / 2, sol[:, 1] / 2,
+                         np.sqrt(np.maximum(sol[:, 2] + sol[:, 0] ** 2 / 4 + sol[:, 1] ** 2 / 4, 0.0))])
+    for last in (False, False, False, True):
+        du, dv = u - c[:, :1] * w, v - c[:, 1:2] * w
         d = np.maximum(np.hypot(du, dv), 1e-12)
-        jac = np.column_stack([-du / d, -dv / d, -np.ones_like(d)])
-        step, *_ = np.linalg.lstsq(jac, -(d - c[2]), rcond=None)
-        c += step
-    du, dv = u - c[0], v - c[1]
-    d = np.maximum(np.hypot(du, dv), 1e-12)
-    jac = np.column_stack([-du / d, -dv / d, -np.ones_like(d)])
-    resid = d - c[2]
-    noise = float(resid @ resid) / max(len(x) - 3, 1)
-    try:
-        cov = np.linalg.inv(jac.T @ jac) * noise
-    except np.linalg.LinAlgError:
-        return np.nan, np.nan, np.nan
-    # the depth noise of neighbouring pixels is not independent (millimetre steps, the sensor's smoothing):
-    # the radius is known no better than one point's residual
-    return float(c[1] + mz), float(c[2]), float(np.sqrt(max(cov[2, 2], noise)))
+        jac = np.stack([-du / d, -dv / d, -w], axis=2)
+        resid = (d - c[:, 2:]) * w
+        normal = _gram(jac)
+        if last:
+            break
+        c = c + _solve(normal, -_project(jac, resid))
+    noise = (resid * resid).sum(axis=1) / np.maximum(n - 3.0, 1.0)
+    var = np.linalg.pinv(normal)[:, 2, 2] * noise
+    return c[:, 1] + mz, c[:, 2], np.sqrt(np.maximum(var, noise))
 
 
 def cross_sections(centre_px: np.ndarray, tangent: np.ndarray, radius_px: np.ndarray, depth: np.ndarray,
                    mask: np.ndarray, camera: Pinhole) -> Sections:
     """The one-sided sections at key points: centre_px (k, 2) float (col, row), tangent (k, 2) unit image
-    direction (col, row) of the centre line there, radius_px (k,) the silhouette's half-width; depth (h, w)
-    metres (NaN: none), the cloud's (``cloud_depth``); mask (h, w) bool. Points are the mask pixels with depth
-    within the half-width + 1 px across and max(2, half-width) px along the key point, within 2 radii + 1 cm
-    of their median depth (another branch crossing in front or behind is not this one's surface)."""
+    direction (col, row) of the centre line there, radius_px (k,) the distance transform's half-width there;
+    depth (h, w) metres (NaN: none), the cloud's (``cloud_depth``); mask (h, w) bool. The silhouette's
+    half-width is ``mask_half_widths``'. Points are the mask pixels with depth within the half-width + 1 px
+    across and max(2, half-width) px along the key point, within 2 radii + 1 cm of their median depth (another
+    branch crossing in front or behind is not this one's surface). Key points of one window size at once."""
     k = len(centre_px)
     out = {name: np.full(k, np.nan) for name in ("radius", "axis", "sil", "arc", "sigma")}
     used = np.zeros(k, np.int64)
     f = 0.5 * (camera.fx + camera.fy)
     h, w = depth.shape
-    for i in range(k):
-        half = mask_half_width(mask, centre_px[i], tangent[i], float(radius_px[i]))
-        reach = int(np.ceil(half + 2.0))
-        c0, r0 = int(round(centre_px[i, 0])), int(round(centre_px[i, 1]))
-        rs, cs = slice(max(r0 - reach, 0), min(r0 + reach + 1, h)), slice(max(c0 - reach, 0), min(c0 + reach + 1, w))
-        z = depth[rs, cs]
-        ok = mask[rs, cs] & np.isfinite(z)
-        if not ok.any():
+    half = mask_half_widths(mask, centre_px, tangent, np.asarray(radius_px, float))
+    reach = np.ceil(half + 2.0).astype(np.int64)
+    for size in np.unique(reach):
+        idx = np.flatnonzero(reach == size)
+        dr, dc = (g.ravel() for g in np.mgrid[-size:size + 1, -size:size + 1])
+        r0, c0 = np.rint(centre_px[idx, 1]).astype(np.int64), np.rint(centre_px[idx, 0]).astype(np.int64)
+        rows, cols = r0[:, None] + dr[None], c0[:, None] + dc[None]
+        inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+        rows, cols = np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)
+        z = np.where(inside & mask[rows, cols], depth[rows, cols], np.nan)
+        ddc, ddr = cols - centre_px[idx, :1], rows - centre_px[idx, 1:]
+        tx, ty = tangent[idx, :1], tangent[idx, 1:]
+        along, across = ddc * tx + ddr * ty, ddr * tx - ddc * ty
+        hb = half[idx, None]
+        near = np.isfinite(z) & (np.abs(across) <= hb + 1.0) & (np.abs(along) <= np.maximum(2.0, hb))
+        enough = near.sum(axis=1) >= MIN_POINTS
+        if not enough.any():
             continue
-        rows, cols = np.nonzero(ok)
-        dc, dr = cols + cs.start - centre_px[i, 0], rows + rs.start - centre_px[i, 1]
-        along = dc * tangent[i, 0] + dr * tangent[i, 1]
-        across = dr * tangent[i, 0] - dc * tangent[i, 1]
-        near = (np.abs(across) <= half + 1.0) & (np.abs(along) <= max(2.0, half))
-        zs = z[ok][near]
-        if len(zs) < MIN_POINTS:
-            continue
-        surface = float(np.median(zs))
-        sil = max(half, 0.5) * surface / f
-        keep = np.abs(zs - surface) <= 2.0 * sil + 0.01
-        zs, xs = zs[keep], across[near][keep] * zs[keep] / f
-        if len(zs) < MIN_POINTS:
-            continue
-        weight_sum = 1.0 / (SILHOUETTE_SIGMA_PX * surface / f) ** 2
-        weighted = sil * weight_sum
-        if len(zs) >= MIN_ARC_POINTS:
-            centre_z, arc_r, arc_sigma = _arc(xs, zs)
-            agree = abs(arc_r - sil) <= 3.0 * np.hypot(arc_sigma, SILHOUETTE_SIGMA_PX * surface / f)
-            if np.isfinite(arc_r) and centre_z > zs.min() and agree and arc_sigma > 0:
-                out["arc"][i], out["sigma"][i] = arc_r, arc_sigma
-                weighted += arc_r / arc_sigma**2
-                weight_sum += 1.0 / arc_sigma**2
-        radius = weighted / weight_sum
-        out["radius"][i], out["sil"][i] = radius, sil
-        out["axis"][i] = float(np.median(zs + np.sqrt(np.maximum(radius**2 - xs**2, 0.0))))
-        used[i] = len(zs)
+        idx, z, near, across, hb = idx[enough], z[enough], near[enough], across[enough], hb[enough, 0]
+        surface = _row_median(z, near)
+        sil = np.maximum(hb, 0.5) * surface / f
+        keep = near & (np.abs(z - surface[:, None]) <= 2.0 * sil[:, None] + 0.01)
+        count = keep.sum(axis=1)
+        x = np.where(keep, across * z / f, 0.0)
+        centre_z, arc_r, arc_sigma = _arcs(x, np.where(keep, z, 0.0), keep.astype(float))
+        sigma_sil = SILHOUETTE_SIGMA_PX * surface / f
+        agree = np.abs(arc_r - sil) <= 3.0 * np.hypot(arc_sigma, sigma_sil)
+        behind = centre_z > np.where(keep, z, np.inf).min(axis=1)
+        arc_ok = (count >= MIN_ARC_POINTS) & np.isfinite(arc_r) & behind & agree & (arc_sigma > 0)
+        wa = np.where(arc_ok, 1.0 / np.where(arc_ok, arc_sigma, 1.0) ** 2, 0.0)
+        radius = (sil / sigma_sil**2 + np.where(arc_ok, arc_r, 0.0) * wa) / (1.0 / sigma_sil**2 + wa)
+        lift = np.sqrt(np.maximum(radius[:, None] ** 2 - x * x, 0.0))
+        axis = _row_median(z + lift, keep)
+        good = count >= MIN_POINTS
+        sel = idx[good]
+        out["radius"][sel], out["sil"][sel], out["axis"][sel] = radius[good], sil[good], axis[good]
+        out["arc"][sel] = np.where(arc_ok, arc_r, np.nan)[good]
+        out["sigma"][sel] = np.where(arc_ok, arc_sigma, np.nan)[good]
+        used[sel] = count[good]
     return Sections(out["radius"], out["axis"], out["sil"], out["arc"], out["sigma"], used)
 
 
-def mask_half_width(mask: np.ndarray, centre: np.ndarray, tangent: np.ndarray, guess_px: float) -> float:
-    """Half the mask's width (px) across the centre line at ``centre`` (2,) (col, row), direction ``tangent``
-    (2,): the median over cuts up to a half-width either way along the line (those whose centre is in the
-    mask) of the run of mask pixels across each, sampled every half pixel out to 3 ``guess_px`` + 3.
-    At a piece's end, where the distance transform ``guess_px`` shrinks towards the tip or the mask's edge,
-    the cuts still inside the mask measure the whole width."""
+def mask_half_widths(mask: np.ndarray, centre: np.ndarray, tangent: np.ndarray, guess_px: np.ndarray) -> np.ndarray:
+    """(k,) half the mask's width (px) across the centre line at ``centre`` (k, 2) (col, row), direction
+    ``tangent`` (k, 2): the median over five cuts at -1, -1/2, 0, 1/2 and 1 half-widths (at least a pixel)
+    along the line (those whose centre is in the mask) of the run of mask pixels across each, sampled every
+    half pixel out to 3 ``guess_px`` + 3 (the distance transform's half-width). At a piece's end, where the
+    distance transform shrinks towards the tip or the mask's edge, the cuts still inside measure the width."""
     h, w = mask.shape
     step = 0.5
-    out = np.arange(step, 3.0 * guess_px + 3.0, step)
-    along = np.arange(-max(1.0, guess_px), max(1.0, guess_px) + 0.5, 1.0)
-    normal = np.array([-tangent[1], tangent[0]])
+    out = np.asarray(guess_px, float).copy()
 
     def inside(pts: np.ndarray) -> np.ndarray:
         c, r = np.rint(pts[..., 0]).astype(np.int64), np.rint(pts[..., 1]).astype(np.int64)
         ok = (c >= 0) & (c < w) & (r >= 0) & (r < h)
         return ok & mask[np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)]
 
-    base = centre[None] + along[:, None] * tangent[None]
-    cuts = inside(base)
-    if not cuts.any():
-        return guess_px
-    base = base[cuts]
-    runs = []
-    for sign in (1.0, -1.0):
-        ok = inside(base[:, None] + sign * out[None, :, None] * normal)
-        first_out = np.where(ok.all(axis=1), len(out), np.argmin(ok, axis=1))
-        runs.append(first_out * step)
-    return float(np.median(runs[0] + runs[1] + 1.0)) / 2.0
+    limit = np.ceil((3.0 * out + 3.0) / step).astype(np.int64)
+    for n in np.unique(limit):
+        idx = np.flatnonzero(limit == n)
+        t, g = tangent[idx], np.maximum(out[idx], 1.0)
+        normal = np.column_stack([-t[:, 1], t[:, 0]])
+        base = centre[idx, None] + (g[:, None] * np.array([-1.0, -0.5, 0.0, 0.5, 1.0]))[..., None] * t[:, None]
+        cuts = inside(base)  # (k, 5)
+        offsets = step * np.arange(1, n + 1)
+        width = np.ones(cuts.shape)
+        for sign in (1.0, -1.0):
+            ok = inside(base[:, :, None] + sign * offsets[None, None, :, None] * normal[:, None, None])
+            width += step * np.where(ok.all(axis=2), n, np.argmin(ok, axis=2))
+        some = cuts.any(axis=1)
+        if some.any():
+            out[idx[some]] = _row_median(width[some], cuts[some]) / 2.0
+    return out
 
 
 def _tangents(px: np.ndarray) -> np.ndarray:
@@ -187,20 +215,26 @@ def _tangents(px: np.ndarray) -> np.ndarray:
     return np.where(n > 1e-9, d / np.maximum(n, 1e-9), [1.0, 0.0])
 
 
-def one_sided_piece(fitted: FittedPiece, depth: np.ndarray, mask: np.ndarray, camera: Pinhole
-                    ) -> tuple[FittedPiece, Sections]:
-    """A ``stereo.fitting.FittedPiece`` (camera frame) with its key points and radii from ``cross_sections``
-    where the cloud has points across them, and the section figures: (piece, Sections)."""
-    keys = np.asarray(fitted.key_points, np.float64)
-    radii = np.asarray(fitted.key_radii, np.float64)
-    px = project(keys, camera)
-    surface = np.maximum(keys[:, 2] - radii, 1e-6)
-    radius_px = radii * 0.5 * (camera.fx + camera.fy) / surface
-    sec = cross_sections(px, _tangents(px), radius_px, depth, mask, camera)
-    ok = np.isfinite(sec.radius_m)
-    if not ok.any():
-        return fitted, sec
-    new_r = np.where(ok, sec.radius_m, radii)
-    z = np.where(ok, sec.axis_depth_m, keys[:, 2])
-    points = np.column_stack([(px[:, 0] - camera.cx) * z / camera.fx, (px[:, 1] - camera.cy) * z / camera.fy, z])
-    return replace(fitted, key_points=points, key_radii=new_r), sec
+def one_sided_pieces(fitted: list[FittedPiece], depth: np.ndarray, mask: np.ndarray, camera: Pinhole
+                     ) -> tuple[list[FittedPiece], Sections]:
+    """``stereo.fitting.FittedPiece`` s (camera frame) with their key points and radii from ``cross_sections``
+    where the cloud has points across them (all key points at once), and the sections of every key point."""
+    keys = [np.asarray(p.key_points, np.float64) for p in fitted]
+    radii = [np.asarray(p.key_radii, np.float64) for p in fitted]
+    px = [project(k, camera) for k in keys]
+    f = 0.5 * (camera.fx + camera.fy)
+    radius_px = [r * f / np.maximum(k[:, 2] - r, 1e-6) for k, r in zip(keys, radii)]
+    if not fitted:
+        return [], cross_sections(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), depth, mask, camera)
+    sec = cross_sections(np.concatenate(px), np.concatenate([_tangents(p) for p in px]), np.concatenate(radius_px),
+                         depth, mask, camera)
+    out, start = [], 0
+    for p, k, r, uv in zip(fitted, keys, radii, px):
+        stop = start + len(k)
+        ok = np.isfinite(sec.radius_m[start:stop])
+        new_r = np.where(ok, sec.radius_m[start:stop], r)
+        z = np.where(ok, sec.axis_depth_m[start:stop], k[:, 2])
+        points = np.column_stack([(uv[:, 0] - camera.cx) * z / camera.fx, (uv[:, 1] - camera.cy) * z / camera.fy, z])
+        out.append(replace(p, key_points=points, key_radii=new_r) if ok.any() else p)
+        start = stop
+    return out, sec

@@ -59,7 +59,7 @@ def reconstruct_frame(source: Path, camera, mask: np.ndarray, units: str | None 
     from .clouds import UNITS, read_cloud, up_rotation
     from .orient import guess_units
     from .pipeline import ReconResult
-    from .silhouette import cloud_depth, one_sided_piece
+    from .silhouette import cloud_depth, one_sided_pieces
 
     t0 = time.perf_counter()
     raw = read_cloud(Path(source))
@@ -79,22 +79,17 @@ def reconstruct_frame(source: Path, camera, mask: np.ndarray, units: str | None 
     result = process(mask, depth, replace(camera, camera_to_tree=s2t), options)
     timings["centre_line"] = time.perf_counter() - t
     t = time.perf_counter()
-    sections = []
-
-    def fit(p):
-        piece, sec = one_sided_piece(p, depth, mask, camera)
-        sections.append(sec)
-        return piece
-
-    result = replace(result, pieces=[fit(p) for p in result.pieces], short_pieces=[fit(p) for p in result.short_pieces],
-                     trunk=None if result.trunk is None else fit(result.trunk))
+    fitted = list(result.pieces) + list(result.short_pieces) + ([] if result.trunk is None else [result.trunk])
+    fitted, sec = one_sided_pieces(fitted, depth, mask, camera)
+    n, m = len(result.pieces), len(result.short_pieces)
+    result = replace(result, pieces=fitted[:n], short_pieces=fitted[n:n + m],
+                     trunk=None if result.trunk is None else fitted[-1])
     timings["sections"] = time.perf_counter() - t
     t = time.perf_counter()
     tree, _, mapping = build_tree(result, name or Path(source).stem)
     tree = replace(tree, source=f"reconstructed from {source} (one view, with its frame)")
     timings["tree"] = time.perf_counter() - t
-    used = np.concatenate([s.points for s in sections]) if sections else np.zeros(0)
-    arcs = np.concatenate([s.arc_m for s in sections]) if sections else np.zeros(0)
+    used, arcs = sec.points, sec.arc_m
     provenance = {
         "format": "prunevis-reconstruction", "version": 1, "input": str(source), "input_kind": "frame",
         "units": units, "up": up or "-y", "chosen": chosen,
