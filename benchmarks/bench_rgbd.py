@@ -1,12 +1,17 @@
-"""One RGB-D frame by the image route, now and at a named git revision, in the same run.
+"""One RGB-D frame by both routes, now and at a named git revision, in the same run.
 
     scripts/bench rgbd            # or: python benchmarks/bench_rgbd.py [--base REV] [--frames 00001 00025]
 
 For each real DATR frame (../shared/real/datr-apple, 1200 x 1920 = 2.3 megapixels; skipped when absent)
-this times, in fresh processes, ``run_rgbd`` + ``build_tree`` of the working tree (with the frame
-figures) and of ``--base`` (default d21adea, before skeletonize-then-thin, kept pieces and the frame
-figures; its package is taken with ``git archive``), best of ``--repeats``, and prints the ratio. The
-target is 2 s or less per frame for the route with its figures.
+this times, in fresh processes, best of ``--repeats`` after one untimed run (imports), both routes with
+their frame figures, in the working tree and at ``--base`` (default 417e361, before the one-sided depth
+route and the faster image route; its package is taken with ``git archive``), and prints the ratios:
+
+- image: ``run_rgbd`` + ``build_tree`` + ``frame_report`` (figures of the tree and the obstacle model);
+- depth: ``prunevis reconstruct frame_points.ply --units mm --up=-y --color --depth --intrinsics --out``
+  in the process (reading, reconstruction, figures, writing the tree directory).
+
+The target is 2 s or less per frame for each route with its figures.
 """
 
 from __future__ import annotations
@@ -22,31 +27,47 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DATR = ROOT.parent / "shared" / "real" / "datr-apple"
-BASE = "d21adea"
+BASE = "417e361"
 
-ROUTE = r"""
+IMAGE = r"""
 import sys, time
 from pathlib import Path
+from prunevis.stereo.camera import CAMERA_TO_ZUP
+from prunevis.stereo.frame_report import frame_report
 from prunevis.stereo.pipeline import run_rgbd
 from prunevis.stereo.treebuild import build_tree
-d, n, figures, repeats = Path(sys.argv[1]), sys.argv[2], sys.argv[3] == "1", int(sys.argv[4])
-best = float("inf")
-for _ in range(repeats):
+d, n, repeats = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+times = []
+for _ in range(repeats + 1):
     t = time.perf_counter()
     r = run_rgbd(d / f"frame_{n}_color.png", d / f"frame_{n}_depth_mm.png", d / f"frame_{n}_intrinsics.json")
     tree, obstacles, _ = build_tree(r, "t")
-    if figures:
-        from prunevis.stereo.camera import CAMERA_TO_ZUP
-        from prunevis.stereo.frame_report import frame_report
-        frame_report(r, tree, obstacles, CAMERA_TO_ZUP)
-    best = min(best, time.perf_counter() - t)
-print(best)
+    frame_report(r, tree, obstacles, CAMERA_TO_ZUP)
+    times.append(time.perf_counter() - t)
+print(min(times[1:]))
+"""
+
+DEPTH = r"""
+import contextlib, io, sys, tempfile, time
+from pathlib import Path
+from prunevis.cli import main
+d, n, repeats = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+args = [str(d / f"frame_{n}_points.ply"), "--units", "mm", "--up=-y", "--color", str(d / f"frame_{n}_color.png"),
+        "--depth", str(d / f"frame_{n}_depth_mm.png"), "--intrinsics", str(d / f"frame_{n}_intrinsics.json")]
+times = []
+with tempfile.TemporaryDirectory() as tmp:
+    for i in range(repeats + 1):
+        t = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            assert main(["reconstruct", *args, "--out", f"{tmp}/t{i}"]) == 0
+        times.append(time.perf_counter() - t)
+print(min(times[1:]))
 """
 
 
-def timed(src: Path, frame: str, figures: bool, repeats: int) -> float:
+def timed(src: Path, route: str, frame: str, repeats: int) -> float:
     env = {**os.environ, "PYTHONPATH": str(src)}
-    out = subprocess.run([sys.executable, "-c", ROUTE, str(DATR), frame, "1" if figures else "0", str(repeats)],
+    out = subprocess.run([sys.executable, "-c", route, str(DATR), frame, str(repeats)],
                          env=env, check=True, capture_output=True, text=True)
     return float(out.stdout.strip().splitlines()[-1])
 
@@ -65,11 +86,12 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         with tarfile.open(fileobj=BytesIO(archive)) as tar:
             tar.extractall(tmp, filter="data")
-        print(f"{'frame':>6} {'now (s)':>8} {args.base + ' (s)':>14} {'ratio':>6}")
+        print(f"{'frame':>6} {'route':>6} {'now (s)':>8} {args.base + ' (s)':>14} {'ratio':>6}")
         for frame in args.frames:
-            now = timed(ROOT / "src", frame, True, args.repeats)
-            then = timed(Path(tmp) / "src", frame, False, args.repeats)
-            print(f"{frame:>6} {now:>8.2f} {then:>14.2f} {then / now:>5.1f}x")
+            for name, route in (("image", IMAGE), ("depth", DEPTH)):
+                now = timed(ROOT / "src", route, frame, args.repeats)
+                then = timed(Path(tmp) / "src", route, frame, args.repeats)
+                print(f"{frame:>6} {name:>6} {now:>8.2f} {then:>14.2f} {then / now:>5.1f}x", flush=True)
     return 0
 
 
