@@ -49,3 +49,19 @@ def test_a_tree_without_fit_shows_dashes(qtbot, make_window, tmp_path) -> None: 
     window.manual.session.set_selection([0])
     assert window.manual_panel.info.support_label.text() == "-"
     assert np.isfinite(window.manual.session.measures.branches[0].diameter)
+
+
+def test_info_shows_how_well_the_tree_explains_its_rgbd_frame(qtbot, make_window, tmp_path) -> None:  # noqa: ANN001
+    import json
+
+    figures = {"silhouette_iou": 0.7341, "mask_covered": 0.8339, "median_depth_error_m": 0.00548}
+    framed = write_tree_dir(simple_tree(3), tmp_path / "framed",
+                            extra={"stereo_report.json": json.dumps({"frame_fit": figures}).encode()})
+    window = make_window()
+    open_and_wait(qtbot, window, framed)
+    label = window.manual_panel.info.frame_label
+    assert label.text() == "IoU 0.73, 83% of the mask, depth error 5.5 mm"  # before any branch is current
+    window.manual.session.set_selection([1])
+    assert label.text() == "IoU 0.73, 83% of the mask, depth error 5.5 mm"
+    open_and_wait(qtbot, window, _tree_with_fit(tmp_path))
+    assert label.text() == "-"  # a tree from no frame

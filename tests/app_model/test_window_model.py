@@ -183,3 +183,22 @@ def test_messages_go_out_as_events(model: WindowModel) -> None:
     events = record(model)
     model.show_message("Training stopped")
     assert events == [WindowEvent("message", "manual", "Training stopped")]
+
+
+def test_the_frame_figures_of_a_tree_from_an_rgbd_frame_are_read_once_per_tree(tmp_path) -> None:
+    import json
+
+    from prunevis.model import read_tree_dir, write_tree_dir
+
+    figures = {"silhouette_iou": 0.7341, "mask_covered": 0.8339, "median_depth_error_m": 0.00548}
+    framed = write_tree_dir(simple_tree(3), tmp_path / "framed",
+                            extra={"reconstruction.json": json.dumps({"frame_fit": figures}).encode()})
+    plain = write_tree_dir(simple_tree(3), tmp_path / "plain")
+    m = WindowModel()
+    tree = read_tree_dir(framed)
+    assert m.frame_fit_of(tree) == {"record": "reconstruction.json", **figures}
+    (framed / "reconstruction.json").unlink()
+    assert m.frame_fit_of(tree)["silhouette_iou"] == 0.7341  # read once per tree
+    assert m.frame_fit_of(read_tree_dir(framed)) is None  # a tree read again is read again
+    assert m.frame_fit_of(read_tree_dir(plain)) is None and m.frame_fit_of(simple_tree(2)) is None
+    assert m.frame_fit_of(None) is None

@@ -1,5 +1,5 @@
 """Current Branch Info: id, diameter (cm), branch-to-trunk angle (deg), diameter ratio and point support of
-the current branch."""
+the current branch, and how well the tree explains the RGB-D frame it was made from."""
 
 from __future__ import annotations
 
@@ -35,11 +35,17 @@ class BranchInfoBox(QGroupBox):
         form.addRow("Branch to trunk angle (deg)", self.angle_label)
         form.addRow("Branch to trunk diameter ratio", self.ratio_label)
         form.addRow("Point support", self.support_label)
+        self.frame_label = QLabel()
+        self.frame_label.setToolTip("The tree ray-cast into the camera of the RGB-D frame it was made from: "
+                                    "silhouette IoU against the tree mask, share of the mask covered, median "
+                                    "|model depth - measured depth| (prunevis info shows the same)")
+        form.addRow("Frame fit (tree)", self.frame_label)
         bridge.changed.connect(self.refresh)
         self.refresh()
 
     def refresh(self, *_: object) -> None:
         session = self.bridge.session
+        self.frame_label.setText(frame_fit_text(self.bridge.model.frame_fit_of(self.bridge.tree)))
         current = None if session is None else session.current
         if current is None:
             for label in (self.id_label, self.diameter_label, self.angle_label, self.ratio_label,
@@ -60,3 +66,12 @@ def support_text(support: object) -> str:
         return "-"
     first, total, low = (getattr(support, k) for k in ("first_points", "points", "low"))
     return f"{total} points ({first} in the first 10 cm){': low support' if low else ''}"
+
+
+def frame_fit_text(fit: dict | None) -> str:
+    """"IoU 0.73, 83% of the mask, depth error 5.5 mm" of recorded frame figures; "-" without."""
+    if fit is None:
+        return "-"
+    err = fit.get("median_depth_error_m")
+    return (f"IoU {fit['silhouette_iou']:.2f}, {100 * fit['mask_covered']:.0f}% of the mask, depth error "
+            f"{'-' if err is None else f'{1000 * err:.1f} mm'}")

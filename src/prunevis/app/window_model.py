@@ -111,6 +111,7 @@ class WindowModel:
         self._comparison: Comparison | None = None
         self._applied: AppliedCriteria | None = None
         self._review: Review | None = None
+        self._frame_fit: tuple[Tree, dict | None] | None = None
 
     # ---- mode and sessions ------------------------------------------------------------------------
     @property
@@ -198,6 +199,19 @@ class WindowModel:
         if self._switches[name] != bool(on):
             self._switches[name] = bool(on)
             self.events.emit(WindowEvent("switch", self._mode, name))
+
+    def frame_fit_of(self, tree: Tree | None) -> dict | None:
+        """How well ``tree`` explains the RGB-D frame it was made from: silhouette IoU, mask covered, median
+        depth error (``recon.frame_fit.recorded_frame_fit``, from the reconstruction.json or stereo_report.json
+        beside it); None for a tree from no frame. Read once per tree."""
+        from ..recon.frame_fit import recorded_frame_fit
+
+        if tree is None:
+            return None
+        if self._frame_fit is None or self._frame_fit[0] is not tree:
+            folder = tree.path if tree.path is not None and tree.path.is_dir() else None
+            self._frame_fit = (tree, recorded_frame_fit(folder))
+        return self._frame_fit[1]
 
     @property
     def truth(self) -> Tree | None:
