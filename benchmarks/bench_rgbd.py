@@ -65,11 +65,13 @@ print(min(times[1:]))
 """
 
 
-def timed(src: Path, route: str, frame: str, repeats: int) -> float:
+def timed(src: Path, route: str, frame: str, repeats: int) -> float | None:
+    """Best wall time (s) of ``route`` on ``frame`` with the package in ``src``; None where it fails there
+    (the depth route at 417e361 stops on frame 00025: "no trunk")."""
     env = {**os.environ, "PYTHONPATH": str(src)}
     out = subprocess.run([sys.executable, "-c", route, str(DATR), frame, str(repeats)],
-                         env=env, check=True, capture_output=True, text=True)
-    return float(out.stdout.strip().splitlines()[-1])
+                         env=env, capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else None
 
 
 def main() -> int:
@@ -91,7 +93,11 @@ def main() -> int:
             for name, route in (("image", IMAGE), ("depth", DEPTH)):
                 now = timed(ROOT / "src", route, frame, args.repeats)
                 then = timed(Path(tmp) / "src", route, frame, args.repeats)
-                print(f"{frame:>6} {name:>6} {now:>8.2f} {then:>14.2f} {then / now:>5.1f}x", flush=True)
+                if now is None:
+                    raise SystemExit(f"the {name} route fails on frame {frame} in the working tree")
+                base = "fails" if then is None else f"{then:.2f}"
+                ratio = "-" if then is None else f"{then / now:.1f}x"
+                print(f"{frame:>6} {name:>6} {now:>8.2f} {base:>14} {ratio:>6}", flush=True)
     return 0
 
 

@@ -54,8 +54,12 @@ def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40, m
         out = np.zeros(mask.shape, bool)
         out[rs, cs] = clean_mask(mask[rs, cs], min_area_px, max_hole_px, max_slit_px)
         return out
+    import cv2
+
     eight = np.ones((3, 3), bool)
-    mask = ndimage.binary_closing(mask, structure=eight, border_value=0) | mask
+    closed = cv2.morphologyEx(np.ascontiguousarray(mask, np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8),
+                              borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    mask = closed.astype(bool) | mask
     labels, n = ndimage.label(mask, structure=eight)
     if n:
         area = np.bincount(labels.ravel(), minlength=n + 1)

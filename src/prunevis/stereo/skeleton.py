@@ -26,7 +26,6 @@ EIGHT = np.ones((3, 3), bool)
 def centre_line(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Thinned centre line (h, w) bool and Euclidean distance transform (h, w) float, pixels, of ``mask``
     (its 3x3 maximum: the ridge value on a line one pixel off the centre)."""
-    from scipy import ndimage
     from skimage.morphology import skeletonize, thin
 
     mask = np.asarray(mask, bool)
@@ -35,9 +34,19 @@ def centre_line(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if len(rows):
         box = (slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2))
         skeleton[box] = thin(skeletonize(mask[box]))
-    edt = ndimage.distance_transform_edt(mask)
-    # the ridge of the distance transform within a pixel: skeletonize may run one pixel off the centre
-    return skeleton, np.where(mask, ndimage.maximum_filter(edt, size=3), 0.0)
+    return skeleton, ridge_distance(mask)
+
+
+def ridge_distance(mask: np.ndarray) -> np.ndarray:
+    """(h, w) float: the exact Euclidean distance transform of ``mask`` (px; OpenCV's precise mask,
+    Felzenszwalb's algorithm, many times faster than scipy's here) and its 3x3 maximum (the ridge within a
+    pixel: skeletonize may run one pixel off the centre); 0 outside the mask. Outside the image is mask."""
+    import cv2
+
+    m = np.ascontiguousarray(mask, dtype=np.uint8)
+    edt = cv2.distanceTransform(m, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    ridge = cv2.dilate(edt, np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    return np.where(mask, ridge.astype(np.float64), 0.0)
 
 
 def neighbour_count(skeleton: np.ndarray) -> np.ndarray:
