@@ -5,7 +5,9 @@
 For each real DATR frame (../shared/real/datr-apple, 1200 x 1920 = 2.3 megapixels; skipped when absent)
 this times, in fresh processes, best of ``--repeats`` after one untimed run (imports), both routes with
 their frame figures, in the working tree and at ``--base`` (default 417e361, before the one-sided depth
-route and the faster image route; its package is taken with ``git archive``), and prints the ratios:
+route and the faster image route; its package is taken with ``git archive``), and prints wall and CPU
+seconds (of the run with the best wall time; CPU counts every thread, and on a shared machine tells the
+work apart from the wait) and the ratios of the wall times:
 
 - image: ``run_rgbd`` + ``build_tree`` + ``frame_report`` (figures of the tree and the obstacle model);
 - depth: ``prunevis reconstruct frame_points.ply --units mm --up=-y --color --depth --intrinsics --out``
@@ -39,12 +41,12 @@ from prunevis.stereo.treebuild import build_tree
 d, n, repeats = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
 times = []
 for _ in range(repeats + 1):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     r = run_rgbd(d / f"frame_{n}_color.png", d / f"frame_{n}_depth_mm.png", d / f"frame_{n}_intrinsics.json")
     tree, obstacles, _ = build_tree(r, "t")
     frame_report(r, tree, obstacles, CAMERA_TO_ZUP)
-    times.append(time.perf_counter() - t)
-print(min(times[1:]))
+    times.append((time.perf_counter() - t, time.process_time() - c))
+print(*min(times[1:]))
 """
 
 DEPTH = r"""
@@ -57,21 +59,25 @@ args = [str(d / f"frame_{n}_points.ply"), "--units", "mm", "--up=-y", "--color",
 times = []
 with tempfile.TemporaryDirectory() as tmp:
     for i in range(repeats + 1):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
             assert main(["reconstruct", *args, "--out", f"{tmp}/t{i}"]) == 0
-        times.append(time.perf_counter() - t)
-print(min(times[1:]))
+        times.append((time.perf_counter() - t, time.process_time() - c))
+print(*min(times[1:]))
 """
 
 
-def timed(src: Path, route: str, frame: str, repeats: int) -> float | None:
-    """Best wall time (s) of ``route`` on ``frame`` with the package in ``src``; None where it fails there
-    (the depth route at 417e361 stops on frame 00025: "no trunk")."""
+def timed(src: Path, route: str, frame: str, repeats: int) -> tuple[float, float] | None:
+    """(wall, CPU) seconds of the run with the best wall time of ``route`` on ``frame`` with the package in
+    ``src`` (CPU: the process's, every thread's); None where it fails there (the depth route at 417e361
+    stops on frame 00025: "no trunk")."""
     env = {**os.environ, "PYTHONPATH": str(src)}
     out = subprocess.run([sys.executable, "-c", route, str(DATR), frame, str(repeats)],
                          env=env, capture_output=True, text=True)
-    return float(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else None
+    if out.returncode:
+        return None
+    wall, cpu = out.stdout.strip().splitlines()[-1].split()
+    return float(wall), float(cpu)
 
 
 def main() -> int:
@@ -88,16 +94,16 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         with tarfile.open(fileobj=BytesIO(archive)) as tar:
             tar.extractall(tmp, filter="data")
-        print(f"{'frame':>6} {'route':>6} {'now (s)':>8} {args.base + ' (s)':>14} {'ratio':>6}")
+        print(f"{'frame':>6} {'route':>6} {'now: wall, CPU (s)':>19} {args.base + ': wall, CPU (s)':>22} {'ratio':>6}")
         for frame in args.frames:
             for name, route in (("image", IMAGE), ("depth", DEPTH)):
                 now = timed(ROOT / "src", route, frame, args.repeats)
                 then = timed(Path(tmp) / "src", route, frame, args.repeats)
                 if now is None:
                     raise SystemExit(f"the {name} route fails on frame {frame} in the working tree")
-                base = "fails" if then is None else f"{then:.2f}"
-                ratio = "-" if then is None else f"{then / now:.1f}x"
-                print(f"{frame:>6} {name:>6} {now:>8.2f} {base:>14} {ratio:>6}", flush=True)
+                base = "fails" if then is None else f"{then[0]:.2f}, {then[1]:.2f}"
+                ratio = "-" if then is None else f"{then[0] / now[0]:.1f}x"
+                print(f"{frame:>6} {name:>6} {f'{now[0]:.2f}, {now[1]:.2f}':>19} {base:>22} {ratio:>6}", flush=True)
     return 0
 
 

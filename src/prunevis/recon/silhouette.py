@@ -87,9 +87,15 @@ def _project(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.matmul(a.transpose(0, 2, 1), b[:, :, None])[:, :, 0]
 
 
+def _ridged(m: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) symmetric ``m`` with 1e-12 of its trace (at least 1e-300) added on the diagonal: never singular."""
+    trace = np.trace(m, axis1=1, axis2=2)
+    return m + np.maximum(1e-12 * trace, 1e-300)[:, None, None] * np.eye(3)
+
+
 def _solve(m: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(k, 3) solutions of the (k, 3, 3) systems m x = b (k, 3); least-norm where one is singular."""
-    return np.einsum("kij,kj->ki", np.linalg.pinv(m), b)
+    """(k, 3) solutions of the (k, 3, 3) normal equations m x = b (k, 3), ridged (``_ridged``)."""
+    return np.linalg.solve(_ridged(m), b[:, :, None])[:, :, 0]
 
 
 def _arcs(x: np.ndarray, z: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -114,7 +120,7 @@ def _arcs(x: np.ndarray, z: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.n
             break
         c = c + _solve(normal, -_project(jac, resid))
     noise = (resid * resid).sum(axis=1) / np.maximum(n - 3.0, 1.0)
-    var = np.linalg.pinv(normal)[:, 2, 2] * noise
+    var = np.linalg.inv(_ridged(normal))[:, 2, 2] * noise
     return c[:, 1] + mz, c[:, 2], np.sqrt(np.maximum(var, noise))
 
 
@@ -155,11 +161,16 @@ def cross_sections(centre_px: np.ndarray, tangent: np.ndarray, radius_px: np.nda
         keep = near & (np.abs(z - surface[:, None]) <= 2.0 * sil[:, None] + 0.01)
         count = keep.sum(axis=1)
         x = np.where(keep, across * z / f, 0.0)
-        centre_z, arc_r, arc_sigma = _arcs(x, np.where(keep, z, 0.0), keep.astype(float))
+        fit = count >= MIN_ARC_POINTS  # arcs only where there are points enough for one
+        centre_z, arc_r, arc_sigma = (np.full(len(idx), np.nan) for _ in range(3))
+        if fit.any():
+            centre_z[fit], arc_r[fit], arc_sigma[fit] = _arcs(x[fit], np.where(keep, z, 0.0)[fit],
+                                                              keep[fit].astype(float))
         sigma_sil = SILHOUETTE_SIGMA_PX * surface / f
-        agree = np.abs(arc_r - sil) <= 3.0 * np.hypot(arc_sigma, sigma_sil)
-        behind = centre_z > np.where(keep, z, np.inf).min(axis=1)
-        arc_ok = (count >= MIN_ARC_POINTS) & np.isfinite(arc_r) & behind & agree & (arc_sigma > 0)
+        with np.errstate(invalid="ignore"):
+            agree = np.abs(arc_r - sil) <= 3.0 * np.hypot(arc_sigma, sigma_sil)
+            behind = centre_z > np.where(keep, z, np.inf).min(axis=1)
+            arc_ok = fit & np.isfinite(arc_r) & behind & agree & (arc_sigma > 0)
         wa = np.where(arc_ok, 1.0 / np.where(arc_ok, arc_sigma, 1.0) ** 2, 0.0)
         radius = (sil / sigma_sil**2 + np.where(arc_ok, arc_r, 0.0) * wa) / (1.0 / sigma_sil**2 + wa)
         lift = np.sqrt(np.maximum(radius[:, None] ** 2 - x * x, 0.0))
