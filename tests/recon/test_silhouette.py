@@ -83,32 +83,49 @@ def test_a_section_seen_from_one_side_gets_its_radius_and_axis_depth(radius: flo
     assert sec.points[0] >= 3 * len(cols)
 
 
-def test_a_synthetic_frame_through_the_cli_gives_the_tree_within_a_pixel(tmp_path) -> None:
+def _frame_files(tmp_path, shift_m: float = 0.0) -> list[str]:  # noqa: ANN001
+    """A synthetic frame of ``_tree`` (40 % of the mask without depth, 1.5 mm noise in whole millimetres):
+    the reconstruct arguments of its cloud (moved ``shift_m`` along x) and its colour, depth, intrinsics."""
     from prunevis.model.images import encode_png
 
-    cam, tree = Cam(), _tree()
-    depth = model_depth(tree_parts(tree, 24), SENSOR_TO_TREE, cam)
+    cam = Cam()
+    depth = model_depth(tree_parts(_tree(), 24), SENSOR_TO_TREE, cam)
     mask = np.isfinite(depth)
     noisy = np.where(mask, _noisy(depth, 0.0015), np.nan)
-    keep = np.random.default_rng(1).random(mask.shape) > 0.4  # 40 % of the mask without depth, as on DATR
+    keep = np.random.default_rng(1).random(mask.shape) > 0.4
     noisy[~keep] = np.nan
-    (tmp_path / "f_points.ply").write_bytes(ply_bytes(_sensor_points(noisy, cam) * 1000.0))
+    (tmp_path / "f_points.ply").write_bytes(ply_bytes((_sensor_points(noisy, cam) + [shift_m, 0, 0]) * 1000.0))
     rgba = np.zeros((cam.height, cam.width, 4), np.uint8)
     rgba[..., :3], rgba[..., 3] = 120, np.where(mask, 255, 0)
     (tmp_path / "f_color.png").write_bytes(encode_png(rgba))
     (tmp_path / "f_depth_mm.png").write_bytes(encode_png(np.rint(np.nan_to_num(noisy * 1000.0)).astype(np.uint16)))
     (tmp_path / "f_intrinsics.json").write_text(json.dumps({"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy,
                                                             "width": cam.width, "height": cam.height}))
+    return [str(tmp_path / "f_points.ply"), "--units", "mm", "--up=-y", "--color", str(tmp_path / "f_color.png"),
+            "--depth", str(tmp_path / "f_depth_mm.png"), "--intrinsics", str(tmp_path / "f_intrinsics.json")]
+
+
+def test_a_synthetic_frame_through_the_cli_gives_the_tree_within_a_pixel(tmp_path) -> None:
+    cam = Cam()
     out = tmp_path / "t"
-    assert main(["reconstruct", str(tmp_path / "f_points.ply"), "--units", "mm", "--up=-y", "--out", str(out),
-                 "--color", str(tmp_path / "f_color.png"), "--depth", str(tmp_path / "f_depth_mm.png"),
-                 "--intrinsics", str(tmp_path / "f_intrinsics.json")]) == 0
+    assert main(["reconstruct", *_frame_files(tmp_path), "--out", str(out)]) == 0
+    assert main(["info", str(out), "--json", str(tmp_path / "info.json")]) == 0
+    info = json.loads((tmp_path / "info.json").read_text())
     prov = json.loads((out / "reconstruction.json").read_text())
+    assert info["frame_fit"]["silhouette_iou"] == prov["frame_fit"]["silhouette_iou"]  # info shows the figures
     assert prov["result"]["branches"] == 3 and prov["plausibility"]["thicker_than_trunk"] == 0
     assert prov["frame_fit"]["silhouette_iou"] >= 0.8 and prov["frame_fit"]["median_depth_error_m"] < 0.004
     got = sorted(prov_branch["diameter_m"] for prov_branch in _branches(out))
     pixel_m = 1.5 / cam.fx
     assert np.allclose(got, [0.010, 0.012, 0.016], atol=2 * pixel_m)  # the silhouette decides, not the arc
+
+
+def test_a_cloud_that_misses_its_frame_is_one_clear_line_and_writes_nothing(tmp_path, capsys) -> None:
+    out = tmp_path / "t"
+    assert main(["reconstruct", *_frame_files(tmp_path, shift_m=5.0), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "f_points.ply: none of the cloud's points falls on the tree mask" in err[-1]
+    assert not out.exists()
 
 
 def _branches(out) -> list[dict]:
