@@ -102,15 +102,16 @@ def _joined(base: Mesh, parts: list[Chain], sides: int) -> Mesh:
 
 
 def _on_trunk(result: StereoResult) -> np.ndarray:
-    """(n,) bool: pieces lying along the trunk path (at least half their pixels within 2 px of it)."""
-    from scipy import ndimage
+    """(n,) bool: pieces lying along the trunk path (at least half their pixels within 2 px of it, in
+    city-block distance: two 4-neighbour steps)."""
+    from scipy.spatial import cKDTree
 
     if result.trunk is None or not result.pieces:
         return np.zeros(len(result.pieces), bool)
-    near = np.zeros(result.mask.shape, bool)
-    near[result.trunk.piece.pixels[:, 0], result.trunk.piece.pixels[:, 1]] = True
-    near = ndimage.binary_dilation(near, iterations=2)
-    return np.array([near[p.piece.pixels[:, 0], p.piece.pixels[:, 1]].mean() >= 0.5 for p in result.pieces])
+    pixels = np.concatenate([p.piece.pixels for p in result.pieces]).astype(float)
+    dist, _ = cKDTree(result.trunk.piece.pixels.astype(float)).query(pixels, p=1, distance_upper_bound=2.5)
+    near = np.split(dist <= 2.0, np.cumsum([len(p.piece.pixels) for p in result.pieces])[:-1])
+    return np.array([n.mean() >= 0.5 for n in near])
 
 
 def _image_slack(result: StereoResult):
