@@ -150,3 +150,7 @@ def test_real_frame_by_the_depth_route_meets_the_single_view_targets(tmp_path, f
     assert fit["silhouette_iou"] >= 0.6 and fit["mask_covered"] >= 0.7 and fit["median_depth_error_m"] < 0.01
     assert plaus["thicker_than_trunk"] == 0 and plaus["shorter_than_5cm"] == 0 and plaus["primaries"] >= 10
     assert prov["single_view"]["detached_pieces"] == 0
+    from prunevis.model.treedir import read_tree_dir
+
+    radii = read_tree_dir(out).trunk.circles.radii
+    assert np.all(np.diff(radii) <= 0) and 0.01 < radii[0] < 0.05  # a leader tapering from a 2-10 cm base

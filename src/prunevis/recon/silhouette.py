@@ -187,9 +187,10 @@ def cross_sections(centre_px: np.ndarray, tangent: np.ndarray, radius_px: np.nda
 def mask_half_widths(mask: np.ndarray, centre: np.ndarray, tangent: np.ndarray, guess_px: np.ndarray) -> np.ndarray:
     """(k,) half the mask's width (px) across the centre line at ``centre`` (k, 2) (col, row), direction
     ``tangent`` (k, 2): the median over five cuts at -1, -1/2, 0, 1/2 and 1 half-widths (at least a pixel)
-    along the line (those whose centre is in the mask) of the run of mask pixels across each, sampled every
-    half pixel out to 3 ``guess_px`` + 3 (the distance transform's half-width). At a piece's end, where the
-    distance transform shrinks towards the tip or the mask's edge, the cuts still inside measure the width."""
+    along the line (those whose centre is in the mask, and no wider than 1.5 x the narrowest: next to a
+    junction a cut runs along the parent) of the run of mask pixels across each, sampled every half pixel
+    out to 3 ``guess_px`` + 3 (the distance transform's half-width). At a piece's end, where the distance
+    transform shrinks towards the tip or the mask's edge, the cuts still inside measure the width."""
     h, w = mask.shape
     step = 0.5
     out = np.asarray(guess_px, float).copy()
@@ -212,8 +213,10 @@ def mask_half_widths(mask: np.ndarray, centre: np.ndarray, tangent: np.ndarray, 
             ok = inside(base[:, :, None] + sign * offsets[None, None, :, None] * normal[:, None, None])
             width += step * np.where(ok.all(axis=2), n, np.argmin(ok, axis=2))
         some = cuts.any(axis=1)
-        if some.any():
-            out[idx[some]] = _row_median(width[some], cuts[some]) / 2.0
+        if some.any():  # a cut near a junction runs along the parent: only cuts up to 1.5 x the narrowest
+            narrow = np.where(cuts, width, np.inf).min(axis=1, keepdims=True)
+            across = cuts & (width <= 1.5 * narrow)
+            out[idx[some]] = _row_median(width[some], across[some]) / 2.0
     return out
 
 

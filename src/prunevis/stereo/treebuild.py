@@ -78,6 +78,19 @@ def _plausible(c: Chain, trunk: Chain) -> Chain:
     return Chain(c.points, radii, c.piece)
 
 
+def tapering(radii: np.ndarray) -> np.ndarray:
+    """(q,) the non-increasing sequence nearest ``radii`` (q,) in least squares (pool adjacent violators):
+    a trunk that tapers from its base up. Seen from one side the silhouette widens where a branch leaves the
+    trunk and narrows where the mask ends; pooling evens out both without trusting either end alone."""
+    blocks: list[list[float]] = []  # [mean, count]
+    for r in np.asarray(radii, float):
+        blocks.append([r, 1.0])
+        while len(blocks) > 1 and blocks[-2][0] < blocks[-1][0]:
+            (m1, n1), (m2, n2) = blocks.pop(-2), blocks.pop(-1)
+            blocks.append([(m1 * n1 + m2 * n2) / (n1 + n2), n1 + n2])
+    return np.concatenate([np.full(int(n), m) for m, n in blocks]) if blocks else np.zeros(0)
+
+
 def _trunk_radius_at_union(trunk: Trunk, branches: list[Chain], axes: list[tuple[np.ndarray, float]]) -> np.ndarray:
     """(n,) the trunk's radius (m) where each branch joins it, measured as the pruning engine measures the
     diameter ratio (``pruning.measure``: at the union point of the branch's axis), so that the ratio of a
@@ -224,7 +237,7 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
         raise PrunevisError("no branch piece survived short-shoot removal; nothing to model")
     trunk, pool = _trunk(result, chains[:n_kept])
     trunk_ids = sorted(set(range(n_kept)) - set(pool))
-    tp, tr = trunk.points, trunk.radii
+    tp, tr = trunk.points, tapering(trunk.radii)
     branches, branch_ids, secondary = [], [], []
     image_slack = _image_slack(result)
     for key, c in sorted(pool.items()):
