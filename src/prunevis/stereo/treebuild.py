@@ -12,6 +12,8 @@ Mapping (the pieces are disconnected once junctions are removed):
   trunk rule, thickest branches first); a branch shorter than 4 first radii is a junction stub, dropped.
   Ids 1, 2, ... by union height. Pieces in no branch (secondary shoots, pieces cut off at junctions) stay
   in the obstacle model only;
+- plausible from one side: the trunk's radii taper (``tapering``), a branch's never grow away from the trunk,
+  and a primary is no wider than the trunk where the pruning engine measures the diameter ratio;
 - the obstacle model holds one frustum module per fitted segment of the trunk (piece -1) and of every
   piece not on the trunk.
 """
