@@ -126,6 +126,8 @@ def test_a_cloud_that_misses_its_frame_is_one_clear_line_and_writes_nothing(tmp_
     err = capsys.readouterr().err.strip().splitlines()
     assert "f_points.ply: none of the cloud's points falls on the tree mask" in err[-1]
     assert not out.exists()
+    assert main(["reconstruct", *_frame_files(tmp_path), "--set", "voxel_m=0.01", "--out", str(out)]) == 2
+    assert "--set tunes the cloud pipeline" in capsys.readouterr().err and not out.exists()  # not ignored
 
 
 def _branches(out) -> list[dict]:

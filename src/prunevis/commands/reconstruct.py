@@ -29,8 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--merge", choices=["auto", "poses", "skeleton"], default="auto",
                         help="initial alignment of the views: poses when all have pose.json (auto), or the "
                         "skeleton features")
-    frame = parser.add_argument_group("the RGB-D frame a camera-frame cloud came from: report how well the model "
-                                      "explains it (docs/citrus-route.md)")
+    frame = parser.add_argument_group("the RGB-D frame a camera-frame cloud came from: a cloud file is then fitted "
+                                      "as seen from one side, and the figures say how well the model explains "
+                                      "the frame (docs/reconstruction.md)")
     frame.add_argument("--color", metavar="PNG", help="colour image with the tree mask in its alpha channel")
     frame.add_argument("--depth", metavar="PNG", help="16-bit depth image in millimetres")
     frame.add_argument("--intrinsics", metavar="JSON", help="fx fy cx cy width height")
@@ -99,7 +100,12 @@ def run(args: argparse.Namespace) -> int:
 
     frame = _read_frame(args) if args.color or args.depth or args.intrinsics else None
     if frame is not None and Path(args.input).is_file():  # one camera view: the one-sided fit
+        from ..errors import PrunevisError
         from ..recon.single_view import reconstruct_frame
+
+        if args.set:
+            raise PrunevisError("--set tunes the cloud pipeline; the one-sided fit of a cloud file with its frame "
+                                "(--color, --depth, --intrinsics) takes none of its parameters")
 
         result = reconstruct_frame(Path(args.input), frame[0], frame[1], args.units, args.up)
     else:
