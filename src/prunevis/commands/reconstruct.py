@@ -134,6 +134,11 @@ def run(args: argparse.Namespace) -> int:
 
         print(frame_fit_line(prov["frame_fit"]))
         print(plausibility_line(prov["plausibility"]))
+    if "single_view" in prov:
+        sv = prov["single_view"]
+        print(f"one-sided fit: {sv['with_cloud_section']} of {sv['key_points']} key points with cloud points across "
+              f"the branch ({sv['with_arc']} with an arc), {sv['secondary_pieces']} secondary pieces in the mesh of "
+              f"the part they grow from, {sv['detached_pieces']} detached from the trunk and its branches")
     for b in tree.branches:
         print(f"  branch {b.id}: diameter {100 * b.diameter:.2f} cm, {len(b.circles)} circles")
     return 0
