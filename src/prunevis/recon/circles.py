@@ -21,32 +21,68 @@ class Circle2D:
     inliers: int
 
 
+def _complex(xy: np.ndarray) -> np.ndarray:
+    """(n,) complex x + iy of (n, 2) points (a view when they are contiguous float64)."""
+    xy = np.ascontiguousarray(xy, dtype=np.float64)
+    return xy.view(np.complex128)[:, 0] if len(xy) else np.zeros(0, np.complex128)
+
+
+def _circumcircles(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``circumcircles`` of complex points a, b, c (k,): centres (k,) complex, radii (k,) (NaN for
+    collinear triples). Relative to a: u = i (|c-a|^2 (b-a) - |b-a|^2 (c-a)) / (2 Im(conj(b-a) (c-a)))."""
+    ba, ca = b - a, c - a
+    d = 2.0 * (ba.conjugate() * ca).imag
+    bb, cc = ba.real * ba.real + ba.imag * ba.imag, ca.real * ca.real + ca.imag * ca.imag
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = (cc * ba - bb * ca) * (1j / d)
+    radii = np.abs(u)
+    radii[np.abs(d) < 1e-12] = np.nan
+    return a + u, radii
+
+
 def circumcircles(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Circles through point triples. a, b, c : (k, 2). Returns centres (k, 2) and radii (k,)
     (NaN for collinear triples)."""
-    d = 2.0 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
-    sa, sb, sc = (a**2).sum(1), (b**2).sum(1), (c**2).sum(1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ux = (sa * (b[:, 1] - c[:, 1]) + sb * (c[:, 1] - a[:, 1]) + sc * (a[:, 1] - b[:, 1])) / d
-        uy = (sa * (c[:, 0] - b[:, 0]) + sb * (a[:, 0] - c[:, 0]) + sc * (b[:, 0] - a[:, 0])) / d
-    centers = np.column_stack([ux, uy])
-    radii = np.linalg.norm(a - centers, axis=1)
-    bad = np.abs(d) < 1e-12
-    radii[bad] = np.nan
-    return centers, radii
+    centers, radii = _circumcircles(_complex(a), _complex(b), _complex(c))
+    return np.column_stack([centers.real, centers.imag]), radii
+
+
+def _refine(z: np.ndarray, c: complex, r: float, iterations: int, prior: tuple[complex, float, float] | None
+            ) -> tuple[complex, float]:
+    """``refine_circle`` on complex points z (n,) from centre c: Gauss-Newton on the geometric distance."""
+    pc, pr, w = prior if prior is not None else (0j, 0.0, 0.0)
+    rows = np.ones((4, len(z)))  # ux, uy, 1, residual: the Jacobian's columns (negated) and the residuals
+    unit = rows[:2].T  # (n, 2) view: the unit vectors from the centre, written as complex below
+    for _ in range(iterations):
+        dz = z - c
+        dist = np.abs(dz)
+        np.maximum(dist, 1e-12, out=dist)
+        np.divide(dz, dist, out=dz)
+        unit[:] = dz.view(np.float64).reshape(-1, 2)
+        np.subtract(dist, r, out=rows[3])
+        # normal equations of the Jacobian [-ux, -uy, -1]: a 3x3 solve, not a least-squares one on n x 3
+        (a, b, d, e), (_, f, g, h), (_, _, k, m) = (rows[:3] @ rows.T).tolist()
+        step = _solve3(a + w, b, d, f + w, g, k + w, e - w * (c.real - pc.real), h - w * (c.imag - pc.imag),
+                       m - w * (r - pr))
+        c += complex(step[0], step[1])
+        r += step[2]
+        if max(abs(step[0]), abs(step[1]), abs(step[2])) < 1e-7:
+            break
+    return c, abs(r)
 
 
 def _solve3(a: float, b: float, d: float, f: float, g: float, k: float,
-            p: float, q: float, s: float) -> np.ndarray:
-    """(3,) x with [[a, b, d], [b, f, g], [d, g, k]] x = (p, q, s) (symmetric; Cramer's rule; the least-norm
+            p: float, q: float, s: float) -> tuple[float, float, float]:
+    """x with [[a, b, d], [b, f, g], [d, g, k]] x = (p, q, s) (symmetric; Cramer's rule; the least-norm
     solution when singular)."""
     c0, c1, c2 = f * k - g * g, d * g - b * k, b * g - d * f
     det = a * c0 + b * c1 + d * c2
     if det == 0.0 or not np.isfinite(det):
         m = np.array([[a, b, d], [b, f, g], [d, g, k]])
-        return np.linalg.lstsq(m, np.array([p, q, s]), rcond=None)[0]
-    return np.array([c0 * p + c1 * q + c2 * s, c1 * p + (a * k - d * d) * q + (b * d - a * g) * s,
-                     c2 * p + (b * d - a * g) * q + (a * f - b * b) * s]) / det
+        x = np.linalg.lstsq(m, np.array([p, q, s]), rcond=None)[0]
+        return float(x[0]), float(x[1]), float(x[2])
+    return ((c0 * p + c1 * q + c2 * s) / det, (c1 * p + (a * k - d * d) * q + (b * d - a * g) * s) / det,
+            (c2 * p + (b * d - a * g) * q + (a * f - b * b) * s) / det)
 
 
 def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations: int = 10,
@@ -56,25 +92,41 @@ def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations:
     ``prior`` = (centre (2,), radius, weight): the fit is pulled towards that circle as if ``weight``
     points said so (it steadies half rings of a few noisy points).
     """
-    c = np.asarray(center, dtype=np.float64).copy()
-    r = float(radius)
-    x, y = xy[:, 0], xy[:, 1]
-    pc, pr, w = prior if prior is not None else (np.zeros(2), 0.0, 0.0)
-    rows = np.ones((4, len(xy)))  # ux, uy, 1, residual: the Jacobian's columns (negated) and the residuals
-    for _ in range(iterations):
-        dx, dy = x - c[0], y - c[1]
-        dist = np.maximum(np.sqrt(dx * dx + dy * dy), 1e-12)
-        np.divide(dx, dist, out=rows[0])
-        np.divide(dy, dist, out=rows[1])
-        np.subtract(dist, r, out=rows[3])
-        # normal equations of the Jacobian [-ux, -uy, -1]: a 3x3 solve, not a least-squares one on n x 3
-        (a, b, d, e), (_, f, g, h), (_, _, k, m) = (rows[:3] @ rows.T).tolist()
-        step = _solve3(a + w, b, d, f + w, g, k + w, e - w * (c[0] - pc[0]), h - w * (c[1] - pc[1]), m - w * (r - pr))
-        c += step[:2]
-        r += step[2]
-        if max(abs(step[0]), abs(step[1]), abs(step[2])) < 1e-7:
-            break
-    return c, abs(r)
+    pc = None if prior is None else (complex(prior[0][0], prior[0][1]), float(prior[1]), float(prior[2]))
+    c, r = _refine(_complex(xy), complex(center[0], center[1]), float(radius), iterations, pc)
+    return np.array([c.real, c.imag]), r
+
+
+def _ransac(z: np.ndarray, rng: np.random.Generator, iterations: int, inlier_m: float,
+            radius_range: tuple[float, float], prior: tuple[complex, float, float] | None
+            ) -> tuple[complex, float, int] | None:
+    """``ransac_circle`` on complex points z (n,): (centre, radius, inlier count) or None."""
+    n = len(z)
+    if n < 5:
+        return None
+    p = z[rng.integers(0, n, size=(iterations, 3))]
+    centers, radii = _circumcircles(p[:, 0], p[:, 1], p[:, 2])
+    ok = (radii >= radius_range[0]) & (radii <= radius_range[1])  # NaN (collinear) fails both
+    if not ok.all():
+        if not ok.any():
+            return None
+        centers, radii = centers[ok], radii[ok]
+    dist = np.abs(z[None, :] - centers[:, None])  # (hypotheses, n)
+    dist -= radii[:, None]
+    score = (np.abs(dist, out=dist) < inlier_m).sum(axis=1).astype(np.float64)
+    if prior is not None:
+        pc, pr, w = prior
+        score -= w * (((radii - pr) / pr) ** 2 + (np.abs(centers - pc) / pr) ** 2)
+    best = int(np.argmax(score))
+    c0, r0 = complex(centers[best]), float(radii[best])
+    inl = dist[best] < inlier_m
+    if np.count_nonzero(inl) < 3:
+        return None
+    c, r = _refine(z[inl], c0, r0, 10, None if prior is None else (prior[0], prior[1],
+                                                                   prior[2] * (inlier_m / prior[1]) ** 2))
+    if not (radius_range[0] <= r <= radius_range[1]) or not (np.isfinite(c.real) and np.isfinite(c.imag)):
+        c, r = c0, r0
+    return c, r, int(np.count_nonzero(np.abs(np.abs(z - c) - r) < inlier_m))
 
 
 def ransac_circle(xy: np.ndarray, rng: np.random.Generator, iterations: int = 200, inlier_m: float = 0.003,
@@ -85,32 +137,12 @@ def ransac_circle(xy: np.ndarray, rng: np.random.Generator, iterations: int = 20
     score loses ``weight`` x the squared relative distance from the prior and the refinement is
     pulled towards it. None when fewer than 5 points or no triple gives a radius inside
     ``radius_range`` (metres)."""
-    n = len(xy)
-    if n < 5:
+    pc = None if prior is None else (complex(prior[0][0], prior[0][1]), float(prior[1]), float(prior[2]))
+    found = _ransac(_complex(xy), rng, iterations, inlier_m, radius_range, pc)
+    if found is None:
         return None
-    idx = rng.integers(0, n, size=(iterations, 3))
-    centers, radii = circumcircles(xy[idx[:, 0]], xy[idx[:, 1]], xy[idx[:, 2]])
-    ok = np.isfinite(radii) & (radii >= radius_range[0]) & (radii <= radius_range[1])
-    if not ok.any():
-        return None
-    centers, radii = centers[ok], radii[ok]
-    dx = xy[None, :, 0] - centers[:, 0, None]
-    dy = xy[None, :, 1] - centers[:, 1, None]
-    dist = np.sqrt(dx * dx + dy * dy)  # (hypotheses, n)
-    score = (np.abs(dist - radii[:, None]) < inlier_m).sum(axis=1).astype(np.float64)
-    if prior is not None:
-        pc, pr, w = prior
-        score -= w * (((radii - pr) / pr) ** 2 + (np.linalg.norm(centers - pc, axis=1) / pr) ** 2)
-    best = int(np.argmax(score))
-    inl = np.abs(dist[best] - radii[best]) < inlier_m
-    if inl.sum() < 3:
-        return None
-    c, r = refine_circle(xy[inl], centers[best], float(radii[best]), prior=None if prior is None else (
-        prior[0], prior[1], prior[2] * (inlier_m / prior[1]) ** 2))
-    if not (radius_range[0] <= r <= radius_range[1]) or not np.isfinite(c).all():
-        c, r = centers[best], float(radii[best])
-    final = np.abs(np.linalg.norm(xy - c, axis=1) - r) < inlier_m
-    return Circle2D(c, r, int(final.sum()))
+    c, r, count = found
+    return Circle2D(np.array([c.real, c.imag]), r, count)
 
 
 @dataclass(frozen=True)
@@ -132,16 +164,26 @@ def running_median(values: np.ndarray, width: int) -> np.ndarray:
     return np.nanmedian(windows, axis=1)  # at the ends a shorter window: an end value is not repeated
 
 
-def _predict(centers: list[np.ndarray], z: float, span: int = 6) -> np.ndarray:
-    """(2,) centre expected at height ``z``: a straight line through the last ``span`` centres."""
-    last = np.asarray(centers[-span:])
+def _predict(centers: list[tuple[complex, float]], z: float, span: int = 6) -> complex:
+    """Centre (x + iy) expected at height ``z``: a straight line through the last ``span`` (centre, height)
+    pairs, the least-squares line of np.polyfit degree 1 (a handful of floats: plain Python is quicker)."""
+    last = centers[-span:]
     if len(last) < 3:
-        return last[-1, :2]
-    zz = last[:, 2] - last[-1, 2]
-    dz = zz - zz.mean()
-    mean = last[:, :2].mean(axis=0)
-    slope = dz @ (last[:, :2] - mean) / (dz @ dz)  # the least-squares line (np.polyfit, degree 1)
-    return mean + slope * (z - last[-1, 2] - zz.mean())
+        return last[-1][0]
+    top = last[-1][1]
+    zz = [h - top for _, h in last]
+    zm = sum(zz) / len(zz)
+    mean = sum(c for c, _ in last) / len(last)
+    dz = [v - zm for v in zz]
+    slope = sum(d * (c - mean) for d, (c, _) in zip(dz, last)) / sum(d * d for d in dz)
+    return mean + slope * (z - top - zm)
+
+
+def _median(values: list[float]) -> float:
+    """np.median of a few floats."""
+    v = sorted(values)
+    h = len(v) // 2
+    return v[h] if len(v) % 2 else 0.5 * (v[h - 1] + v[h])
 
 
 def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
@@ -159,40 +201,41 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
     predictions. No circle is narrower than the inlier distance (a clump of noise fits any tiny circle).
     """
     order = np.argsort(points[:, 2], kind="stable")
-    pts = points[order]
-    z = pts[:, 2]
-    centers: list[np.ndarray] = []
+    z = points[order, 2]
+    xy = _complex(points[order, :2])
+    centers: list[tuple[complex, float]] = []
     radii: list[float] = []
     counts: list[int] = []
-    ref_c, ref_r = np.asarray(start_center, dtype=np.float64), float(start_radius)
+    ref_c, ref_r = complex(start_center[0], start_center[1]), float(start_radius)
     missed = 0
     z_top = float(z[-1]) if len(z) else z_start
     z0 = z_start
     while z0 < z_top and missed <= cfg.max_missed_layers:
-        lo, hi = np.searchsorted(z, [z0, z0 + layer_m])
+        lo, hi = np.searchsorted(z, [z0, z0 + layer_m]).tolist()
         z0 += layer_m
-        slab = pts[lo:hi, :2]
+        slab = xy[lo:hi]
         pred = _predict(centers, z0 - 0.5 * layer_m) if centers else ref_c
         window_r = cfg.window_radius_factor * ref_r + cfg.window_margin_m
-        win = slab[np.linalg.norm(slab - pred, axis=1) < window_r]
+        win = slab[np.abs(slab - pred) < window_r]
         held = bool(centers) or trusted_start
         lo_r = ref_r * (1 - cfg.radius_jump) if held else 0.001
         hi_r = min(ref_r * (1 + cfg.radius_jump), max_radius) if held else max_radius
         prior = (pred, ref_r, cfg.prior_weight) if held and cfg.prior_weight > 0 else None
         lo_r = max(lo_r, 0.001, min(cfg.circle_inlier_m, 0.5 * hi_r))
-        circle = ransac_circle(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (lo_r, hi_r), prior)
-        good = circle is not None and circle.inliers >= max(5, 0.3 * len(win))
-        if good and np.linalg.norm(circle.center - pred) > cfg.centre_jump * ref_r + 0.5 * cfg.window_margin_m:
+        circle = _ransac(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (lo_r, hi_r), prior)
+        good = circle is not None and circle[2] >= max(5, 0.3 * len(win))
+        if good and abs(circle[0] - pred) > cfg.centre_jump * ref_r + 0.5 * cfg.window_margin_m:
             good = False
         if not good:
             missed += 1 if centers else 0  # nothing yet: keep climbing to the first good layer
             continue
         missed = 0
-        centers.append(np.array([circle.center[0], circle.center[1], z0 - 0.5 * layer_m]))
-        radii.append(circle.radius)
+        centers.append((circle[0], z0 - 0.5 * layer_m))
+        radii.append(circle[1])
         counts.append(len(win))
-        ref_r = float(np.median(radii[-3:]))
+        ref_r = _median(radii[-3:])
     if not centers:
         return LayeredCircles(np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64))
     r = running_median(np.asarray(radii), cfg.radius_median)
-    return LayeredCircles(np.asarray(centers), r, np.asarray(counts))
+    xyz = np.array([(c.real, c.imag, h) for c, h in centers])
+    return LayeredCircles(xyz, r, np.asarray(counts))
