@@ -81,9 +81,16 @@ def ransac_cylinder(points: np.ndarray, normals: np.ndarray, rng: np.random.Gene
     if not good.any():
         return None
     centre, axis, radius = centre[good], axis[good], radius[good]
-    d = points[None, :, :] - centre[:, None, :]
-    along = np.einsum("knc,kc->kn", d, axis)
-    dist = np.linalg.norm(d - along[:, :, None] * axis[:, None, :], axis=2)
+    # squared distance from each axis, (hypotheses, n), as matrix products about the points' mean:
+    # |p - c|^2 - ((p - c) . a)^2 with p, c taken from that mean (a few centimetres: no cancellation)
+    mean = points.mean(axis=0)
+    q, c = points - mean, centre - mean
+    along = axis @ q.T
+    along -= np.einsum("kc,kc->k", c, axis)[:, None]
+    sq = np.einsum("nc,nc->n", q, q)[None, :] - 2.0 * (c @ q.T)
+    sq += np.einsum("kc,kc->k", c, c)[:, None]
+    sq -= along * along
+    dist = np.sqrt(np.maximum(sq, 0.0, out=sq), out=sq)
     counts = (np.abs(dist - radius[:, None]) < inlier_m).sum(axis=1)
     best = int(np.argmax(counts))
     return CylinderFit(centre[best], axis[best], float(radius[best]), int(counts[best]))
