@@ -13,6 +13,8 @@ import numpy as np
 
 from .config import ReconConfig
 
+SMALL_WINDOW = 24  # points: below, circle hypotheses are scored without the matrix product
+
 
 @dataclass(frozen=True)
 class Circle2D:
@@ -97,6 +99,25 @@ def refine_circle(xy: np.ndarray, center: np.ndarray, radius: float, iterations:
     return np.array([c.real, c.imag]), r
 
 
+def _inlier_counts(z: np.ndarray, centers: np.ndarray, radii: np.ndarray, inlier_m: float) -> np.ndarray:
+    """(k,) how many of the points z (n,) lie within ``inlier_m`` of each circle (centres (k,), radii (k,)):
+    | |z - c| - r | < t. For more than a few dozen points the squared distances (k, n) are one matrix
+    product, about the first point (no cancellation within a window), and compared squared:
+    |d2 - m| < h with (m, h) = (r^2 + t^2, 2 r t), swapped when r < t (no inner bound then)."""
+    if len(z) < SMALL_WINDOW:  # a few array operations beat the matrix product's set-up
+        dist = np.abs(z[None, :] - centers[:, None])
+        dist -= radii[:, None]
+        return np.count_nonzero(np.abs(dist, out=dist) < inlier_m, axis=1)
+    zs, cs = z - z[0], centers - z[0]
+    d2 = cs.view(np.float64).reshape(-1, 2) @ zs.view(np.float64).reshape(-1, 2).T
+    d2 *= -2.0
+    d2 += (zs.real * zs.real + zs.imag * zs.imag)[None, :]
+    outer, inner = radii * radii + inlier_m * inlier_m, 2.0 * inlier_m * radii
+    mid = np.where(radii >= inlier_m, outer, inner)
+    d2 += (cs.real * cs.real + cs.imag * cs.imag - mid)[:, None]
+    return np.count_nonzero(np.abs(d2, out=d2) < (outer + inner - mid)[:, None], axis=1)
+
+
 def _ransac(z: np.ndarray, rng: np.random.Generator, iterations: int, inlier_m: float,
             radius_range: tuple[float, float], prior: tuple[complex, float, float] | None
             ) -> tuple[complex, float, int] | None:
@@ -111,15 +132,13 @@ def _ransac(z: np.ndarray, rng: np.random.Generator, iterations: int, inlier_m: 
         if not ok.any():
             return None
         centers, radii = centers[ok], radii[ok]
-    dist = np.abs(z[None, :] - centers[:, None])  # (hypotheses, n)
-    dist -= radii[:, None]
-    score = (np.abs(dist, out=dist) < inlier_m).sum(axis=1).astype(np.float64)
+    score = _inlier_counts(z, centers, radii, inlier_m).astype(np.float64)
     if prior is not None:
         pc, pr, w = prior
         score -= w * (((radii - pr) / pr) ** 2 + (np.abs(centers - pc) / pr) ** 2)
     best = int(np.argmax(score))
     c0, r0 = complex(centers[best]), float(radii[best])
-    inl = dist[best] < inlier_m
+    inl = np.abs(np.abs(z - c0) - r0) < inlier_m
     if np.count_nonzero(inl) < 3:
         return None
     c, r = _refine(z[inl], c0, r0, 10, None if prior is None else (prior[0], prior[1],
