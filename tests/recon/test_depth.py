@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from prunevis.recon.config import ReconConfig
-from prunevis.recon.depth import level_cloud, remove_walls
+from prunevis.recon.depth import SORTED_VOXELS_ABOVE, level_cloud, remove_walls, voxel_means
 
 
 def _scene(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -39,3 +39,22 @@ def test_a_tilted_floor_is_levelled_to_z0_without_a_pose() -> None:
     assert lv.points[:, 2].min() > 0.015  # floor and below removed
     top = lv.points[np.argmax(lv.points[:, 2])]
     assert abs(top[2] - 2.0) < 0.02  # heights measured from the floor
+
+
+def test_large_clouds_get_the_same_voxel_means_as_open3d() -> None:
+    """Above SORTED_VOXELS_ABOVE points the means come from a sort of voxel keys: the same points as Open3D's
+    voxel_down_sample gives (to the bit), at UTM-sized coordinates too; only their order differs."""
+    import open3d as o3d
+
+    rng = np.random.default_rng(3)
+    pts, _ = _scene(rng)
+    pts = np.concatenate([pts, pts + 0.0004, pts - 0.0011])  # voxels holding several points
+    assert len(pts) > SORTED_VOXELS_ABOVE
+    for offset in (np.zeros(3), np.array([512_000.0, 5_400_000.0, 120.0])):
+        cloud = pts + offset
+        origin = cloud.min(axis=0)
+        ref = np.asarray(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud - origin))
+                         .voxel_down_sample(0.003).points) + origin
+        ours = voxel_means(cloud, 0.003)
+        assert len(ours) == len(ref) < len(cloud)
+        assert np.array_equal(ours[np.lexsort(ours.T)], ref[np.lexsort(ref.T)])

@@ -36,15 +36,32 @@ def clip_range(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
     return points[(z >= cfg.min_depth_m) & (z <= cfg.max_depth_m)]
 
 
-def voxel_means(points: np.ndarray, voxel_m: float) -> np.ndarray:
-    """One point, the mean, per occupied ``voxel_m`` cube of points (n, 3): (m, 3). Open3D's voxel grid
-    (twice as fast as a numpy sort here), about the cloud's own corner so UTM-sized coordinates keep
-    their millimetres."""
-    import open3d as o3d
+SORTED_VOXELS_ABOVE = 100_000  # points: from here a sort of voxel keys is quicker than Open3D's hash grid
 
-    origin = points.min(axis=0)
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points - origin))
-    return np.asarray(cloud.voxel_down_sample(voxel_m).points) + origin
+
+def voxel_means(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """One point, the mean, per occupied ``voxel_m`` cube of points (n, 3): (m, 3), about the cloud's own
+    corner so UTM-sized coordinates keep their millimetres. Open3D's grid (cubes from the least corner less
+    half a voxel; sums in input order). Up to ``SORTED_VOXELS_ABOVE`` points Open3D's ``voxel_down_sample``
+    (in its hash order); above, the same means from a sort of voxel keys, ordered by voxel (x, then y, then z),
+    four times as fast at 300k points."""
+    origin = points.min(axis=0) if len(points) else np.zeros(3)
+    local = points - origin
+    if len(points) <= SORTED_VOXELS_ABOVE:
+        import open3d as o3d
+
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(local))
+        return np.asarray(cloud.voxel_down_sample(voxel_m).points) + origin
+    cell = np.floor((local + 0.5 * voxel_m) / voxel_m).astype(np.int64)
+    dims = cell.max(axis=0) + 1
+    if float(dims[0]) * float(dims[1]) * float(dims[2]) < 2.0**62:
+        _, inv = np.unique((cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2], return_inverse=True)
+    else:  # too many cells for one int64 key
+        _, inv = np.unique(cell, axis=0, return_inverse=True)
+    del cell
+    inv = inv.ravel()
+    count = np.bincount(inv)
+    return np.column_stack([np.bincount(inv, weights=local[:, k]) / count for k in range(3)]) + origin
 
 
 def thin(points: np.ndarray, voxel_m: float, max_points: int | None = None) -> np.ndarray:
