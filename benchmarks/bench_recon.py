@@ -102,13 +102,15 @@ def main() -> int:
     parser.add_argument("--against-only", action="store_true",
                         help="only the timing beside BENCH_RECON_AGAINST (targets: 15k points <= 1 s, "
                              "a fused two-view capture <= 3 s)")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="fresh processes per version in the timing beside BENCH_RECON_AGAINST (best of N)")
     args = parser.parse_args()
     out = sys.stdout
     against = os.environ.get("BENCH_RECON_AGAINST")
     if args.against_only:
         if not against:
             parser.error("--against-only needs BENCH_RECON_AGAINST=<git revision>")
-        against_revision(against, lambda line: out.write(line + "\n"))
+        against_revision(against, lambda line: out.write(line + "\n"), args.rounds)
         return 0
     out.write(f"captures: front+back, fusion {args.fusion or 'off (single frames)'}, noise {args.noise}\n")
     out.write(f"{'seed':>4} {'branches':>8} {'raycast ms':>10} " + " ".join(f"{s:>9}" for s in STAGES)
@@ -154,7 +156,7 @@ def main() -> int:
               f"median axis error {np.degrees(np.nanmedian(axes)):.1f} deg\n")
     real_figures(lambda line: out.write(line + "\n"))
     if against:
-        against_revision(against, lambda line: out.write(line + "\n"))
+        against_revision(against, lambda line: out.write(line + "\n"), args.rounds)
     return 0
 
 

@@ -92,8 +92,9 @@ def time_child(source: str) -> None:
     args = (None, "m", "+z") if Path(source).is_file() else ()
     reconstruct(Path(source), *args)  # warm imports and caches
     t0 = time.perf_counter()
-    reconstruct(Path(source), *args)
-    sys.stdout.write(f"TIME {time.perf_counter() - t0:.3f}\n")
+    result = reconstruct(Path(source), *args)
+    stages = " ".join(f"{k}={v:.3f}" for k, v in result.provenance["timings_s"].items())
+    sys.stdout.write(f"TIME {time.perf_counter() - t0:.3f} {stages}\n")
 
 
 def against_revision(rev: str, say, rounds: int = 2) -> None:
@@ -110,7 +111,7 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
         for label, source in inputs:
             if not Path(source).exists():
                 continue
-            times: dict[str, list[float]] = {"this": [], rev: []}
+            times: dict[str, list[tuple[float, str]]] = {"this": [], rev: []}
             for _ in range(rounds):
                 for key, path in (("this", None), (rev, Path(tmp) / "src")):
                     env = dict(os.environ)
@@ -118,12 +119,14 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
                         env["PYTHONPATH"] = str(path)
                     out = subprocess.run([sys.executable, __file__, "--time-child", str(source)], env=env,
                                          check=True, capture_output=True, text=True).stdout
-                    times[key].append(float(out.split("TIME", 1)[1].split()[0]))
-            mine, theirs = min(times["this"]), min(times[rev])
+                    total, *stages = out.split("TIME", 1)[1].split("\n", 1)[0].split()
+                    times[key].append((float(total), ", ".join(s.replace("=", " ") for s in stages)))
+            (mine, mine_stages), (theirs, their_stages) = min(times["this"]), min(times[rev])
             target = 1.0 if "15k" in label else 3.0
             say(f"{label}: this tree {mine:.2f} s, {rev} {theirs:.2f} s = {theirs / mine:.2f}x "
                 f"(best of {rounds}, fresh processes taking turns; target {target:.0f} s: "
                 f"{'met' if mine <= target else 'not met'})")
+            say(f"    stages (s), this tree: {mine_stages}; {rev}: {their_stages}")
 
 
 if __name__ == "__main__" and sys.argv[1:2] == ["--time-child"]:

@@ -191,11 +191,14 @@ def _predict(centers: list[tuple[complex, float]], z: float, span: int = 6) -> c
         return last[-1][0]
     top = last[-1][1]
     zz = [h - top for _, h in last]
+    cc = [c for c, _ in last]
     zm = sum(zz) / len(zz)
-    mean = sum(c for c, _ in last) / len(last)
-    dz = [v - zm for v in zz]
-    slope = sum(d * (c - mean) for d, (c, _) in zip(dz, last)) / sum(d * d for d in dz)
-    return mean + slope * (z - top - zm)
+    mean = sum(cc) / len(cc)
+    num, den = 0j, 0.0
+    for h, c in zip(zz, cc):
+        num += (h - zm) * (c - mean)
+        den += (h - zm) * (h - zm)
+    return mean + num / den * (z - top - zm)
 
 
 def _median(values: list[float]) -> float:
