@@ -32,7 +32,7 @@ def figures(source: Path, seed: int = 0) -> dict:
             "trunk_circles": len(tree.trunk.circles.radii)}
 
 
-def main(out: Path, before: Path | None, seed: int = 0) -> int:
+def main(out: Path, before: Path | None, recon_seed: int = 0) -> int:
     from prunevis.synth.kinect import write_capture
     from prunevis.synth.tree import generate_tree
 
@@ -43,7 +43,7 @@ def main(out: Path, before: Path | None, seed: int = 0) -> int:
             inputs.append((f"capture{seed}", write_capture(generate_tree(seed), Path(tmp) / f"c{seed}",
                                                            ["front", "back"], fusion=8, seed=seed)))
         for name, source in inputs:
-            result[name] = figures(Path(source), seed)
+            result[name] = figures(Path(source), recon_seed)
             print(f"{name}: {result[name]['branches']} branches, {result[name]['wall_s']:.2f} s", flush=True)
     out.write_text(json.dumps(result, indent=1))
     if before is None:
