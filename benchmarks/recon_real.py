@@ -6,8 +6,8 @@
   matched within a union gate of 10 % of the tree's height, the median relative diameter difference of the
   matched ones, the trunk diameter at 1.3 m against the QSM's, and the wall time of the pipeline.
 - ``against_revision(rev)`` (``BENCH_RECON_AGAINST=<rev>``): the pipeline's wall time on a 15k-point real
-  cloud (tree7) and on a fused two-view synthetic capture, for this tree and for revision ``rev``, each in
-  fresh processes taking turns (import time excluded), printed as ratios.
+  cloud (tree7), on a fused two-view synthetic capture and on archi-tree1 (LAS), for this tree and for revision
+  ``rev``, each in fresh processes taking turns (import time excluded), printed as ratios.
 """
 
 from __future__ import annotations
@@ -107,7 +107,9 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
         subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
         (Path(tmp) / "src" / "prunevis" / "data").symlink_to(ROOT / "data")
         cap = write_capture(generate_tree(1), Path(tmp) / "cap", ["front", "back"], fusion=8, seed=1)
-        inputs = [("tree7 (15k points)", REAL / "clouds" / "adtree" / "tree7.xyz"), ("fused two-view capture", cap)]
+        inputs = [("tree7 (15k points)", REAL / "clouds" / "adtree" / "tree7.xyz"), ("fused two-view capture", cap),
+                  ("archi-tree1 (LAS)", CLOUDS[0][1])]
+        targets = {"tree7 (15k points)": 1.0, "fused two-view capture": 3.0}
         for label, source in inputs:
             if not Path(source).exists():
                 continue
@@ -122,10 +124,10 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
                     total, *stages = out.split("TIME", 1)[1].split("\n", 1)[0].split()
                     times[key].append((float(total), ", ".join(s.replace("=", " ") for s in stages)))
             (mine, mine_stages), (theirs, their_stages) = min(times["this"]), min(times[rev])
-            target = 1.0 if "15k" in label else 3.0
+            target = targets.get(label)
             say(f"{label}: this tree {mine:.2f} s, {rev} {theirs:.2f} s = {theirs / mine:.2f}x "
-                f"(best of {rounds}, fresh processes taking turns; target {target:.0f} s: "
-                f"{'met' if mine <= target else 'not met'})")
+                f"(best of {rounds}, fresh processes taking turns"
+                + (f"; target {target:.0f} s: {'met' if mine <= target else 'not met'})" if target else ")"))
             say(f"    stages (s), this tree: {mine_stages}; {rev}: {their_stages}")
 
 
