@@ -13,10 +13,11 @@ import numpy as np
 
 from ..model.frustum import circles_to_mesh
 from ..model.tree import Branch, Cylinder, StackedCircles
-from .circles import layered_circles, ransac_circle
+from .circles import ransac_circle
 from .config import ReconConfig
 from .depth import _rotation_between
 from .first_circle import start_at_offset, trunk_exit
+from .follow import follow_branch, own_points
 
 MESH_SIDES = 16  # sides of the branch mesh parts (the writer's default for the trunk)
 MEASURE_HALF_WIDTH_M = 0.015  # the measured circle is fitted to the points this far either side of it
@@ -163,24 +164,29 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
     trusted = circle is not None and circle.inliers >= 10
     if trusted:
         start_c, start_r = circle.center, circle.radius
-    stack = layered_circles(local, cfg, rng, cfg.branch_layer_m, 0.0, start_c, start_r, max_radius=max_radius,
-                            trusted_start=trusted)
+    start = np.array([start_c[0], start_c[1], 0.5 * cfg.branch_layer_m]) @ rot + attach
+    stack = follow_branch(points, start, float(start_r), axis, cfg, rng, max_radius, trusted_start=trusted)
     if len(stack.radii) < 2:
         return None
-    centres = stack.centers @ rot + attach
+    centres, radii, normals = stack.centres, stack.radii, stack.normals
     axis = refined_axis(centres, axis, cfg.cylinder_length_m)
-    radii = stack.radii
     mesh = None
     if trunk is not None:
         exit_t = trunk_exit(centres[0], axis, *trunk)
         surface = centres[0] + min(exit_t, 0.0) * axis
+        kept = len(centres)
         centres, radii = start_at_offset(centres, radii, axis, exit_t)
+        normals = normals[kept - len(centres):]  # start_at_offset keeps a tail and puts one circle before it
         radii = radii.copy()
-        radii[0] = measured_radius(points, centres[0], axis, float(radii[0]), cfg, rng)
+        own = own_points(points, centres[0], *trunk, cfg.trunk_clearance_m)
+        radii[0] = measured_radius(own, centres[0], axis, float(radii[0]), cfg, rng)
+        normals = np.vstack([axis, normals[1:]])  # the measured circle lies across the growing direction
         # the mesh part reaches back to the trunk surface (the measured stack starts 2.5 cm out)
-        collar = StackedCircles(np.vstack([surface, centres]), np.concatenate([radii[:1], radii]))
+        collar = StackedCircles(np.vstack([surface, centres]), np.concatenate([radii[:1], radii]),
+                                np.vstack([axis, normals]))
         mesh = circles_to_mesh(collar, MESH_SIDES)
-    normals = np.tile(axis, (len(centres), 1))
+    else:
+        normals = np.vstack([axis, normals[1:]])
     circles = StackedCircles(centres, radii, normals)
     height = float(min(cfg.cylinder_length_m, np.linalg.norm(centres[-1] - centres[0])))
     cylinder = Cylinder(centres[0], axis, float(np.median(radii[:5])), max(height, cfg.branch_layer_m))
