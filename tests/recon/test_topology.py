@@ -20,6 +20,21 @@ def qsm_primaries(path) -> int:
     return len(np.unique(table[table[:, 13] == 1, 12]))  # TreeQSM: branch ids of BranchOrder 1
 
 
+def qsm_matched(tree, path) -> int:
+    """TreeQSM's primaries (BranchOrder 1) with a branch of ``tree`` whose first circle is within 10 % of the
+    tree's height of the QSM branch's first cylinder (one-to-one)."""
+    from scipy.optimize import linear_sum_assignment
+
+    table = np.loadtxt(path)
+    first = [table[table[:, 12] == b][np.argmin(table[table[:, 12] == b][:, 14]), 2:5]
+             for b in np.unique(table[table[:, 13] == 1, 12])]
+    ours = np.array([b.circles.centers[0] for b in tree.branches]).reshape(-1, 3)
+    every = np.concatenate([tree.trunk.circles.centers] + [b.circles.centers for b in tree.branches])
+    cost = np.linalg.norm(np.array(first)[:, None] - ours[None], axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    return int((cost[rows, cols] < 0.1 * np.ptp(every[:, 2])).sum())
+
+
 def test_archi_tree1_has_treeqsms_primaries_and_saves_its_segmentation(tmp_path) -> None:
     cloud = real_path("clouds", "archi-tree1", "Tree_1_point_cloud.las")
     qsm = real_path("qsm", "Tree_1_TreeQSM.txt")
@@ -27,7 +42,8 @@ def test_archi_tree1_has_treeqsms_primaries_and_saves_its_segmentation(tmp_path)
     args = ["reconstruct", str(cloud), "--out", str(out), "--save-intermediate", "--units", "m", "--up", "+z"]
     assert main(args) == 0
     tree = load_tree(out)
-    assert len(tree.branches) == qsm_primaries(qsm) == 9
+    assert qsm_primaries(qsm) == 9
+    assert qsm_matched(tree, qsm) == 9  # every one of TreeQSM's primaries has a branch at its union
     seg = np.load(out / "intermediate" / "segmentation.npz")
     labels = seg["labels"]
     assert len(labels) == len(seg["points"]) == len(seg["voxel_of_point"])

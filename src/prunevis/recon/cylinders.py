@@ -166,7 +166,7 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
         start_c, start_r = circle.center, circle.radius
     start = np.array([start_c[0], start_c[1], 0.5 * cfg.branch_layer_m]) @ rot + attach
     stack = follow_branch(points, start, float(start_r), axis, cfg, rng, max_radius, trusted_start=trusted)
-    if len(stack.radii) < 2:
+    if len(stack.radii) < 2 + trusted:  # two layers beyond the start circle, as for every stack
         return None
     centres, radii, normals = stack.centres, stack.radii, stack.normals
     axis = refined_axis(centres, axis, cfg.cylinder_length_m)

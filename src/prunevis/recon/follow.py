@@ -201,7 +201,8 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
     while s + layer <= length + 0.5 * layer and missed <= cfg.max_missed_layers:
         s += layer
         ahead = _at(path, arc, min(s + TANGENT_HALF_SPAN_M, length)) - _at(path, arc, max(s - TANGENT_HALF_SPAN_M, 0))
-        t = ahead / max(float(np.linalg.norm(ahead)), 1e-12)
+        span = float(np.linalg.norm(ahead))
+        t = ahead / span if span > 1e-9 else normals[-1]  # a guide that stalls: carry on as before
         if s < TANGENT_HALF_SPAN_M:  # near the start the branch axis from its basal cylinder leads
             w = s / TANGENT_HALF_SPAN_M
             t = (1 - w) * normals[0] + w * t
