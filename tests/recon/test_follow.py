@@ -7,7 +7,7 @@ import pytest
 
 from prunevis.recon.config import ReconConfig
 from prunevis.recon.cylinders import model_branch
-from prunevis.recon.follow import follow_branch, main_axis, own_points
+from prunevis.recon.follow import follow_branch, main_axis, off_trunk
 
 TRUNK = (np.array([0.0, 0.0, 0.5]), np.array([0.0, 0.0, 1.0]), 0.03)  # a 6 cm trunk along +z through the origin
 
@@ -102,13 +102,25 @@ def test_a_branch_across_a_gap_in_the_data_is_followed_beyond_it():
     assert np.max(np.abs(stack.centres[:, 1:] - [0.0, 0.5])) < 0.003
 
 
-def test_own_points_leave_out_the_trunk_near_the_union():
+def test_off_trunk_leaves_out_the_bark_near_the_union():
     rng = np.random.default_rng(9)
     trunk_pts = _tube(np.array([[0.0, 0.0, 0.4], [0.0, 0.0, 0.6]]), 0.03, 20_000, 0.0005, rng)
     branch_pts = _tube(np.array([[0.03, 0.0, 0.5], [0.3, 0.0, 0.5]]), 0.01, 20_000, 0.0005, rng)
-    own = own_points(np.vstack([trunk_pts, branch_pts]), np.array([0.055, 0.0, 0.5]), *TRUNK, 0.012)
-    assert len(own) > 0.8 * len(branch_pts)
-    assert np.all(np.hypot(own[:, 0], own[:, 1]) > 0.042)
+    own = off_trunk(np.vstack([trunk_pts, branch_pts]), *TRUNK, 0.012)
+    assert not own[: len(trunk_pts)].any()
+    assert own[len(trunk_pts):].mean() > 0.9
+
+
+def test_a_branch_with_trunk_bark_round_its_union_is_measured_at_its_own_diameter():
+    rng = np.random.default_rng(10)
+    trunk_pts = _tube(np.array([[0.0, 0.0, 0.3], [0.0, 0.0, 0.7]]), 0.03, 30_000, 0.0005, rng)
+    line = np.column_stack([np.linspace(0.03, 0.4, 200), np.zeros(200), 0.5 + np.linspace(0.0, 0.1, 200)])
+    branch_pts = _tube(line, 0.008, 30_000, 0.0005, rng)
+    bark = trunk_pts[np.linalg.norm(trunk_pts - line[0], axis=1) < 0.06]  # the segmentation left it with the branch
+    branch = model_branch(0, np.vstack([branch_pts, bark]), line[0], ReconConfig(), np.random.default_rng(0),
+                          max_radius=0.03, trunk=TRUNK)
+    assert branch is not None
+    assert abs(branch.diameter - 0.016) < 0.0015
 
 
 @pytest.mark.parametrize("seed", [1, 2])

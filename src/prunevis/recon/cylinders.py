@@ -1,8 +1,8 @@
 """RANSAC cylinders for a branch's growing direction, and the per-branch stacked-circle model.
 
 A branch's basal points get a RANSAC cylinder (hypotheses from two oriented points: axis = n1 x n2);
-the branch is rotated so that axis is +z, cut into layers with the same adaptive circle fitting as
-the trunk, and the circles are rotated back: the first circle is the one nearest the trunk.
+one circle on its base, seen along that axis, starts the stack, which then follows the branch's own
+axis outwards (``recon.follow``): the first circle is the one nearest the trunk.
 """
 
 from __future__ import annotations
@@ -17,9 +17,10 @@ from .circles import ransac_circle
 from .config import ReconConfig
 from .depth import _rotation_between
 from .first_circle import start_at_offset, trunk_exit
-from .follow import follow_branch, own_points
+from .follow import follow_branch, off_trunk
 
 MESH_SIDES = 16  # sides of the branch mesh parts (the writer's default for the trunk)
+FOLLOWED_MAX_TURN_DEG = 60.0  # the growing direction from the followed centres, within this of the cylinder's
 MEASURE_HALF_WIDTH_M = 0.015  # the measured circle is fitted to the points this far either side of it
 
 
@@ -147,7 +148,9 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
                  rng: np.random.Generator, max_radius: float = 0.08,
                  trunk: tuple[np.ndarray, np.ndarray, float] | None = None) -> Branch | None:
     """Stacked circles of one primary branch (points (n, 3), union point ``attach`` (3,)), or None when
-    fewer than two layers give a circle. No circle is wider than ``max_radius`` (m; the pipeline
+    fewer than two layers give a circle. The circles follow the branch's main axis over its whole
+    length (``recon.follow``), each across the axis where it is; the growing direction is the line
+    through the centres of its first ``cfg.cylinder_length_m``. No circle is wider than ``max_radius`` (m; the pipeline
     passes the trunk's radius at the union: a branch is thinner than the trunk it grows from).
     ``trunk`` = (point on its axis (3,), unit axis (3,), radius m) at the union: the stack then starts
     2.5 cm along the branch axis from the trunk surface (``recon.first_circle``), where the branch is
@@ -155,21 +158,32 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
     axis, fit = branch_direction(points, attach, cfg, rng)
     rot = _rotation_between(axis, np.array([0.0, 0.0, 1.0]))
     local = (points - attach) @ rot.T
+    own = off_trunk(points, *trunk, cfg.trunk_clearance_m) if trunk is not None else np.ones(len(points), bool)
+    if own.sum() >= 10:  # the start circle from the branch's own points, not the trunk's bark round the union
+        local = local[own]
     basal = local[(local[:, 2] >= 0) & (local[:, 2] < 3 * cfg.branch_layer_m)]
     start_c = np.median(basal[:, :2], axis=0) if len(basal) else np.zeros(2)
     start_r = fit.radius if fit is not None and fit.radius < max_radius else min(0.01, 0.5 * max_radius)
     base = local[(local[:, 2] >= 0) & (local[:, 2] < cfg.branch_start_m)]
     # all basal points in one circle fit: front and back arcs together, several layers' worth of points
-    circle = ransac_circle(base[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m, (0.002, max_radius))
+    span = (0.002, max_radius)
+    if fit is not None and fit.radius < max_radius:  # two arcs of a sparse base fit a much wider circle too
+        span = (0.5 * fit.radius, min(1.5 * fit.radius, max_radius))
+    circle = ransac_circle(base[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m, span)
     trusted = circle is not None and circle.inliers >= 10
     if trusted:
         start_c, start_r = circle.center, circle.radius
-    start = np.array([start_c[0], start_c[1], 0.5 * cfg.branch_layer_m]) @ rot + attach
-    stack = follow_branch(points, start, float(start_r), axis, cfg, rng, max_radius, trusted_start=trusted)
-    if len(stack.radii) < 2 + trusted:  # two layers beyond the start circle, as for every stack
+    start = np.array([start_c[0], start_c[1], 0.5 * cfg.branch_layer_m]) @ rot + attach  # the first layer's middle
+    # without a basal circle the cylinder's radius holds the first layer (a free circle on a sparse base is
+    # anything from a twig to the trunk)
+    held = trusted or (fit is not None and fit.radius < max_radius)
+    stack = follow_branch(points, start, float(start_r), axis, cfg, rng, max_radius, trusted_start=held)
+    if len(stack.radii) < 2:
         return None
     centres, radii, normals = stack.centres, stack.radii, stack.normals
-    axis = refined_axis(centres, axis, cfg.cylinder_length_m)
+    # the followed centres are the branch's own axis: trusted further from the basal cylinder than a
+    # straight stack's (whose centres could only lie along the cylinder)
+    axis = refined_axis(centres, axis, cfg.cylinder_length_m, FOLLOWED_MAX_TURN_DEG)
     mesh = None
     if trunk is not None:
         exit_t = trunk_exit(centres[0], axis, *trunk)
@@ -178,8 +192,7 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
         centres, radii = start_at_offset(centres, radii, axis, exit_t)
         normals = normals[kept - len(centres):]  # start_at_offset keeps a tail and puts one circle before it
         radii = radii.copy()
-        own = own_points(points, centres[0], *trunk, cfg.trunk_clearance_m)
-        radii[0] = measured_radius(own, centres[0], axis, float(radii[0]), cfg, rng)
+        radii[0] = measured_radius(points[stack.on_axis & own], centres[0], axis, float(radii[0]), cfg, rng)
         normals = np.vstack([axis, normals[1:]])  # the measured circle lies across the growing direction
         # the mesh part reaches back to the trunk surface (the measured stack starts 2.5 cm out)
         collar = StackedCircles(np.vstack([surface, centres]), np.concatenate([radii[:1], radii]),

@@ -41,11 +41,13 @@ class MainAxis:
 
 @dataclass(frozen=True)
 class FollowedCircles:
-    """centres : (m, 3) metres; radii : (m,) metres; normals : (m, 3) unit circle-plane normals."""
+    """centres : (m, 3) metres; radii : (m,) metres; normals : (m, 3) unit circle-plane normals;
+    on_axis : (n,) bool, the points of the main axis (``MainAxis.on_axis``)."""
 
     centres: np.ndarray
     radii: np.ndarray
     normals: np.ndarray
+    on_axis: np.ndarray
 
 
 def _voxels(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -168,48 +170,55 @@ def _arc(path: np.ndarray) -> np.ndarray:
 
 
 def _at(path: np.ndarray, arc: np.ndarray, s: float) -> np.ndarray:
-    return np.array([np.interp(s, arc, path[:, k]) for k in range(3)])
+    """(3,) the point at arc length ``s`` (m, clipped to the path) of ``path`` (k, 3) with arc lengths ``arc``."""
+    k = int(np.clip(np.searchsorted(arc, s) - 1, 0, max(len(arc) - 2, 0)))
+    if len(arc) < 2:
+        return path[0].copy()
+    w = min(max((s - arc[k]) / max(arc[k + 1] - arc[k], 1e-12), 0.0), 1.0)
+    return path[k] + w * (path[k + 1] - path[k])
 
 
-def _plane(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors (3,) spanning the plane normal to unit ``normal``."""
-    ref = np.eye(3)[int(np.argmin(np.abs(normal)))]
-    u = np.cross(normal, ref)
-    u /= np.linalg.norm(u)
-    return u, np.cross(normal, u)
+def _plane(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors (3,) spanning the plane normal to unit ``n`` (3,)."""
+    x, y, z = float(n[0]), float(n[1]), float(n[2])
+    u = np.array([0.0, -z, y]) if abs(x) <= min(abs(y), abs(z)) else (
+        np.array([z, 0.0, -x]) if abs(y) <= abs(z) else np.array([-y, x, 0.0]))  # n x the axis least along it
+    u /= np.sqrt(u @ u)
+    return u, np.array([y * u[2] - z * u[1], z * u[0] - x * u[2], x * u[1] - y * u[0]])
 
 
 def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, direction: np.ndarray,
                   cfg: ReconConfig, rng: np.random.Generator, max_radius: float,
                   trusted_start: bool = True) -> FollowedCircles:
-    """Circles along a branch's main axis from its first circle (centre ``start`` (3,), radius
-    ``start_radius`` m, growing along unit ``direction`` (3,)) outwards through its points (n, 3), one
-    per ``cfg.branch_layer_m`` of arc length, none wider than ``max_radius``; held to their
-    predictions as ``recon.circles.layered_circles`` holds its layers; ``cfg.max_missed_layers``
-    rejected layers in a row, or the end of the points, end it. The first circle is the start circle; when
-    it is not ``trusted_start`` (a guess, not fitted to the branch's points) it only seeds the first
-    layer's window, whose circle is then free, and is left out."""
+    """Circles along a branch's main axis through its points (n, 3), one per ``cfg.branch_layer_m`` of
+    arc length, from the start circle (centre ``start`` (3,), radius ``start_radius`` m, growing along
+    unit ``direction`` (3,)) outwards; none wider than ``max_radius``. Each is held to the circle before
+    it as ``recon.circles.layered_circles`` holds its layers (radius within ``cfg.radius_jump``, centre
+    within ``cfg.centre_jump`` radii); ``cfg.max_missed_layers`` rejected layers in a row, or the end of
+    the points, end it. The start circle seeds the first window and is not itself a circle of the stack;
+    when it is not ``trusted_start`` (a guess, not fitted to the branch's points) the first circle is free."""
     layer = cfg.branch_layer_m
     axis = main_axis(points, start, start_radius, layer, cfg.bridge_m)
     order = np.argsort(axis.reach[axis.on_axis], kind="stable")
     pts, reach = points[axis.on_axis][order], axis.reach[axis.on_axis][order]
-    path = axis.path
-    arc = _arc(path)
+    path, arc = axis.path, _arc(axis.path)
     length = float(arc[-1])
-    centres, radii, normals = [np.asarray(start, float)], [float(start_radius)], [np.asarray(direction, float)]
-    ref_r, missed, s, held = float(start_radius), 0, 0.0, trusted_start
+    direction = np.asarray(direction, dtype=np.float64)
+    centres: list[np.ndarray] = []
+    radii: list[float] = []
+    normals: list[np.ndarray] = []
+    last, t, ref_r = np.asarray(start, dtype=np.float64), direction, float(start_radius)
+    missed, s, held = 0, -layer, trusted_start
     while s + layer <= length + 0.5 * layer and missed <= cfg.max_missed_layers:
         s += layer
-        ahead = _at(path, arc, min(s + TANGENT_HALF_SPAN_M, length)) - _at(path, arc, max(s - TANGENT_HALF_SPAN_M, 0))
-        span = float(np.linalg.norm(ahead))
-        t = ahead / span if span > 1e-9 else normals[-1]  # a guide that stalls: carry on as before
+        ahead = _at(path, arc, s + TANGENT_HALF_SPAN_M) - _at(path, arc, s - TANGENT_HALF_SPAN_M)
+        span = float(np.sqrt(ahead @ ahead))
+        t = ahead / span if span > 1e-9 else t  # a guide that stalls: carry on as before
         if s < TANGENT_HALF_SPAN_M:  # near the start the branch axis from its basal cylinder leads
-            w = s / TANGENT_HALF_SPAN_M
-            t = (1 - w) * normals[0] + w * t
-            t /= np.linalg.norm(t)
-        q = _at(path, arc, s)
-        last = centres[-1]
-        pred = last + float((q - last) @ t) * t  # the last centre carried along the guide to this plane
+            w = max(s, 0.0) / TANGENT_HALF_SPAN_M
+            t = (1 - w) * direction + w * t
+            t /= np.sqrt(t @ t)
+        pred = last + float((_at(path, arc, s) - last) @ t) * t  # the last centre carried to this plane
         u, v = _plane(t)
         window = cfg.window_radius_factor * ref_r + cfg.window_margin_m
         g = float(np.interp(s, arc, axis.path_reach))
@@ -226,27 +235,26 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
         if good and held and np.linalg.norm(circle.center) > cfg.centre_jump * ref_r + 0.5 * cfg.window_margin_m:
             good = False
         if not good:
-            missed += 1 if held else 0  # nothing yet: keep going out to the first good layer
+            missed += 1 if centres else 0  # nothing yet: keep going out to the first good layer
             continue
-        if not held:
-            centres, radii, normals = [], [], []
         missed, held = 0, True
-        centres.append(pred + circle.center[0] * u + circle.center[1] * v)
+        last = pred + circle.center[0] * u + circle.center[1] * v
+        centres.append(last)
         radii.append(circle.radius)
         normals.append(t)
         ref_r = float(np.median(radii[-3:]))
-    if not held:
-        return FollowedCircles(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)))
-    r = running_median(np.asarray(radii), cfg.radius_median)
-    return FollowedCircles(np.asarray(centres), r, np.asarray(normals))
+    if not centres:
+        return FollowedCircles(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)), axis.on_axis)
+    return FollowedCircles(np.asarray(centres), running_median(np.asarray(radii), cfg.radius_median),
+                           np.asarray(normals), axis.on_axis)
 
 
-def own_points(points: np.ndarray, centre: np.ndarray, trunk_point: np.ndarray, trunk_axis: np.ndarray,
-               trunk_radius: float, clearance_m: float) -> np.ndarray:
-    """The points (k, 3) of a branch's points (n, 3) that are its own where it is measured (round
-    ``centre`` (3,)): those outside the trunk (through ``trunk_point`` along unit ``trunk_axis``, radius
-    ``trunk_radius`` m) by more than ``clearance_m``, which the segmentation can leave with a branch
-    near its union and which would widen the measured circle."""
+def off_trunk(points: np.ndarray, trunk_point: np.ndarray, trunk_axis: np.ndarray, trunk_radius: float,
+              clearance_m: float) -> np.ndarray:
+    """(n,) bool: the points (n, 3) farther than ``clearance_m`` outside the trunk (through ``trunk_point``
+    along unit ``trunk_axis``, radius ``trunk_radius`` m). The segmentation can leave trunk bark with a
+    branch near its union; fitted with the branch's own points, they would widen its basal circles."""
     d = points - trunk_point
     off = np.linalg.norm(d - (d @ trunk_axis)[:, None] * trunk_axis, axis=1)
-    return points[off > trunk_radius + clearance_m]
+    return off > trunk_radius + clearance_m
+
