@@ -66,17 +66,18 @@ def test_a_curved_branch_is_followed_over_its_whole_length_with_its_radius():
 
 
 def test_a_branch_with_a_side_shoot_follows_its_main_axis():
+    """The main axis bends up 60 deg; a thinner shoot goes on straight from 12 cm out: the circles stay on
+    the main axis (a straight stack would run on into the shoot)."""
     rng = np.random.default_rng(6)
-    main = np.column_stack([np.linspace(0.03, 0.6, 300), np.zeros(300), np.full(300, 0.5)])
-    fork = main[100]  # 20 cm out a thinner shoot leaves at 50 deg and runs 25 cm
-    d = np.array([np.cos(np.radians(50)), np.sin(np.radians(50)), 0.0])
-    shoot = fork + np.linspace(0.0, 0.25, 120)[:, None] * d
+    main = _arc(0.4, 60.0, np.array([0.03, 0.0, 0.5]))
+    fork = main[np.argmin(np.abs(main[:, 0] - 0.15))]
+    shoot = fork + np.linspace(0.0, 0.25, 120)[:, None] * np.array([1.0, 0.0, 0.0])
     pts = np.vstack([_tube(main, 0.012, 30_000, 0.0005, rng), _tube(shoot, 0.006, 30_000, 0.0005, rng)])
     branch = model_branch(0, pts, main[0], ReconConfig(), np.random.default_rng(0), max_radius=0.03, trunk=TRUNK)
     assert branch is not None
     c = branch.circles
-    assert np.max(np.abs(c.centers[:, 1])) < 0.004  # never onto the shoot
-    assert c.centers[-1, 0] > 0.55  # out to the main axis's end
+    assert np.max(_distance_to_line(c.centers, main)) < 0.004  # never onto the shoot
+    assert np.linalg.norm(c.centers[-1] - main[-1]) < 0.03  # out to the main axis's end
     assert abs(branch.diameter - 0.024) < 0.002
 
 
