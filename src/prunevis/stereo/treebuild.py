@@ -12,6 +12,8 @@ Mapping (the pieces are disconnected once junctions are removed):
   trunk rule, thickest branches first); a branch shorter than 4 first radii is a junction stub, dropped.
   Ids 1, 2, ... by union height. Pieces in no branch (secondary shoots, pieces cut off at junctions) stay
   in the obstacle model only;
+- plausible from one side: the trunk's radii taper (``tapering``), a branch's never grow away from the trunk,
+  and a primary is no wider than the trunk where the pruning engine measures the diameter ratio;
 - the obstacle model holds one frustum module per fitted segment of the trunk (piece -1) and of every
   piece not on the trunk.
 """
@@ -71,11 +73,37 @@ def _linked(result: StereoResult, trunk_pixels: np.ndarray, keys: list[int]) -> 
 
 
 def _plausible(c: Chain, trunk: Chain) -> Chain:
-    """The branch tapering (radii never growing away from the trunk) and no wider than the trunk where it
-    joins (the trunk's radius at its key point nearest the branch's first circle)."""
+    """The branch tapering (radii never growing away from the trunk) and no wider than the trunk's radius at
+    its key point nearest the branch's first circle (``build_tree`` then caps it at the union point)."""
     nearest = int(np.argmin(np.linalg.norm(trunk.points - c.points[0], axis=1)))
     radii = np.minimum(np.minimum.accumulate(c.radii), float(trunk.radii[nearest]))
     return Chain(c.points, radii, c.piece)
+
+
+def tapering(radii: np.ndarray) -> np.ndarray:
+    """(q,) the non-increasing sequence nearest ``radii`` (q,) in least squares (pool adjacent violators):
+    a trunk that tapers from its base up. Seen from one side the silhouette widens where a branch leaves the
+    trunk and narrows where the mask ends; pooling evens out both without trusting either end alone."""
+    blocks: list[list[float]] = []  # [mean, count]
+    for r in np.asarray(radii, float):
+        blocks.append([r, 1.0])
+        while len(blocks) > 1 and blocks[-2][0] < blocks[-1][0]:
+            (m1, n1), (m2, n2) = blocks.pop(-2), blocks.pop(-1)
+            blocks.append([(m1 * n1 + m2 * n2) / (n1 + n2), n1 + n2])
+    return np.concatenate([np.full(int(n), m) for m, n in blocks]) if blocks else np.zeros(0)
+
+
+def _trunk_radius_at_union(trunk: Trunk, branches: list[Chain], axes: list[tuple[np.ndarray, float]]) -> np.ndarray:
+    """(n,) the trunk's radius (m) where each branch joins it, measured as the pruning engine measures the
+    diameter ratio (``pruning.measure``: at the union point of the branch's axis), so that the ratio of a
+    branch capped to it is at most 1."""
+    from ..pruning.measure import measure_tree
+
+    if not branches:
+        return np.zeros(0)
+    parts = tuple(Branch(i, StackedCircles(b.points, b.radii), Cylinder(b.points[0], a, float(b.radii[0]), h))
+                  for i, (b, (a, h)) in enumerate(zip(branches, axes)))
+    return 0.5 * measure_tree(Tree("t", trunk, parts)).arrays.trunk_diameter_at_union
 
 
 def _joined(base: Mesh, parts: list[Chain], sides: int) -> Mesh:
@@ -89,15 +117,16 @@ def _joined(base: Mesh, parts: list[Chain], sides: int) -> Mesh:
 
 
 def _on_trunk(result: StereoResult) -> np.ndarray:
-    """(n,) bool: pieces lying along the trunk path (at least half their pixels within 2 px of it)."""
-    from scipy import ndimage
+    """(n,) bool: pieces lying along the trunk path (at least half their pixels within 2 px of it, in
+    city-block distance: two 4-neighbour steps)."""
+    from scipy.spatial import cKDTree
 
     if result.trunk is None or not result.pieces:
         return np.zeros(len(result.pieces), bool)
-    near = np.zeros(result.mask.shape, bool)
-    near[result.trunk.piece.pixels[:, 0], result.trunk.piece.pixels[:, 1]] = True
-    near = ndimage.binary_dilation(near, iterations=2)
-    return np.array([near[p.piece.pixels[:, 0], p.piece.pixels[:, 1]].mean() >= 0.5 for p in result.pieces])
+    pixels = np.concatenate([p.piece.pixels for p in result.pieces]).astype(float)
+    dist, _ = cKDTree(result.trunk.piece.pixels.astype(float)).query(pixels, p=1, distance_upper_bound=2.5)
+    near = np.split(dist <= 2.0, np.cumsum([len(p.piece.pixels) for p in result.pieces])[:-1])
+    return np.array([n.mean() >= 0.5 for n in near])
 
 
 def _image_slack(result: StereoResult):
@@ -162,34 +191,38 @@ def _flip(c: Chain) -> Chain:
 
 
 def _extend(trunk: Chain, pool: dict[int, Chain], upward: bool) -> Chain:
-    while True:
+    """``trunk`` grown at its top (``upward``) or bottom end through the pieces of ``pool`` (taken out of it)
+    that continue it, best first: gap under 6 end radii + 2 cm, chord within 40 degrees of the end
+    direction and starting ahead of it, first radius at least 40 % of the end's; score radius x alignment
+    / (1 + gap / end radius). Every piece is tried both ways round, all at once."""
+    while pool:
         end = trunk.points[-1] if upward else trunk.points[0]
         inner = trunk.points[-2] if upward else trunk.points[1]
         r_end = float(trunk.radii[-1] if upward else trunk.radii[0])
         d = end - inner
         d /= max(float(np.linalg.norm(d)), 1e-12)
-        best, best_score = None, -np.inf
-        for key, c in pool.items():
-            for cand in (c, _flip(c)):
-                step = cand.points[0] - end
-                gap = float(np.linalg.norm(step))
-                chord = cand.points[-1] - cand.points[0]
-                align = float(chord @ d) / max(float(np.linalg.norm(chord)), 1e-12)
-                ahead = float(step @ d) / max(gap, 1e-12) if gap > 2 * r_end else 1.0
-                if gap > 6 * r_end + 0.02 or align < COS_40 or ahead < COS_50 or cand.radii[0] < 0.4 * r_end:
-                    continue
-                score = float(cand.radii[0]) * align / (1.0 + gap / max(r_end, 1e-6))
-                if score > best_score:
-                    best, best_score = (key, cand), score
-        if best is None:
+        keys = list(pool)
+        firsts = np.array([p for k in keys for p in (pool[k].points[0], pool[k].points[-1])])  # (2L, 3)
+        lasts = np.array([p for k in keys for p in (pool[k].points[-1], pool[k].points[0])])
+        r0 = np.array([r for k in keys for r in (pool[k].radii[0], pool[k].radii[-1])])
+        step = firsts - end
+        gap = np.linalg.norm(step, axis=1)
+        chord = lasts - firsts
+        align = chord @ d / np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
+        ahead = np.where(gap > 2 * r_end, step @ d / np.maximum(gap, 1e-12), 1.0)
+        ok = (gap <= 6 * r_end + 0.02) & (align >= COS_40) & (ahead >= COS_50) & (r0 >= 0.4 * r_end)
+        if not ok.any():
             return trunk
-        key, cand = best
-        del pool[key]
+        score = np.where(ok, r0 * align / (1.0 + gap / max(r_end, 1e-6)), -np.inf)
+        best = int(np.argmax(score))
+        cand = pool.pop(keys[best // 2])
+        cand = cand if best % 2 == 0 else _flip(cand)
         if upward:
             trunk = Chain(np.concatenate([trunk.points, cand.points]), np.concatenate([trunk.radii, cand.radii]), -1)
         else:
             cand = _flip(cand)
             trunk = Chain(np.concatenate([cand.points, trunk.points]), np.concatenate([cand.radii, trunk.radii]), -1)
+    return trunk
 
 
 def _mesh(points: np.ndarray, radii: np.ndarray, sides: int) -> Mesh:
@@ -206,12 +239,12 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
         raise PrunevisError("no branch piece survived short-shoot removal; nothing to model")
     trunk, pool = _trunk(result, chains[:n_kept])
     trunk_ids = sorted(set(range(n_kept)) - set(pool))
-    tp, tr = trunk.points, trunk.radii
+    tp, tr = trunk.points, tapering(trunk.radii)
     branches, branch_ids, secondary = [], [], []
     image_slack = _image_slack(result)
     for key, c in sorted(pool.items()):
         ends = np.stack([c.points[0], c.points[-1]])
-        dist = np.stack([point_segment_distance(ends, tp[j], tp[j + 1]) for j in range(len(tp) - 1)], 1)
+        dist = point_segment_distance(ends[:, None], tp[None, :-1], tp[None, 1:])  # (2 ends, trunk segments)
         j = np.argmin(dist, axis=1)
         slack = dist[[0, 1], j] - 2 * np.maximum(tr[j], tr[j + 1]) - 0.01
         if image_slack is not None:  # in the image where there is a trunk path: depth noise cannot part them
@@ -246,13 +279,15 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     owner_of, detached = attach(owners, {k: _pixels(result, k) for k in secondary}, linked)
     shoots = [[rest[k] for k in secondary if owner_of.get(k) == j] for j in range(len(owners))]
     order = np.argsort([b.points[0, 2] for b in branches], kind="stable")
+    axes = [_basal_axis(branches[k]) for k in order]
+    at_union = _trunk_radius_at_union(Trunk(StackedCircles(tp, tr)), [branches[k] for k in order], axes)
     tree_branches = []
-    for new_id, k in enumerate(order, start=1):
+    for new_id, (k, (axis, height), cap) in enumerate(zip(order, axes, at_union), start=1):
         b = branches[k]
-        axis, height = _basal_axis(b)
-        cyl = Cylinder(b.points[0], axis, float(b.radii[0]), height)
-        mesh = _joined(_mesh(b.points, b.radii, sides), shoots[k + 1], sides)
-        tree_branches.append(Branch(new_id, StackedCircles(b.points, b.radii), cyl, mesh))
+        radii = np.minimum(b.radii, cap)
+        cyl = Cylinder(b.points[0], axis, float(radii[0]), height)
+        mesh = _joined(_mesh(b.points, radii, sides), shoots[k + 1], sides)
+        tree_branches.append(Branch(new_id, StackedCircles(b.points, radii), cyl, mesh))
     trunk_mesh = _joined(_mesh(tp, tr, sides), shoots[0], sides)
     tree = Tree(name, Trunk(StackedCircles(tp, tr), trunk_mesh), tuple(tree_branches),
                 ground_z=float(tp[:, 2].min() - tr[0]), source="prunevis stereo (citrus route)")
