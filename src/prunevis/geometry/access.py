@@ -6,9 +6,12 @@ the table holds a lower bound on the distance from that axis path to each obstac
 is reachable from d when every part still standing, other than its own branch, is at least R away.
 
 Directions: the plan's default approach d0 first, then ``n - 1`` points of a Fibonacci spiral on the
-hemisphere d . d0 >= 0, ordered by their angle from d0. Directions whose standoff end lies below the ground
-are left out. The best direction has the largest clearance; clearances are resolved up to ``HORIZON_M``
-(a larger one reads as HORIZON_M - R), and among equal clearances (to 0.1 mm) the one nearest d0 wins.
+hemisphere d . d0 >= 0, ordered by their angle from d0. The best direction has the largest clearance;
+clearances are resolved up to ``HORIZON_M`` (a larger one reads as HORIZON_M - R), and among equal clearances
+(to 0.1 mm) the one nearest d0 wins.
+
+Ground: the plane z = ground_z is an obstacle that always stands. Its distance from a path is the height of
+the path's lowest end above it (0 below it); a path that comes within R of it is blocked by "ground".
 
 Order: removing a branch only lengthens distances, so reachability is monotone in the set removed. The
 greedy closure (repeatedly cut the thickest cut that is reachable now; stop when none is) reaches every
@@ -25,10 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .obstacles import TreeObstacles
+from .obstacles import TRUNK, TreeObstacles
 from .paths import segment_lower_bounds
 
 HORIZON_M = 0.06
+GROUND = "ground"
 N_DIRECTIONS = 256
 _GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 
@@ -93,11 +97,18 @@ class AccessTable:
             if c else np.zeros((0, n_directions, 3))
         start = self.points[:, None] - tool.standoff_m * self.directions
         tip = self.points[:, None] - tool.radius_m * self.directions
-        self.valid = np.ones(start.shape[:2], bool) if ground_z is None else start[..., 2] >= ground_z
+        self.ground_z = ground_z
+        # the ground is an obstacle that always stands: the axis path's lowest point is one of its ends
+        self.ground = np.full(start.shape[:2], HORIZON_M) if ground_z is None else \
+            np.clip(np.minimum(start[..., 2], tip[..., 2]) - ground_z, 0.0, HORIZON_M)
         parts = len(obstacles.keys)
-        self.bounds = segment_lower_bounds(start.reshape(-1, 3), tip.reshape(-1, 3), obstacles,
-                                           HORIZON_M).reshape(c, n_directions, parts)
         self.own = np.array([obstacles.index(b) for b in self.branch_ids], np.int64)
+        skip = np.zeros((c, n_directions, parts), bool)
+        skip[np.arange(c), :, self.own] = True  # a cut's own branch is never in its way
+        self.bounds = segment_lower_bounds(start.reshape(-1, 3), tip.reshape(-1, 3), obstacles, HORIZON_M,
+                                           skip=skip.reshape(-1, parts), anchor=obstacles.index(TRUNK),
+                                           floor_m=tool.radius_m, ceiling=self.ground.reshape(-1)
+                                           ).reshape(c, n_directions, parts)
 
     def _row(self, branch: int) -> int:
         return self.branch_ids.index(int(branch))
@@ -110,12 +121,11 @@ class AccessTable:
         for b in removed:
             if int(b) in self.obstacles.keys:
                 standing[self.obstacles.index(int(b))] = False
-        dist = self.bounds[row][:, standing]
-        score = dist.min(axis=1) if dist.shape[1] else np.full(len(dist), HORIZON_M)
-        score = np.where(self.valid[row], np.round(score, 4), -np.inf)
+        dist = np.concatenate([self.bounds[row][:, standing], self.ground[row][:, None]], axis=1)
+        score = np.round(dist.min(axis=1), 4)
         best = int(np.argmax(score))
         clearance = float(score[best]) - self.tool.radius_m
-        keys = [k for k, s in zip(self.obstacles.keys, standing) if s]
+        keys = [k for k, s in zip(self.obstacles.keys, standing) if s] + [GROUND]
         blocked = tuple(k for k, d in zip(keys, dist[best]) if d < self.tool.radius_m)
         return clearance >= 0.0, clearance, best, blocked
 

@@ -160,16 +160,22 @@ class FrustumParts:
         self.meshes = MeshParts(meshes)
         self._tree: Any = None
 
-    def distances(self, points: np.ndarray, horizon_m: float) -> np.ndarray:
-        """(n, n_parts) metres: min(distance of each point (n, 3) to each part's frusta, ``horizon_m``)."""
-        return self.meshes.distances(points, horizon_m)
+    def box_distances(self, points: np.ndarray) -> np.ndarray:
+        """(n, n_parts) metres: lower bounds on the distances of points (n, 3) to each part's frusta."""
+        return self.meshes.box_distances(points)
+
+    def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
+        """(n, n_parts) metres: min(distance of each point (n, 3) to each part's frusta, ``horizon_m``);
+        pairs outside ``mask`` (n, n_parts) bool (if given) read the horizon."""
+        return self.meshes.distances(points, horizon_m, mask)
 
     def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:
         """(n,) metres: min(distance of each point (n, 3) to the frusta of part ``parts`` (n,), ``horizon_m``)."""
         return self.meshes.pair_distances(points, parts, horizon_m)
 
-    def inside(self, points: np.ndarray) -> np.ndarray:
-        """(n, n_parts) bool: points (n, 3) inside (or on) a frustum of the part."""
+    def inside(self, points: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """(n, n_parts) bool: points (n, 3) inside (or on) a frustum of the part; only pairs ``mask``
+        (n, n_parts) bool holds (if given)."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.zeros((len(points), self.n_parts), bool)
         if len(self.r0) == 0 or len(points) == 0:
@@ -186,4 +192,4 @@ class FrustumParts:
         pi, mi = pi[keep], mi[keep]
         d = point_frustum_distance(points[pi], self.p0[mi], self.e[mi], self.length[mi], self.r0[mi], self.r1[mi])
         out[pi[d <= 0.0], self.part[mi[d <= 0.0]]] = True
-        return out
+        return out if mask is None else out & mask

@@ -56,14 +56,21 @@ class MeshParts:
         q = o3d.core.Tensor.from_numpy(np.ascontiguousarray(points - origin, np.float32))
         return scene.compute_distance(q).numpy().astype(np.float64)
 
-    def distances(self, points: np.ndarray, horizon_m: float) -> np.ndarray:
+    def box_distances(self, points: np.ndarray) -> np.ndarray:
+        """(n, n_parts) metres: distances of points (n, 3) to the parts' bounding boxes (lower bounds)."""
+        return point_box_distance(np.asarray(points, np.float64).reshape(-1, 3), self.lo, self.hi)
+
+    def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
         """(n, n_parts) metres: min(distance of each point (n, 3) to each part's surface, ``horizon_m``);
-        only points whose distance to a part's bounding box is under the horizon are measured."""
+        only points whose distance to a part's bounding box is under the horizon, and pairs ``mask``
+        (n, n_parts) bool holds (if given), are measured; the others read the horizon."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.full((len(points), self.n_parts), float(horizon_m))
         if len(points) == 0 or self.n_parts == 0:
             return out
         near = point_box_distance(points, self.lo, self.hi) < horizon_m
+        if mask is not None:
+            near &= mask
         for part in np.flatnonzero(near.any(axis=0)):
             rows = np.flatnonzero(near[:, part])
             rows = rows[self._vertex_bound(int(part), points[rows], horizon_m) < horizon_m]
@@ -80,15 +87,17 @@ class MeshParts:
         d, _ = self._vertex_trees[part].query(points, distance_upper_bound=horizon_m + self.reach[part])
         return np.asarray(d) - self.reach[part]
 
-    def inside(self, points: np.ndarray) -> np.ndarray:
+    def inside(self, points: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         """(n, n_parts) bool: points (n, 3) inside a part's mesh (majority of 3 ray-parity votes, so a mesh
-        with small holes still holds its inside)."""
+        with small holes still holds its inside); only pairs ``mask`` (n, n_parts) holds (if given)."""
         import open3d as o3d
 
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.zeros((len(points), self.n_parts), bool)
         p = points[:, None]
         box: np.ndarray = np.all(p >= self.lo[None], axis=2) & np.all(p <= self.hi[None], axis=2)
+        if mask is not None:
+            box &= mask
         for part in np.flatnonzero(box.any(axis=0)):
             rows = np.flatnonzero(box[:, part])
             scene, origin = self._scene(int(part))

@@ -64,11 +64,17 @@ class TreeObstacles:
     def index(self, key: str | int) -> int:
         return self.keys.index(key)
 
-    def distances(self, points: np.ndarray, horizon_m: float) -> np.ndarray:
-        """(n, parts) metres: min(distance of points (n, 3) to each part, ``horizon_m``)."""
-        out = self.meshes.distances(points, horizon_m)
+    def box_distances(self, points: np.ndarray) -> np.ndarray:
+        """(n, parts) metres: lower bounds on the distances of points (n, 3) to each part (bounding boxes)."""
+        out = self.meshes.box_distances(points)
+        return np.minimum(out, self.frusta.box_distances(points)) if self.frusta is not None else out
+
+    def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
+        """(n, parts) metres: min(distance of points (n, 3) to each part, ``horizon_m``); pairs outside
+        ``mask`` (n, parts) bool (if given) read the horizon."""
+        out = self.meshes.distances(points, horizon_m, mask)
         if self.frusta is not None:
-            out = np.minimum(out, self.frusta.distances(points, horizon_m))
+            out = np.minimum(out, self.frusta.distances(points, horizon_m, mask))
         return out
 
     def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:
@@ -78,7 +84,7 @@ class TreeObstacles:
             out = np.minimum(out, self.frusta.pair_distances(points, parts, horizon_m))
         return out
 
-    def inside(self, points: np.ndarray) -> np.ndarray:
-        """(n, parts) bool: points (n, 3) inside a part's mesh or one of its frusta."""
-        out = self.meshes.inside(points)
-        return out | self.frusta.inside(points) if self.frusta is not None else out
+    def inside(self, points: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """(n, parts) bool: points (n, 3) inside a part's mesh or one of its frusta (pairs ``mask`` holds)."""
+        out = self.meshes.inside(points, mask)
+        return out | self.frusta.inside(points, mask) if self.frusta is not None else out

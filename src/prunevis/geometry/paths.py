@@ -8,6 +8,17 @@ samples every segment at spacing <= ``coarse_m``; for each part, the intervals w
 minimum (1.25 mm with the defaults: 4 cm, 3 levels) wherever that minimum is below H - coarse_m / 2; at
 and beyond the horizon it reads H.
 A segment that crosses a surface, or has an end inside a part, gets 0.
+
+Culling for tool access (``anchor``): when one part stands in every query (the trunk) and a query asks only
+for the smallest bound over the parts standing and whether a bound is below a floor (the tool radius R),
+another part's bound matters only where it can fall below the level max(min(anchor's bound, ``ceiling``),
+floor). Every sample of a pair, so every bound its refinement gives, is at least its coarse bound (the
+smallest over its first-pass intervals) less m = max(tol, coarse_m / (2 * 4**levels)). So (1) before any
+distance is measured, a pair whose coarse bound from the parts' bounding boxes is m or more above
+max(min(anchor's smallest sample, ceiling), floor) keeps that bound; (2) the anchor is refined first, and a
+pair whose coarse bound is m or more above the level is not refined and keeps its coarse bound. Both stay
+certified lower bounds above the level, as the refined ones would be, so every such query gets the answer of
+the full refinement.
 """
 
 from __future__ import annotations
@@ -20,13 +31,17 @@ _SPLIT = 4  # pieces per refined interval
 
 
 class Parts(Protocol):
-    def distances(self, points: np.ndarray, horizon_m: float) -> np.ndarray:
-        """(n, parts) metres: min(distance of points (n, 3) to each part, horizon)."""
+    def box_distances(self, points: np.ndarray) -> np.ndarray:
+        """(n, parts) metres: cheap lower bounds on the distances of points (n, 3) to each part."""
+
+    def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
+        """(n, parts) metres: min(distance of points (n, 3) to each part, horizon); only where ``mask``
+        (n, parts) bool is set (elsewhere horizon)."""
 
     def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:
         """(n,) metres: min(distance of each point (n, 3) to its part ``parts`` (n,), horizon)."""
 
-    def inside(self, points: np.ndarray) -> np.ndarray:
+    def inside(self, points: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         """(n, parts) bool: points (n, 3) inside a part (where an unsigned distance cannot tell)."""
 
 
@@ -36,26 +51,11 @@ def _bounds(f0: np.ndarray, f1: np.ndarray, h: np.ndarray, horizon: float) -> np
     return np.where(far, horizon, np.maximum(0.5 * (f0 + f1 - h), 0.0))
 
 
-def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
-                         coarse_m: float = 0.04, levels: int = 3, tol_m: float = 0.00125) -> np.ndarray:
-    """(k, p) metres: lower bounds on the smallest distance from segments a-b (k, 3 each) to each of the p
-    parts of ``parts`` (capped at ``horizon_m``; see the module docstring for the accuracy)."""
-    a, b = np.asarray(a, np.float64).reshape(-1, 3), np.asarray(b, np.float64).reshape(-1, 3)
-    k = len(a)
-    length = np.linalg.norm(b - a, axis=1)
-    s = max(1, int(np.ceil(length.max(initial=0.0) / coarse_m)))
-    t = np.linspace(0.0, 1.0, s + 1)
-    pts = a[:, None] + t[None, :, None] * (b - a)[:, None]
-    f = parts.distances(pts.reshape(-1, 3), horizon_m)
-    n_parts = f.shape[1]
-    if k == 0 or n_parts == 0:
-        return np.full((k, n_parts), horizon_m)
-    f = f.reshape(k, s + 1, n_parts)
-    lb = _bounds(f[:, :-1], f[:, 1:], (length / s)[:, None, None], horizon_m)  # (k, s, p)
-    fmin = f.min(axis=1)  # (k, p): the smallest sample so far
-    open_ = lb < fmin[:, None] - tol_m  # intervals that may hide a minimum below the samples
-    result = np.where(open_, np.inf, lb).min(axis=1)
-    ki, si, pi = np.nonzero(open_)
+def _refine(a: np.ndarray, ab: np.ndarray, length: np.ndarray, s: int, f: np.ndarray, ki: np.ndarray,
+            si: np.ndarray, pi: np.ndarray, result: np.ndarray, fmin: np.ndarray, parts: Parts, horizon: float,
+            levels: int, tol: float) -> None:
+    """Refine the open coarse intervals (ki segment, si interval, pi part) of samples ``f`` (k, s + 1, p)
+    into ``result`` and ``fmin`` (k, p), in place."""
     t0, dt = si / s, np.full(len(ki), 1.0 / s)
     g0, g1 = f[ki, si, pi], f[ki, si + 1, pi]
     q = np.linspace(0.0, 1.0, _SPLIT + 1)
@@ -63,12 +63,12 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
         if not len(ki):
             break
         tt = t0[:, None] + dt[:, None] * q[None]  # (r, SPLIT + 1) segment parameters of the pieces' ends
-        sub = a[ki, None] + tt[..., None] * (b - a)[ki, None]
-        inner = parts.pair_distances(sub[:, 1:-1].reshape(-1, 3), np.repeat(pi, _SPLIT - 1), horizon_m)
+        sub = a[ki, None] + tt[..., None] * ab[ki, None]
+        inner = parts.pair_distances(sub[:, 1:-1].reshape(-1, 3), np.repeat(pi, _SPLIT - 1), horizon)
         g = np.concatenate([g0[:, None], inner.reshape(len(ki), _SPLIT - 1), g1[:, None]], axis=1)
-        piece = _bounds(g[:, :-1], g[:, 1:], (length[ki] * dt / _SPLIT)[:, None], horizon_m)  # (r, SPLIT)
+        piece = _bounds(g[:, :-1], g[:, 1:], (length[ki] * dt / _SPLIT)[:, None], horizon)  # (r, SPLIT)
         np.minimum.at(fmin, (ki, pi), g.min(axis=1))
-        still = piece < fmin[ki, pi][:, None] - tol_m
+        still = piece < fmin[ki, pi][:, None] - tol
         if level == levels - 1:
             still[:] = False
         np.minimum.at(result, (ki, pi), np.where(still, np.inf, piece).min(axis=1))
@@ -76,9 +76,70 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
         ki, pi, dt = ki[r], pi[r], dt[r] / _SPLIT
         t0 = t0[r] + j * dt
         g0, g1 = g[r, j], g[r, j + 1]
+
+
+def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
+                         coarse_m: float = 0.04, levels: int = 3, tol_m: float = 0.00125, *,
+                         skip: np.ndarray | None = None, anchor: int | None = None, floor_m: float = 0.0,
+                         ceiling: np.ndarray | None = None) -> np.ndarray:
+    """(k, p) metres: lower bounds on the smallest distance from segments a-b (k, 3 each) to each of the p
+    parts of ``parts`` (capped at ``horizon_m``; see the module docstring for the accuracy).
+
+    skip : (k, p) bool, pairs not wanted (they read ``horizon_m``). anchor : a part standing in every query;
+    then bounds of the other parts are exact (as without it) only where they can fall below
+    max(min(anchor's bound, ceiling (k,) metres), floor_m), and above it elsewhere (module docstring).
+    """
+    a, b = np.asarray(a, np.float64).reshape(-1, 3), np.asarray(b, np.float64).reshape(-1, 3)
+    k, ab = len(a), b - a
+    length = np.linalg.norm(ab, axis=1)
+    s = max(1, int(np.ceil(length.max(initial=0.0) / coarse_m)))
+    h = (length / s)[:, None, None]
+    pts = (a[:, None] + np.linspace(0.0, 1.0, s + 1)[None, :, None] * ab[:, None]).reshape(-1, 3)
+    margin = max(tol_m, coarse_m / (2 * _SPLIT**levels))  # every refined bound >= the coarse one - margin
+    n_parts = parts.box_distances(pts[:0]).shape[1]
+    want = np.ones((k, n_parts), bool) if skip is None else ~np.asarray(skip, bool).reshape(k, n_parts)
+    cheap = np.full((k, n_parts), np.inf)  # bounds of pairs settled without measuring them
+    if anchor is not None and k:
+        only = np.zeros_like(want)
+        only[:, anchor] = want[:, anchor]
+        fa = parts.distances(pts, horizon_m, np.repeat(only, s + 1, axis=0))[:, anchor].reshape(k, s + 1)
+        # the anchor's bound is at most its smallest sample, so no query asks below this level
+        upper = np.maximum(np.minimum(fa.min(axis=1), horizon_m if ceiling is None else ceiling), floor_m)
+        box = parts.box_distances(pts).reshape(k, s + 1, n_parts)
+        coarse = _bounds(box[:, :-1], box[:, 1:], h, horizon_m).min(axis=1)  # <= the true coarse bound
+        settled: np.ndarray = want & (coarse - margin >= upper[:, None])
+        settled[:, anchor] = False
+        cheap = np.where(settled, coarse, np.inf)
+        want &= ~settled
+    f = parts.distances(pts, horizon_m, np.repeat(want, s + 1, axis=0))
+    if k == 0 or n_parts == 0:
+        return np.full((k, n_parts), horizon_m)
+    f = f.reshape(k, s + 1, n_parts)
     # a segment with an end inside a part meets it (a segment wholly inside never crosses the surface)
-    ends = parts.inside(np.concatenate([a, b])).reshape(2, k, n_parts).any(axis=0)
-    return np.where(ends, 0.0, np.minimum(result, horizon_m))
+    ends = np.any(parts.inside(np.concatenate([a, b]), np.tile(want, (2, 1))).reshape(2, k, n_parts), axis=0)
+    lb = _bounds(f[:, :-1], f[:, 1:], h, horizon_m)  # (k, s, p)
+    fmin = f.min(axis=1)  # (k, p): the smallest sample so far
+    open_: np.ndarray = lb < fmin[:, None] - tol_m  # intervals that may hide a minimum below the samples
+    result = np.where(open_, np.inf, lb).min(axis=1)
+    open_ &= ~ends[:, None]  # those read 0 anyway
+    args = (a, ab, length, s, f)
+    if anchor is not None:
+        ki, si, pi = np.nonzero(open_[..., anchor:anchor + 1])
+        _refine(*args, ki, si, pi + anchor, result, fmin, parts, horizon_m, levels, tol_m)
+        level = np.where(ends[:, anchor], 0.0, result[:, anchor])
+        if ceiling is not None:
+            level = np.minimum(level, ceiling)
+        level = np.maximum(np.minimum(level, horizon_m), floor_m)
+        coarse = lb.min(axis=1)
+        decides: np.ndarray = coarse < level[:, None] + margin
+        decides[:, anchor] = True
+        result = np.where(decides, result, coarse)
+        open_ &= decides[:, None]
+        open_[..., anchor] = False
+    ki, si, pi = np.nonzero(open_)
+    _refine(*args, ki, si, pi, result, fmin, parts, horizon_m, levels, tol_m)
+    result = np.minimum(np.minimum(result, cheap), horizon_m)
+    return np.where(ends, 0.0, result)
 
 
 def capsule_mesh_distance(a: np.ndarray, b: np.ndarray, radius_m: float, vertices: np.ndarray,
