@@ -43,6 +43,7 @@ from .window_model import MODES, PRUNING_MODES, SWITCHES, Session, WindowEvent, 
 
 if TYPE_CHECKING:
     from ..model import Tree
+    from ..pruning.algorithms import Reachable
     from ..pruning.criteria import Criteria
     from ..pruning.settings import Settings
     from ..pruning.severity import Band
@@ -296,9 +297,15 @@ class MainWindow(QMainWindow):
         session = self.model.session_of("automatic")
         if session is None:
             return
+        criteria = self.auto_panel.criteria()
+        if self.auto_panel.only_reachable.isChecked():  # once the access table is built (on the worker)
+            self.access.when_ready(session, lambda table: self._apply_criteria(criteria, table.reachable))
+        else:
+            self._apply_criteria(criteria, None)
+
+    def _apply_criteria(self, criteria: Criteria, reachable: Reachable | None) -> None:
         try:
-            reachable = self.access.reachable(session) if self.auto_panel.only_reachable.isChecked() else None
-            ids = self.model.apply_criteria(self.auto_panel.criteria(), reachable)
+            ids = self.model.apply_criteria(criteria, reachable)
         except PrunevisError as exc:
             self.statusBar().showMessage(str(exc))
             QMessageBox.information(self, "Apply Criteria", str(exc))
@@ -362,4 +369,5 @@ class MainWindow(QMainWindow):
     def closeEvent(self, event: QCloseEvent) -> None:
         self.loader.wait()
         self.compare.wait()
+        self.access.wait()
         super().closeEvent(event)

@@ -29,6 +29,7 @@ if TYPE_CHECKING:
 MODES = ("manual", "automatic", "training")
 PRUNING_MODES = MODES[:2]
 SWITCHES = ("analyze", "highlight_rank", "show_ids", "show_truth")
+ACCESS_STATES = ("none", "checking", "ready", "failed")
 
 
 class Session(Protocol):
@@ -81,7 +82,8 @@ class Review(Protocol):
 class WindowEvent:
     """What changed: ``kind`` is "mode", "session" (``mode``'s session, or one of its events: ``detail`` is
     the engine's kind, "session" for a new session), "hover", "switch" (``detail``: the switch's name),
-    "overlay", "comparison", "criteria", "review" or "message" (``detail``: the text for the status bar)."""
+    "overlay", "comparison", "criteria", "review", "access" (``detail``: the new state) or "message"
+    (``detail``: the text for the status bar)."""
 
     kind: str
     mode: str = ""
@@ -111,6 +113,7 @@ class WindowModel:
         self._comparison: Comparison | None = None
         self._applied: AppliedCriteria | None = None
         self._review: Review | None = None
+        self._access = "none"
 
     # ---- mode and sessions ------------------------------------------------------------------------
     @property
@@ -269,6 +272,23 @@ class WindowModel:
             return
         if event.kind == "reset" or not (set(session.selected) | session.cut) <= applied.ids:
             self._set_applied(None)
+
+    # ---- tool access ------------------------------------------------------------------------------
+    @property
+    def access(self) -> str:
+        """The tool-access check of the open tree: "none" (not asked for), "checking" (running off the GUI
+        thread), "ready" (its table is there) or "failed"."""
+        return self._access
+
+    def set_access(self, state: str, text: str = "") -> None:
+        """Change the access check's state (``ACCESS_STATES``); ``text``, if any, goes to the status bar."""
+        if state not in ACCESS_STATES:
+            raise KeyError(f"unknown access state {state!r} (known: {', '.join(ACCESS_STATES)})")
+        if state != self._access:
+            self._access = state
+            self.events.emit(WindowEvent("access", self._mode, state))
+        if text:
+            self.show_message(text)
 
     # ---- training review, messages ---------------------------------------------------------------
     @property

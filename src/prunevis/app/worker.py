@@ -52,15 +52,17 @@ class Worker(QObject):
         return self._job is not None
 
     def start(self, job: Callable[[], object], text: str, title: str, tag: object = None,
-              bug: Callable[[Exception], str] = lambda exc: f"{type(exc).__name__}: {exc}") -> bool:
-        """Run ``job()`` in the background (``text``/``title``: the busy dialog's); False when one runs."""
+              bug: Callable[[Exception], str] = lambda exc: f"{type(exc).__name__}: {exc}",
+              dialog: bool = True) -> bool:
+        """Run ``job()`` in the background (``text``/``title``: the busy dialog's; ``dialog`` False: none,
+        the window stays usable meanwhile); False when one runs."""
         if self._job is not None:
             return False
         thread = _JobThread(job, bug, self)
         thread.finished_job.connect(lambda result, error: self._finish(thread, tag, result, error),
                                     Qt.ConnectionType.QueuedConnection)
         self._job = thread
-        self.progress = busy_dialog(text, title, self.parent_widget, self.delay_ms)
+        self.progress = busy_dialog(text, title, self.parent_widget, self.delay_ms) if dialog else None
         thread.start()
         return True
 
