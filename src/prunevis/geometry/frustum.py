@@ -9,7 +9,6 @@ dropped with bounding spheres.
 
 from __future__ import annotations
 
-import itertools
 from typing import Any
 
 import numpy as np
@@ -157,8 +156,8 @@ class FrustumParts:
             rows = np.flatnonzero(self.part == k)
             meshes.append(closed_frustum_mesh(self.p0[rows], self.r0[rows], self.p1[rows], self.r1[rows],
                                               self.SIDES) if len(rows) else (np.zeros((0, 3)), np.zeros((0, 3))))
-        self.meshes = MeshParts(meshes)
-        self._tree: Any = None
+        self.meshes = MeshParts(meshes, vertex_cull=False)
+        self._buckets: Any = None
 
     def box_distances(self, points: np.ndarray) -> np.ndarray:
         """(n, n_parts) metres: lower bounds on the distances of points (n, 3) to each part's frusta."""
@@ -173,6 +172,25 @@ class FrustumParts:
         """(n,) metres: min(distance of each point (n, 3) to the frusta of part ``parts`` (n,), ``horizon_m``)."""
         return self.meshes.pair_distances(points, parts, horizon_m)
 
+    def _candidates(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point, frustum) index pairs (each (q,)) whose frustum's bounding sphere holds the point: KD-trees
+        of the centres, one per bucket of sphere radii within a factor 2 (so a few large trunk modules do not
+        widen the search for the many small shoots), against a KD-tree of the points."""
+        from scipy.spatial import cKDTree
+
+        if self._buckets is None:
+            grade = np.floor(np.log2(np.maximum(self.sphere, 1e-6) / max(float(self.sphere.min()), 1e-6)))
+            self._buckets = [(cKDTree(self.centre[rows]), rows, float(self.sphere[rows].max()))
+                             for rows in (np.flatnonzero(grade == g) for g in np.unique(grade))]
+        queries = cKDTree(points)
+        pairs_p, pairs_m = [], []
+        for tree, rows, radius in self._buckets:
+            near = queries.sparse_distance_matrix(tree, radius, output_type="ndarray")
+            keep = near["v"] <= self.sphere[rows[near["j"]]]
+            pairs_p.append(near["i"][keep])
+            pairs_m.append(rows[near["j"][keep]])
+        return np.concatenate(pairs_p).astype(np.int64), np.concatenate(pairs_m)
+
     def inside(self, points: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         """(n, n_parts) bool: points (n, 3) inside (or on) a frustum of the part; only pairs ``mask``
         (n, n_parts) bool holds (if given)."""
@@ -180,16 +198,7 @@ class FrustumParts:
         out = np.zeros((len(points), self.n_parts), bool)
         if len(self.r0) == 0 or len(points) == 0:
             return out
-        if self._tree is None:
-            from scipy.spatial import cKDTree
-
-            self._tree = cKDTree(self.centre)
-        lists = self._tree.query_ball_point(points, float(self.sphere.max()))
-        counts = np.fromiter((len(x) for x in lists), np.int64, len(points))
-        pi = np.repeat(np.arange(len(points)), counts)
-        mi = np.fromiter(itertools.chain.from_iterable(lists), np.int64, int(counts.sum()))
-        keep = np.linalg.norm(points[pi] - self.centre[mi], axis=1) <= self.sphere[mi]
-        pi, mi = pi[keep], mi[keep]
+        pi, mi = self._candidates(points)
         d = point_frustum_distance(points[pi], self.p0[mi], self.e[mi], self.length[mi], self.r0[mi], self.r1[mi])
         out[pi[d <= 0.0], self.part[mi[d <= 0.0]]] = True
         return out if mask is None else out & mask

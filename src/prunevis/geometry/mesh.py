@@ -16,9 +16,12 @@ def point_box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np
 
 
 class MeshParts:
-    """Triangle meshes as parts: ``meshes`` is a sequence of (vertices (n, 3) metres, faces (m, 3) int)."""
+    """Triangle meshes as parts: ``meshes`` is a sequence of (vertices (n, 3) metres, faces (m, 3) int).
+    ``vertex_cull``: skip points whose nearest vertex (a KD-tree) shows the surface beyond the horizon; a
+    KD query costs about as much as a BVH one, so it pays only where it skips many (on TreeViz tree1 it
+    saved time on the part meshes and cost time on the prisms of a 10^4-frustum obstacle model)."""
 
-    def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
+    def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]], vertex_cull: bool = True) -> None:
         self.meshes = [(np.asarray(v, np.float64).reshape(-1, 3), np.asarray(f, np.int64).reshape(-1, 3))
                        for v, f in meshes]
         self.n_parts = len(self.meshes)
@@ -27,6 +30,7 @@ class MeshParts:
         self.lo = np.array([b[0] for b in bounds]).reshape(-1, 3)
         self.hi = np.array([b[1] for b in bounds]).reshape(-1, 3)
         self._scenes: dict[int, tuple[Any, np.ndarray]] = {}
+        self.vertex_cull = vertex_cull
         self._vertex_trees: dict[int, Any] = {}
         # every surface point lies within its triangle's longest edge / sqrt(3) of one of its vertices
         self.reach = np.array([float(np.linalg.norm(v[f] - v[np.roll(f, 1, axis=1)], axis=2).max()) / np.sqrt(3.0)
@@ -73,7 +77,8 @@ class MeshParts:
             near &= mask
         for part in np.flatnonzero(near.any(axis=0)):
             rows = np.flatnonzero(near[:, part])
-            rows = rows[self._vertex_bound(int(part), points[rows], horizon_m) < horizon_m]
+            if self.vertex_cull:
+                rows = rows[self._vertex_bound(int(part), points[rows], horizon_m) < horizon_m]
             out[rows, part] = np.minimum(self.part_distance(int(part), points[rows]), horizon_m)
         return out
 
