@@ -33,6 +33,8 @@ from .paths import segment_lower_bounds
 
 HORIZON_M = 0.06
 GROUND = "ground"
+SCORE_DECIMALS = 4  # scores (clearances, metres) are compared rounded to 0.1 mm
+SCORE_M = 10.0**-SCORE_DECIMALS
 N_DIRECTIONS = 256
 _GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 
@@ -107,7 +109,8 @@ class AccessTable:
         skip[np.arange(c), :, self.own] = True  # a cut's own branch is never in its way
         self.bounds = segment_lower_bounds(start.reshape(-1, 3), tip.reshape(-1, 3), obstacles, HORIZON_M,
                                            skip=skip.reshape(-1, parts), anchor=obstacles.index(TRUNK),
-                                           floor_m=tool.radius_m, ceiling=self.ground.reshape(-1)
+                                           floor_m=tool.radius_m, ceiling=self.ground.reshape(-1),
+                                           groups=np.repeat(np.arange(c), n_directions), resolution_m=SCORE_M
                                            ).reshape(c, n_directions, parts)
 
     def _row(self, branch: int) -> int:
@@ -122,7 +125,7 @@ class AccessTable:
             if int(b) in self.obstacles.keys:
                 standing[self.obstacles.index(int(b))] = False
         dist = np.concatenate([self.bounds[row][:, standing], self.ground[row][:, None]], axis=1)
-        score = np.round(dist.min(axis=1), 4)
+        score = np.round(dist.min(axis=1), SCORE_DECIMALS)
         best = int(np.argmax(score))
         clearance = float(score[best]) - self.tool.radius_m
         keys = [k for k, s in zip(self.obstacles.keys, standing) if s] + [GROUND]

@@ -18,11 +18,15 @@ distance is measured, a pair whose coarse bound from the parts' bounding boxes i
 max(min(anchor's smallest sample, ceiling), floor) keeps that bound; (2) the anchor is refined first, and a
 pair whose coarse bound is m or more above the level is not refined and keeps its coarse bound. Both stay
 certified lower bounds above the level, as the refined ones would be, so every such query gets the answer of
-the full refinement.
+the full refinement. (3) With ``groups`` (a cut's directions, of which a query takes the best-scoring one),
+a segment that no query can take (``_losers``) keeps its coarse bounds too: its score stays at most its
+anchor's bound and ceiling, below the score of its group's leader, so it stays untaken, and the segments
+taken keep their exact bounds.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
@@ -78,16 +82,62 @@ def _refine(a: np.ndarray, ab: np.ndarray, length: np.ndarray, s: int, f: np.nda
         g0, g1 = g[r, j], g[r, j + 1]
 
 
+Samples = tuple[np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]  # a, b - a, lengths, intervals, samples
+
+
+def _final(rows: np.ndarray, open_: np.ndarray, others: np.ndarray, args: Samples, result: np.ndarray,
+           fmin: np.ndarray, cheap: np.ndarray, ends: np.ndarray, best: np.ndarray, parts: Parts, horizon: float,
+           levels: int, tol: float) -> np.ndarray:
+    """Refine segments ``rows`` (r,) fully now (their open intervals then closed, ``open_`` in place) and
+    return their exact scores with every part standing (r,) metres."""
+    mask = np.zeros(len(result), bool)
+    mask[rows] = True
+    ki, si, pi = np.nonzero(open_ & mask[:, None, None])
+    _refine(*args, ki, si, pi, result, fmin, parts, horizon, levels, tol)
+    open_[rows] = False
+    value = np.where(ends[rows], 0.0, np.minimum(np.minimum(result[rows], cheap[rows]), horizon))
+    return np.minimum(best[rows], np.where(others[rows], value, np.inf).min(axis=1))
+
+
+def _losers(groups: np.ndarray, best: np.ndarray, low: np.ndarray, resolution: float,
+            exact: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """(k,) bool: segments that no query takes. ``best``, ``low`` (k,) metres: upper and lower bounds on any
+    query's score of each segment; ``exact(rows)``: the exact all-standing scores of segments ``rows``.
+
+    In each group the segment of largest ``low`` (the first) is measured exactly, at L; every query scores
+    it L or more (removing parts only raises scores), so a segment whose ``best`` is below L by more than
+    the rounding (2 ``resolution``), or at most L and after it (ties go to the first), is never taken."""
+    k = len(groups)
+    top = np.full(int(groups.max(initial=-1)) + 1, -np.inf)
+    np.maximum.at(top, groups, low)
+    first = np.full(len(top), k)
+    at_top = np.flatnonzero(low == top[groups])
+    np.minimum.at(first, groups[at_top], at_top)
+    first = first[first < k]
+    score = np.full(len(top), -np.inf)
+    score[groups[first]] = exact(first)
+    bar, lead = score[groups], np.full(len(top), k)
+    lead[groups[first]] = first
+    lead_k = lead[groups]
+    out = ((best <= bar) & (np.arange(k) > lead_k)) | (best < bar - 2.0 * resolution)
+    out[first] = False
+    return out
+
+
 def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
                          coarse_m: float = 0.04, levels: int = 3, tol_m: float = 0.00125, *,
                          skip: np.ndarray | None = None, anchor: int | None = None, floor_m: float = 0.0,
-                         ceiling: np.ndarray | None = None) -> np.ndarray:
+                         ceiling: np.ndarray | None = None, groups: np.ndarray | None = None,
+                         resolution_m: float = 1e-4) -> np.ndarray:
     """(k, p) metres: lower bounds on the smallest distance from segments a-b (k, 3 each) to each of the p
     parts of ``parts`` (capped at ``horizon_m``; see the module docstring for the accuracy).
 
     skip : (k, p) bool, pairs not wanted (they read ``horizon_m``). anchor : a part standing in every query;
     then bounds of the other parts are exact (as without it) only where they can fall below
     max(min(anchor's bound, ceiling (k,) metres), floor_m), and above it elsewhere (module docstring).
+    groups : (k,) int (with anchor), segments that are alternatives: a query takes, in each group, the segment
+    of largest score (min over the parts standing and ceiling, rounded to ``resolution_m``; ties to the
+    first); the bounds of a segment that cannot be taken by any query are left unrefined (module docstring).
     """
     a, b = np.asarray(a, np.float64).reshape(-1, 3), np.asarray(b, np.float64).reshape(-1, 3)
     k, ab = len(a), b - a
@@ -98,6 +148,7 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
     margin = max(tol_m, coarse_m / (2 * _SPLIT**levels))  # every refined bound >= the coarse one - margin
     n_parts = parts.box_distances(pts[:0]).shape[1]
     want = np.ones((k, n_parts), bool) if skip is None else ~np.asarray(skip, bool).reshape(k, n_parts)
+    asked = want.copy()
     cheap = np.full((k, n_parts), np.inf)  # bounds of pairs settled without measuring them
     if anchor is not None and k:
         only = np.zeros_like(want)
@@ -122,20 +173,30 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
     open_: np.ndarray = lb < fmin[:, None] - tol_m  # intervals that may hide a minimum below the samples
     result = np.where(open_, np.inf, lb).min(axis=1)
     open_ &= ~ends[:, None]  # those read 0 anyway
-    args = (a, ab, length, s, f)
+    args: Samples = (a, ab, length, s, f)
     if anchor is not None:
         ki, si, pi = np.nonzero(open_[..., anchor:anchor + 1])
         _refine(*args, ki, si, pi + anchor, result, fmin, parts, horizon_m, levels, tol_m)
-        level = np.where(ends[:, anchor], 0.0, result[:, anchor])
+        best = np.where(ends[:, anchor], 0.0, result[:, anchor])  # the best score any query gives a segment
         if ceiling is not None:
-            level = np.minimum(level, ceiling)
-        level = np.maximum(np.minimum(level, horizon_m), floor_m)
+            best = np.minimum(best, ceiling)
+        best = np.minimum(best, horizon_m)
+        level = np.maximum(best, floor_m)
         coarse = lb.min(axis=1)
         decides: np.ndarray = coarse < level[:, None] + margin
         decides[:, anchor] = True
         result = np.where(decides, result, coarse)
         open_ &= decides[:, None]
         open_[..., anchor] = False
+        if groups is not None:
+            others = asked.copy()
+            others[:, anchor] = False
+            low = np.where(ends, 0.0, np.where(decides & others, coarse - margin, np.inf)).min(axis=1)
+            out = _losers(np.asarray(groups, np.int64).reshape(k), best, np.maximum(np.minimum(best, low), 0.0),
+                          resolution_m, lambda rows: _final(rows, open_, others, args, result, fmin, cheap, ends,
+                                                            best, parts, horizon_m, levels, tol_m))
+            result = np.where(out[:, None] & others, coarse, result)
+            open_[out] = False
     ki, si, pi = np.nonzero(open_)
     _refine(*args, ki, si, pi, result, fmin, parts, horizon_m, levels, tol_m)
     result = np.minimum(np.minimum(result, cheap), horizon_m)
