@@ -4,8 +4,10 @@
 
 In one run this prints, for the workload (all LTR cuts x 256 directions, tool R 1.5 cm, S 30 cm):
 - ours, meshes: prunevis.geometry.access.AccessTable on the tree's part meshes (Open3D BVH per part,
-  box culling, coarse-to-fine certified bounds), then the greedy cutting order; best of N warm runs
-  (BVHs built) and the cold first run;
+  box culling, coarse-to-fine certified bounds refined only where they can decide a query), then the
+  greedy cutting order; best of N warm runs (BVHs built) and the cold first run;
+- every pair refined: the same bounds with no culling of what cannot decide a query (the engine before
+  that culling), once, with a check that the answers (reachable, clearance, direction, blockers) are the same;
 - ours, frusta: the same against an obstacle model of 10^4 frusta (the tree's circle chains plus random
   secondary shoots on its branches), meshes left out;
 - baseline (brute force): every path sampled at the engine's finest spacing (1.25 mm) and every sample
@@ -98,11 +100,34 @@ def run_workload(label: str, tree, ids, obstacles, frusta: bool, repeats: int, b
         cpu.append(time.process_time() - c)
     paths = table.directions.shape[0] * table.directions.shape[1]
     ours = min(times)
+    full, full_cpu, same = full_refinement(table, ids, found)
     brute = brute_per_path(obstacles, table, frusta, brute_dirs) * paths
     reach = sum(c.reachable for c in found)
     say(f"{label}: {len(ids)} cuts x 256 directions = {paths} paths; ours {ours:.3f} s wall, {min(cpu):.3f} s CPU "
-        f"(best of {repeats}; cold {cold:.3f} s), brute force {brute:.2f} s (from {brute_dirs} directions per cut) -> "
-        f"{brute / ours:.0f}x; {reach}/{len(ids)} cuts reachable")
+        f"(best of {repeats}; cold {cold:.3f} s); every pair refined {full:.3f} s wall, {full_cpu:.3f} s CPU -> "
+        f"{full / ours:.1f}x, same answers: {same}; brute force {brute:.2f} s (from {brute_dirs} directions per cut) "
+        f"-> {brute / ours:.0f}x; {reach}/{len(ids)} cuts reachable")
+
+
+def full_refinement(table, ids, found) -> tuple[float, float, bool]:
+    """Wall and CPU seconds of the same paths with every (path, part) pair refined (no culling: the engine
+    before it culled), then the cutting order on it; and whether its answers equal ``found``."""
+    from prunevis.geometry.access import HORIZON_M
+    from prunevis.geometry.paths import segment_lower_bounds
+
+    tool = table.tool
+    t, c = time.perf_counter(), time.process_time()
+    start = (table.points[:, None] - tool.standoff_m * table.directions).reshape(-1, 3)
+    tip = (table.points[:, None] - tool.radius_m * table.directions).reshape(-1, 3)
+    bounds = segment_lower_bounds(start, tip, table.obstacles, HORIZON_M).reshape(table.bounds.shape)
+    table.bounds, kept = bounds, table.bounds
+    again = table.cutting_order(ids)
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    table.bounds = kept
+    same = all((a.branch, a.reachable, a.clearance_m, a.blocked_by) == (b.branch, b.reachable, b.clearance_m,
+                                                                        b.blocked_by)
+               and np.array_equal(a.direction, b.direction) for a, b in zip(found, again, strict=True))
+    return wall, cpu, same
 
 
 def order_against_brute_force(trees: int) -> None:

@@ -156,7 +156,7 @@ class FrustumParts:
             rows = np.flatnonzero(self.part == k)
             meshes.append(closed_frustum_mesh(self.p0[rows], self.r0[rows], self.p1[rows], self.r1[rows],
                                               self.SIDES) if len(rows) else (np.zeros((0, 3)), np.zeros((0, 3))))
-        self.meshes = MeshParts(meshes, vertex_cull=False)
+        self.meshes = MeshParts(meshes)
         self._buckets: Any = None
 
     def box_distances(self, points: np.ndarray) -> np.ndarray:
@@ -165,7 +165,7 @@ class FrustumParts:
 
     def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
         """(n, n_parts) metres: min(distance of each point (n, 3) to each part's frusta, ``horizon_m``);
-        pairs outside ``mask`` (n, n_parts) bool (if given) read the horizon."""
+        the pairs measured as ``MeshParts.distances`` says."""
         return self.meshes.distances(points, horizon_m, mask)
 
     def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:

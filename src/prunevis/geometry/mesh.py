@@ -10,18 +10,22 @@ import numpy as np
 
 
 def point_box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """(n, p) metres from points (n, 3) to axis-aligned boxes lo, hi (p, 3) (0 inside)."""
-    gap = np.maximum(lo[None] - points[:, None], 0.0) + np.maximum(points[:, None] - hi[None], 0.0)
-    return np.sqrt(np.einsum("npk,npk->np", gap, gap))
+    """(n, p) metres from points (n, 3) to axis-aligned boxes lo, hi (p, 3) (0 inside; inf to an empty box,
+    lo = inf, hi = -inf)."""
+    total = np.zeros((len(points), len(lo)))
+    for axis in range(3):
+        x = points[:, axis:axis + 1]
+        gap = np.maximum(np.maximum(lo[None, :, axis] - x, x - hi[None, :, axis]), 0.0)
+        total += gap * gap
+    return np.sqrt(total)
 
 
 class MeshParts:
     """Triangle meshes as parts: ``meshes`` is a sequence of (vertices (n, 3) metres, faces (m, 3) int).
-    ``vertex_cull``: skip points whose nearest vertex (a KD-tree) shows the surface beyond the horizon; a
-    KD query costs about as much as a BVH one, so it pays only where it skips many (on TreeViz tree1 it
-    saved time on the part meshes and cost time on the prisms of a 10^4-frustum obstacle model)."""
+    Beyond the bounding-box test there is no further culling: a KD query for the nearest vertex costs about
+    as much as the BVH's distance query (TreeViz tree1, in bench_access's workloads)."""
 
-    def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]], vertex_cull: bool = True) -> None:
+    def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
         self.meshes = [(np.asarray(v, np.float64).reshape(-1, 3), np.asarray(f, np.int64).reshape(-1, 3))
                        for v, f in meshes]
         self.n_parts = len(self.meshes)
@@ -29,12 +33,8 @@ class MeshParts:
         bounds = [(v.min(axis=0), v.max(axis=0)) if len(f) else empty for v, f in self.meshes]
         self.lo = np.array([b[0] for b in bounds]).reshape(-1, 3)
         self.hi = np.array([b[1] for b in bounds]).reshape(-1, 3)
+        self.filled = np.flatnonzero([len(f) > 0 for _, f in self.meshes])  # parts with triangles
         self._scenes: dict[int, tuple[Any, np.ndarray]] = {}
-        self.vertex_cull = vertex_cull
-        self._vertex_trees: dict[int, Any] = {}
-        # every surface point lies within its triangle's longest edge / sqrt(3) of one of its vertices
-        self.reach = np.array([float(np.linalg.norm(v[f] - v[np.roll(f, 1, axis=1)], axis=2).max()) / np.sqrt(3.0)
-                               if len(f) else 0.0 for v, f in self.meshes])
 
     def _scene(self, part: int) -> tuple[Any, np.ndarray]:
         """The part's RaycastingScene and the origin its float32 vertices are relative to."""
@@ -62,35 +62,30 @@ class MeshParts:
 
     def box_distances(self, points: np.ndarray) -> np.ndarray:
         """(n, n_parts) metres: distances of points (n, 3) to the parts' bounding boxes (lower bounds)."""
-        return point_box_distance(np.asarray(points, np.float64).reshape(-1, 3), self.lo, self.hi)
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        out = np.full((len(points), self.n_parts), np.inf)
+        out[:, self.filled] = point_box_distance(points, self.lo[self.filled], self.hi[self.filled])
+        return out
 
     def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
         """(n, n_parts) metres: min(distance of each point (n, 3) to each part's surface, ``horizon_m``);
-        only points whose distance to a part's bounding box is under the horizon, and pairs ``mask``
-        (n, n_parts) bool holds (if given), are measured; the others read the horizon."""
+        measured for the pairs ``mask`` (n, n_parts) bool holds (the caller's culling, e.g. by
+        ``box_distances``), or without it, those whose bounding box is under the horizon; others read it."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.full((len(points), self.n_parts), float(horizon_m))
         if len(points) == 0 or self.n_parts == 0:
             return out
-        near = point_box_distance(points, self.lo, self.hi) < horizon_m
-        if mask is not None:
-            near &= mask
-        for part in np.flatnonzero(near.any(axis=0)):
-            rows = np.flatnonzero(near[:, part])
-            if self.vertex_cull:
-                rows = rows[self._vertex_bound(int(part), points[rows], horizon_m) < horizon_m]
+        cols = self.filled
+        if mask is None:
+            near = point_box_distance(points, self.lo[cols], self.hi[cols]) < horizon_m
+        else:
+            near = mask[:, cols]
+        for j, part in enumerate(cols):
+            rows = np.flatnonzero(near[:, j])
+            if not len(rows):
+                continue
             out[rows, part] = np.minimum(self.part_distance(int(part), points[rows]), horizon_m)
         return out
-
-    def _vertex_bound(self, part: int, points: np.ndarray, horizon_m: float) -> np.ndarray:
-        """(n,) metres: a lower bound on the distance to the part's surface, from its nearest vertex (a
-        KD-tree, built on first use): distance to that vertex minus the part's ``reach``."""
-        if part not in self._vertex_trees:
-            from scipy.spatial import cKDTree
-
-            self._vertex_trees[part] = cKDTree(self.meshes[part][0])
-        d, _ = self._vertex_trees[part].query(points, distance_upper_bound=horizon_m + self.reach[part])
-        return np.asarray(d) - self.reach[part]
 
     def inside(self, points: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         """(n, n_parts) bool: points (n, 3) inside a part's mesh (majority of 3 ray-parity votes, so a mesh

@@ -70,8 +70,8 @@ class TreeObstacles:
         return np.minimum(out, self.frusta.box_distances(points)) if self.frusta is not None else out
 
     def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
-        """(n, parts) metres: min(distance of points (n, 3) to each part, ``horizon_m``); pairs outside
-        ``mask`` (n, parts) bool (if given) read the horizon."""
+        """(n, parts) metres: min(distance of points (n, 3) to each part, ``horizon_m``); measured for the
+        pairs ``mask`` (n, parts) bool holds, or without it, those whose bounding boxes are under the horizon."""
         out = self.meshes.distances(points, horizon_m, mask)
         if self.frusta is not None:
             out = np.minimum(out, self.frusta.distances(points, horizon_m, mask))

@@ -39,8 +39,8 @@ class Parts(Protocol):
         """(n, parts) metres: cheap lower bounds on the distances of points (n, 3) to each part."""
 
     def distances(self, points: np.ndarray, horizon_m: float, mask: np.ndarray | None = None) -> np.ndarray:
-        """(n, parts) metres: min(distance of points (n, 3) to each part, horizon); only where ``mask``
-        (n, parts) bool is set (elsewhere horizon)."""
+        """(n, parts) metres: min(distance of points (n, 3) to each part, horizon), measured for the pairs
+        ``mask`` (n, parts) bool holds (without it: those that may be under the horizon); others read it."""
 
     def pair_distances(self, points: np.ndarray, parts: np.ndarray, horizon_m: float) -> np.ndarray:
         """(n,) metres: min(distance of each point (n, 3) to its part ``parts`` (n,), horizon)."""
@@ -150,19 +150,25 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
     want = np.ones((k, n_parts), bool) if skip is None else ~np.asarray(skip, bool).reshape(k, n_parts)
     asked = want.copy()
     cheap = np.full((k, n_parts), np.inf)  # bounds of pairs settled without measuring them
+    box = parts.box_distances(pts).reshape(k, s + 1, n_parts)
+    near = box < horizon_m  # the pairs worth measuring
     if anchor is not None and k:
-        only = np.zeros_like(want)
-        only[:, anchor] = want[:, anchor]
-        fa = parts.distances(pts, horizon_m, np.repeat(only, s + 1, axis=0))[:, anchor].reshape(k, s + 1)
+        only = np.zeros_like(near)
+        only[..., anchor] = near[..., anchor] & want[:, None, anchor]
+        fa = parts.distances(pts, horizon_m, only.reshape(-1, n_parts))[:, anchor].reshape(k, s + 1)
         # the anchor's bound is at most its smallest sample, so no query asks below this level
         upper = np.maximum(np.minimum(fa.min(axis=1), horizon_m if ceiling is None else ceiling), floor_m)
-        box = parts.box_distances(pts).reshape(k, s + 1, n_parts)
         coarse = _bounds(box[:, :-1], box[:, 1:], h, horizon_m).min(axis=1)  # <= the true coarse bound
         settled: np.ndarray = want & (coarse - margin >= upper[:, None])
         settled[:, anchor] = False
         cheap = np.where(settled, coarse, np.inf)
         want &= ~settled
-    f = parts.distances(pts, horizon_m, np.repeat(want, s + 1, axis=0))
+    measure = near & want[:, None]
+    if anchor is not None and k:
+        measure[..., anchor] = False  # measured above
+    f = parts.distances(pts, horizon_m, measure.reshape(-1, n_parts))
+    if anchor is not None and k:
+        f[:, anchor] = fa.reshape(-1)
     if k == 0 or n_parts == 0:
         return np.full((k, n_parts), horizon_m)
     f = f.reshape(k, s + 1, n_parts)
