@@ -26,7 +26,6 @@ taken keep their exact bounds.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
@@ -85,43 +84,86 @@ def _refine(a: np.ndarray, ab: np.ndarray, length: np.ndarray, s: int, f: np.nda
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]  # a, b - a, lengths, intervals, samples
 
 
-def _final(rows: np.ndarray, open_: np.ndarray, others: np.ndarray, args: Samples, result: np.ndarray,
-           fmin: np.ndarray, cheap: np.ndarray, ends: np.ndarray, best: np.ndarray, parts: Parts, horizon: float,
-           levels: int, tol: float) -> np.ndarray:
-    """Refine segments ``rows`` (r,) fully now (their open intervals then closed, ``open_`` in place) and
-    return their exact scores with every part standing (r,) metres."""
-    mask = np.zeros(len(result), bool)
-    mask[rows] = True
-    ki, si, pi = np.nonzero(open_ & mask[:, None, None])
-    _refine(*args, ki, si, pi, result, fmin, parts, horizon, levels, tol)
-    open_[rows] = False
-    value = np.where(ends[rows], 0.0, np.minimum(np.minimum(result[rows], cheap[rows]), horizon))
-    return np.minimum(best[rows], np.where(others[rows], value, np.inf).min(axis=1))
+class _Culled:
+    """The refinement of ``segment_lower_bounds`` with an anchor (module docstring): open intervals
+    ``open_`` (k, s, p) and bounds ``result`` (k, p), refined or settled row by row, in place."""
+
+    def __init__(self, args: Samples, open_: np.ndarray, result: np.ndarray, fmin: np.ndarray, lb: np.ndarray,
+                 ends: np.ndarray, cheap: np.ndarray, asked: np.ndarray, anchor: int, cap: np.ndarray,
+                 floor: float, margin: float, parts: Parts, horizon: float, levels: int, tol: float) -> None:
+        self.args, self.open_, self.result, self.fmin, self.ends, self.cheap = args, open_, result, fmin, ends, cheap
+        self.coarse = lb.min(axis=1)  # (k, p): certified, and every refined bound is >= it - margin
+        self.others = asked.copy()
+        self.others[:, anchor] = False
+        self.asked, self.anchor_part, self.cap, self.floor, self.margin = asked, anchor, cap, floor, margin
+        self.parts, self.horizon, self.levels, self.tol = parts, horizon, levels, tol
+
+    def _run(self, select: np.ndarray) -> None:
+        """Refine the open intervals ``select`` (broadcasting to (k, s, p)) holds."""
+        ki, si, pi = np.nonzero(self.open_ & select)
+        _refine(*self.args, ki, si, pi, self.result, self.fmin, self.parts, self.horizon, self.levels, self.tol)
+        self.open_ &= ~select
+
+    def keep_coarse(self, pairs: np.ndarray) -> None:
+        """Pairs ``pairs`` (k, p) bool keep their coarse bound, unrefined."""
+        self.result[pairs] = self.coarse[pairs]
+        self.open_ &= ~pairs[:, None, :]
+
+    def anchor(self, rows: np.ndarray) -> None:
+        """Refine the anchor on ``rows`` (k,) bool; their pairs that cannot decide a query keep coarse bounds."""
+        column = np.zeros(self.result.shape[1], bool)
+        column[self.anchor_part] = True
+        self._run(rows[:, None, None] & column)
+        level = np.maximum(self.best(), self.floor)
+        self.keep_coarse(rows[:, None] & self.others & (self.coarse >= level[:, None] + self.margin))
+
+    def pairs(self, rows: np.ndarray) -> None:
+        """Refine every open interval of ``rows`` (k,) bool."""
+        self._run(rows[:, None, None])
+
+    def best(self) -> np.ndarray:
+        """(k,) metres: min(anchor's bound, cap), the best score any query gives a segment (anchor refined)."""
+        return np.minimum(np.where(self.ends[:, self.anchor_part], 0.0, self.result[:, self.anchor_part]), self.cap)
+
+    def score(self, rows: np.ndarray) -> np.ndarray:
+        """(r,) metres: the all-standing scores of segments ``rows`` (r,) int, once fully refined."""
+        value = np.where(self.ends[rows], 0.0, np.minimum(np.minimum(self.result[rows], self.cheap[rows]),
+                                                          self.horizon))
+        return np.minimum(self.best()[rows], np.where(self.others[rows], value, np.inf).min(axis=1))
 
 
-def _losers(groups: np.ndarray, best: np.ndarray, low: np.ndarray, resolution: float,
-            exact: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
-    """(k,) bool: segments that no query takes. ``best``, ``low`` (k,) metres: upper and lower bounds on any
-    query's score of each segment; ``exact(rows)``: the exact all-standing scores of segments ``rows``.
-
-    In each group the segment of largest ``low`` (the first) is measured exactly, at L; every query scores
-    it L or more (removing parts only raises scores), so a segment whose ``best`` is below L by more than
-    the rounding (2 ``resolution``), or at most L and after it (ties go to the first), is never taken."""
-    k = len(groups)
-    top = np.full(int(groups.max(initial=-1)) + 1, -np.inf)
-    np.maximum.at(top, groups, low)
-    first = np.full(len(top), k)
-    at_top = np.flatnonzero(low == top[groups])
-    np.minimum.at(first, groups[at_top], at_top)
-    first = first[first < k]
-    score = np.full(len(top), -np.inf)
-    score[groups[first]] = exact(first)
-    bar, lead = score[groups], np.full(len(top), k)
-    lead[groups[first]] = first
-    lead_k = lead[groups]
-    out = ((best <= bar) & (np.arange(k) > lead_k)) | (best < bar - 2.0 * resolution)
-    out[first] = False
-    return out
+def _by_groups(state: _Culled, groups: np.ndarray, resolution: float) -> None:
+    """Refine with ``groups`` (k,) int: in each group the segment with the best lower bound (the first) is
+    refined fully, at all-standing score L, which every query gives it or more. A segment whose upper bound
+    on any query's score (its anchor's smallest sample, cap) is below L by more than the rounding (2
+    ``resolution``), or at most L and after it (ties go to the first), is never taken: it keeps its coarse
+    bounds. Of the others, a pair with a sample below L - 2 resolution keeps its coarse bound too: while
+    that part stands the segment is not taken, and otherwise its bound is not asked for."""
+    k, anchor, margin = len(groups), state.anchor_part, state.margin
+    top = np.minimum(np.where(state.ends[:, anchor], 0.0, state.fmin[:, anchor]), state.cap)
+    pair_low = np.where(state.ends, 0.0, np.where(state.others, state.coarse - margin, np.inf)).min(axis=1)
+    low = np.maximum(np.minimum(np.minimum(state.coarse[:, anchor] - margin, state.cap), pair_low), 0.0)
+    n_groups = int(groups.max(initial=-1)) + 1
+    high = np.full(n_groups, -np.inf)
+    np.maximum.at(high, groups, low)
+    first = np.full(n_groups, k)
+    at_high = np.flatnonzero(low == high[groups])
+    np.minimum.at(first, groups[at_high], at_high)
+    first = np.where(first < k, first, -1)  # -1: a group with no segment
+    lead = np.zeros(k, bool)
+    lead[first[first >= 0]] = True
+    state.anchor(lead)
+    state.pairs(lead)
+    score = np.full(n_groups, -np.inf)
+    score[first >= 0] = state.score(first[first >= 0])
+    bar = score[groups]  # L of each segment's group
+    later = np.arange(k) > first[groups]
+    losers = (((top <= bar) & later) | (top < bar - 2.0 * resolution)) & ~lead
+    state.keep_coarse(losers[:, None] & state.asked)
+    rest = ~lead & ~losers
+    state.anchor(rest)
+    state.keep_coarse(rest[:, None] & state.others & (state.fmin < bar[:, None] - 2.0 * resolution))
+    state.pairs(rest)
 
 
 def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
@@ -180,31 +222,19 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
     result = np.where(open_, np.inf, lb).min(axis=1)
     open_ &= ~ends[:, None]  # those read 0 anyway
     args: Samples = (a, ab, length, s, f)
-    if anchor is not None:
-        ki, si, pi = np.nonzero(open_[..., anchor:anchor + 1])
-        _refine(*args, ki, si, pi + anchor, result, fmin, parts, horizon_m, levels, tol_m)
-        best = np.where(ends[:, anchor], 0.0, result[:, anchor])  # the best score any query gives a segment
-        if ceiling is not None:
-            best = np.minimum(best, ceiling)
-        best = np.minimum(best, horizon_m)
-        level = np.maximum(best, floor_m)
-        coarse = lb.min(axis=1)
-        decides: np.ndarray = coarse < level[:, None] + margin
-        decides[:, anchor] = True
-        result = np.where(decides, result, coarse)
-        open_ &= decides[:, None]
-        open_[..., anchor] = False
-        if groups is not None:
-            others = asked.copy()
-            others[:, anchor] = False
-            low = np.where(ends, 0.0, np.where(decides & others, coarse - margin, np.inf)).min(axis=1)
-            out = _losers(np.asarray(groups, np.int64).reshape(k), best, np.maximum(np.minimum(best, low), 0.0),
-                          resolution_m, lambda rows: _final(rows, open_, others, args, result, fmin, cheap, ends,
-                                                            best, parts, horizon_m, levels, tol_m))
-            result = np.where(out[:, None] & others, coarse, result)
-            open_[out] = False
-    ki, si, pi = np.nonzero(open_)
-    _refine(*args, ki, si, pi, result, fmin, parts, horizon_m, levels, tol_m)
+    if anchor is None:
+        ki, si, pi = np.nonzero(open_)
+        _refine(*args, ki, si, pi, result, fmin, parts, horizon_m, levels, tol_m)
+    else:
+        cap = np.full(k, horizon_m) if ceiling is None else np.minimum(ceiling, horizon_m)
+        state = _Culled(args, open_, result, fmin, lb, ends, cheap, asked, anchor, cap, floor_m, margin, parts,
+                        horizon_m, levels, tol_m)
+        if groups is None:
+            everything = np.ones(k, bool)
+            state.anchor(everything)
+            state.pairs(everything)
+        else:
+            _by_groups(state, np.asarray(groups, np.int64).reshape(k), resolution_m)
     result = np.minimum(np.minimum(result, cheap), horizon_m)
     return np.where(ends, 0.0, result)
 
