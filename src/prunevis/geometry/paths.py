@@ -19,9 +19,9 @@ max(min(anchor's smallest sample, ceiling), floor) keeps that bound; (2) the anc
 pair whose coarse bound is m or more above the level is not refined and keeps its coarse bound. Both stay
 certified lower bounds above the level, as the refined ones would be, so every such query gets the answer of
 the full refinement. (3) With ``groups`` (a cut's directions, of which a query takes the best-scoring one),
-a segment that no query can take (``_losers``) keeps its coarse bounds too: its score stays at most its
-anchor's bound and ceiling, below the score of its group's leader, so it stays untaken, and the segments
-taken keep their exact bounds.
+each group's most promising segment is refined first and exactly; segments that no query can then take,
+and pairs whose part, while it stands, keeps their segment from being taken, keep coarse bounds
+(``_by_groups``): the segments taken keep their exact bounds.
 """
 
 from __future__ import annotations
