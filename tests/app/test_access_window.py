@@ -85,3 +85,17 @@ def test_the_access_check_runs_on_the_worker_and_the_marks_follow(qtbot, make_wi
     assert window.view.access_marks is None
     qtbot.keyClick(window.view, Qt.Key.Key_T)  # the table is kept: the marks come back at once
     assert window.view.access_marks is not None and states == ["checking", "ready"]
+
+
+def test_export_while_the_check_runs_waits_for_it(qtbot, make_window, tmp_path) -> None:  # noqa: ANN001
+    path = write_tree_dir(shield_tree(), tmp_path / "shield")
+    window = make_window()
+    open_and_wait(qtbot, window, path)
+    window.session.set_selection([2, 1, 3])
+    window.action["show_access"].trigger()
+    assert window.model.access == "checking"
+    assert window.export_plan(tmp_path / "plan.json")  # waits for the running check, does not start another
+    assert window.model.access == "ready" and not window.access.busy
+    plan = read_plan(tmp_path / "plan.json")
+    assert [(c["branch"], c["access"]["reachable"]) for c in plan.cuts] == [(1, True), (2, True), (3, False)]
+    assert window.view.access_marks is not None

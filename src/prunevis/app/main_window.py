@@ -299,7 +299,10 @@ class MainWindow(QMainWindow):
             return
         criteria = self.auto_panel.criteria()
         if self.auto_panel.only_reachable.isChecked():  # once the access table is built (on the worker)
-            self.access.when_ready(session, lambda table: self._apply_criteria(criteria, table.reachable))
+            try:
+                self.access.when_ready(session, lambda table: self._apply_criteria(criteria, table.reachable))
+            except PrunevisError as exc:  # the settings' tool
+                self.statusBar().showMessage(str(exc))
         else:
             self._apply_criteria(criteria, None)
 
