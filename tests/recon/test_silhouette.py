@@ -156,3 +156,19 @@ def test_real_frame_by_the_depth_route_meets_the_single_view_targets(tmp_path, f
 
     radii = read_tree_dir(out).trunk.circles.radii
     assert np.all(np.diff(radii) <= 0) and 0.01 < radii[0] < 0.05  # a leader tapering from a 2-10 cm base
+
+
+def test_the_frame_beside_a_cloud_is_found_unless_told_not_to(tmp_path, capsys) -> None:
+    """``reconstruct NAME_points.ply`` alone uses NAME_color.png, NAME_depth_mm.png and NAME_intrinsics.json
+    when all three are beside it (and says so); ``--no-frame`` fits the cloud alone."""
+    cloud = _frame_files(tmp_path)[0]
+    out = tmp_path / "t"
+    assert main(["reconstruct", cloud, "--units", "mm", "--up=-y", "--out", str(out)]) == 0
+    note = "using the frame beside the cloud (f_color.png, f_depth_mm.png, f_intrinsics.json)"
+    assert note in capsys.readouterr().err
+    prov = json.loads((out / "reconstruction.json").read_text())
+    assert prov["frame_fit"]["silhouette_iou"] >= 0.8 and "single_view" in prov
+    alone = tmp_path / "alone"
+    main(["reconstruct", cloud, "--units", "mm", "--up=-y", "--no-frame", "--out", str(alone)])
+    assert "beside the cloud" not in capsys.readouterr().err
+    assert not alone.exists() or "frame_fit" not in json.loads((alone / "reconstruction.json").read_text())

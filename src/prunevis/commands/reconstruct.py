@@ -35,6 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     frame.add_argument("--color", metavar="PNG", help="colour image with the tree mask in its alpha channel")
     frame.add_argument("--depth", metavar="PNG", help="16-bit depth image in millimetres")
     frame.add_argument("--intrinsics", metavar="JSON", help="fx fy cx cy width height")
+    frame.add_argument("--no-frame", action="store_true",
+                       help="do not look for the frame beside a cloud file NAME_points.EXT (NAME_color.png, "
+                       "NAME_depth_mm.png, NAME_intrinsics.json: found and used by default, with a note)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter of the config (docs/reconstruction.md), repeatable")
 
@@ -54,6 +57,21 @@ def _overrides(items: list[str]) -> dict[str, object]:
         except ValueError:
             raise PrunevisError(f"--set {item!r}: {value!r} is not a {types[name].__name__}") from None
     return out
+
+
+FRAME_FILES = (("color", "color.png"), ("depth", "depth_mm.png"), ("intrinsics", "intrinsics.json"))
+
+
+def frame_beside(cloud: Path) -> dict[str, Path] | None:
+    """The RGB-D frame files beside a camera-frame cloud ``NAME_points.EXT`` (``NAME_color.png``,
+    ``NAME_depth_mm.png``, ``NAME_intrinsics.json``, as the DATR frames are laid out), or None unless
+    all three are there."""
+    stem = cloud.stem
+    if not cloud.is_file() or not stem.endswith("points"):
+        return None
+    prefix = stem[: -len("points")]
+    found = {key: cloud.with_name(prefix + name) for key, name in FRAME_FILES}
+    return found if all(p.is_file() for p in found.values()) else None
 
 
 def _read_frame(args: argparse.Namespace) -> tuple:
@@ -98,7 +116,14 @@ def run(args: argparse.Namespace) -> int:
     def progress(i: int, n: int, stage: str) -> None:
         print(f"reconstruct: [{i}/{n}] {stage} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
 
-    frame = _read_frame(args) if args.color or args.depth or args.intrinsics else None
+    given = args.color or args.depth or args.intrinsics
+    beside = None if given or args.no_frame else frame_beside(Path(args.input))
+    if beside is not None:
+        for key, path in beside.items():
+            setattr(args, key, str(path))
+        print(f"reconstruct: note: using the frame beside the cloud ({', '.join(p.name for p in beside.values())}); "
+              "--no-frame fits the cloud alone", file=sys.stderr)
+    frame = _read_frame(args) if given or beside is not None else None
     if frame is not None and Path(args.input).is_file():  # one camera view: the one-sided fit
         from ..errors import PrunevisError
         from ..recon.single_view import reconstruct_frame
