@@ -94,6 +94,7 @@ def main_axis(points: np.ndarray, start: np.ndarray, start_radius: float, voxel_
               bridge_m: float) -> MainAxis:
     """The main axis of a branch's points (n, 3) from its first circle (centre ``start`` (3,), radius
     ``start_radius`` m); voxels of ``voxel_m``; gaps up to ``bridge_m`` are crossed (module docstring)."""
+    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     centroids, counts, voxel_of = _voxels(points, voxel_m)
@@ -107,8 +108,6 @@ def main_axis(points: np.ndarray, start: np.ndarray, start_radius: float, voxel_
     # pieces: voxels of one shell connected within it
     coo = graph.tocoo()
     same = (shell[coo.row] == shell[coo.col]) & (shell[coo.row] >= 0)
-    from scipy.sparse import coo_matrix
-
     within = coo_matrix((np.ones(int(same.sum())), (coo.row[same], coo.col[same])), shape=graph.shape)
     _, piece = connected_components(within, directed=False)
     piece = np.where(ok, piece, -1)
