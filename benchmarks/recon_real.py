@@ -6,8 +6,8 @@
   matched within a union gate of 10 % of the tree's height, the median relative diameter difference of the
   matched ones, the trunk diameter at 1.3 m against the QSM's, and the wall time of the pipeline.
 - ``against_revision(rev)`` (``BENCH_RECON_AGAINST=<rev>``): the pipeline's wall time on a 15k-point real
-  cloud (tree7) and on a fused two-view synthetic capture, for this tree and for revision ``rev``, each in
-  fresh processes taking turns (import time excluded), printed as ratios.
+  cloud (tree7), on a fused two-view synthetic capture and on archi-tree1 (LAS), for this tree and for revision
+  ``rev``, each in fresh processes taking turns (import time excluded), printed as ratios.
 """
 
 from __future__ import annotations
@@ -92,8 +92,9 @@ def time_child(source: str) -> None:
     args = (None, "m", "+z") if Path(source).is_file() else ()
     reconstruct(Path(source), *args)  # warm imports and caches
     t0 = time.perf_counter()
-    reconstruct(Path(source), *args)
-    sys.stdout.write(f"TIME {time.perf_counter() - t0:.3f}\n")
+    result = reconstruct(Path(source), *args)
+    stages = " ".join(f"{k}={v:.3f}" for k, v in result.provenance["timings_s"].items())
+    sys.stdout.write(f"TIME {time.perf_counter() - t0:.3f} {stages}\n")
 
 
 def against_revision(rev: str, say, rounds: int = 2) -> None:
@@ -106,11 +107,13 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
         subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
         (Path(tmp) / "src" / "prunevis" / "data").symlink_to(ROOT / "data")
         cap = write_capture(generate_tree(1), Path(tmp) / "cap", ["front", "back"], fusion=8, seed=1)
-        inputs = [("tree7 (15k points)", REAL / "clouds" / "adtree" / "tree7.xyz"), ("fused two-view capture", cap)]
+        inputs = [("tree7 (15k points)", REAL / "clouds" / "adtree" / "tree7.xyz"), ("fused two-view capture", cap),
+                  ("archi-tree1 (LAS)", CLOUDS[0][1])]
+        targets = {"tree7 (15k points)": 1.0, "fused two-view capture": 3.0}
         for label, source in inputs:
             if not Path(source).exists():
                 continue
-            times: dict[str, list[float]] = {"this": [], rev: []}
+            times: dict[str, list[tuple[float, str]]] = {"this": [], rev: []}
             for _ in range(rounds):
                 for key, path in (("this", None), (rev, Path(tmp) / "src")):
                     env = dict(os.environ)
@@ -118,12 +121,14 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
                         env["PYTHONPATH"] = str(path)
                     out = subprocess.run([sys.executable, __file__, "--time-child", str(source)], env=env,
                                          check=True, capture_output=True, text=True).stdout
-                    times[key].append(float(out.split("TIME", 1)[1].split()[0]))
-            mine, theirs = min(times["this"]), min(times[rev])
-            target = 1.0 if "15k" in label else 3.0
+                    total, *stages = out.split("TIME", 1)[1].split("\n", 1)[0].split()
+                    times[key].append((float(total), ", ".join(s.replace("=", " ") for s in stages)))
+            (mine, mine_stages), (theirs, their_stages) = min(times["this"]), min(times[rev])
+            target = targets.get(label)
             say(f"{label}: this tree {mine:.2f} s, {rev} {theirs:.2f} s = {theirs / mine:.2f}x "
-                f"(best of {rounds}, fresh processes taking turns; target {target:.0f} s: "
-                f"{'met' if mine <= target else 'not met'})")
+                f"(best of {rounds}, fresh processes taking turns"
+                + (f"; target {target:.0f} s: {'met' if mine <= target else 'not met'})" if target else ")"))
+            say(f"    stages (s), this tree: {mine_stages}; {rev}: {their_stages}")
 
 
 if __name__ == "__main__" and sys.argv[1:2] == ["--time-child"]:
