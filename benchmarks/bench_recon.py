@@ -10,7 +10,8 @@ process's high-water mark reset at each stage on Linux), and the accuracy starti
 the primary branches, the median absolute diameter error and the median angle between the
 reconstructed and true basal cylinder axes. Each capture is also reconstructed with its poses
 withheld, to measure the skeleton-feature merge: the turn left in the back view's recovered pose
-and how far that error moves the tree's points. Then the real scans against their QSMs, and with
+and how far that error moves the tree's points. Then the real scans against their QSMs, the held-out
+proxy (a cloud sampled on the held-out tree's TreeQSM model, benchmarks/qsm_proxy.py), and with
 ``BENCH_RECON_AGAINST=<rev>`` the pipeline's time beside that revision (benchmarks/recon_real.py;
 ``--against-only`` runs just that: targets 1 s for 15k points, 3 s for a fused two-view capture).
 """
@@ -35,6 +36,7 @@ from prunevis.synth.kinect import KinectIntrinsics, _Scene, view_pose, write_cap
 from prunevis.synth.tree import generate_tree
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from qsm_proxy import proxy_figures  # noqa: E402
 from recon_real import against_revision, real_figures  # noqa: E402
 
 SEEDS = (1, 2, 3, 4, 5)
@@ -153,6 +155,7 @@ def main() -> int:
               f"mean recall {np.mean(recalls):.2f}; median |diameter error| {1000 * np.nanmedian(errors):.1f} mm; "
               f"median axis error {np.degrees(np.nanmedian(axes)):.1f} deg\n")
     real_figures(lambda line: out.write(line + "\n"))
+    proxy_figures(lambda line: out.write(line + "\n"))
     if against:
         against_revision(against, lambda line: out.write(line + "\n"))
     return 0

@@ -131,9 +131,26 @@ def cloud_graph(points: np.ndarray, spacing: float, base_height_m: float, voxel_
     return CloudGraph(of_point, centres, counts, edges, dist, pred, voxel, shell_factor * voxel, link_factor * voxel)
 
 
+def _most_linked_below(seg: np.ndarray, shell: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each segment with links into the shell below its own: (those segments (k,), the segment
+    there it has the most voxel links with (k,)). A limb that runs beside the trunk is linked to both;
+    its own lower part, not the trunk a shortest path hops over from, is its parent."""
+    a, b = np.concatenate([edges[:, 0], edges[:, 1]]), np.concatenate([edges[:, 1], edges[:, 0]])
+    down = (seg[a] >= 0) & (seg[b] >= 0) & (shell[b] == shell[a] - 1)
+    pairs, counts = np.unique(np.column_stack([seg[a[down]], seg[b[down]]]), axis=0, return_counts=True)
+    if not len(pairs):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    order = np.lexsort((pairs[:, 1], -counts, pairs[:, 0]))  # per segment: most links first, ties by id
+    pairs = pairs[order]
+    keep = np.ones(len(pairs), bool)
+    keep[1:] = pairs[1:, 0] != pairs[:-1, 0]
+    return pairs[keep, 0], pairs[keep, 1]
+
+
 def segment_tree(g: CloudGraph) -> SegmentTree:
     """Segments of the graph: voxels in one geodesic shell (``g.shell_m`` deep) linked to each other;
-    each segment's parent is the segment its nearest-to-base voxel's shortest path comes from."""
+    each segment's parent is the segment of the shell below that it has the most voxel links with (the
+    one its nearest-to-base voxel's shortest path comes from, where it has none)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -155,6 +172,8 @@ def segment_tree(g: CloudGraph) -> SegmentTree:
     pred = g.predecessor[first]
     parent = np.where(pred >= 0, seg[np.maximum(pred, 0)], -1)
     parent[parent == np.arange(m)] = -1
+    linked, below = _most_linked_below(seg, shell, g.edges)
+    parent[linked] = below
     start = g.distance[first]
     weight = np.bincount(seg[reached], weights=g.counts[reached], minlength=m)
     reach = np.full(m, -np.inf)

@@ -1,13 +1,14 @@
 """Trunk / primary-branch segmentation by the tree's own topology (recon/graph.py's segment tree).
 
-The trunk is the leader path: from the base segment, always on into the child whose subtree holds
-the most points, up to the top. Every other child of a leader segment is the root of a primary
-branch, and the whole subtree below it (its secondaries and shoots) is that branch's points. A
-subtree counts as a primary when it reaches at least ``primary_length_factor`` x the trunk's radius
-at its union (and ``min_shells`` shells) beyond the leader and holds ``min_branch_points`` points;
-shorter ones are bumps, noise or stubs and stay with the trunk. The trunk's circles are fitted to the
-leader's points only; leader points farther than the clearance from that surface go to the primary
-they touch (the base of a branch that leaves the trunk at a narrow angle shares its shells).
+The trunk is the leader path: from the base segment on into the child whose subtree holds the most
+points, or, where two or more children are about as heavy, the one that goes on higher, up to the
+top. Every other child of a leader segment is the root of a primary branch, and the whole subtree
+below it (its secondaries and shoots) is that branch's points. A subtree counts as a primary when it
+reaches at least ``primary_length_factor`` x the trunk's radius at its union (and ``min_shells``
+shells) beyond the leader and holds ``min_branch_points`` points; shorter ones are bumps, noise or
+stubs and stay with the trunk. The trunk's circles are fitted to the leader's points only, followed
+up to the leader's top; leader points farther than the clearance from that surface go to the
+primary they touch (the base of a branch that leaves the trunk at a narrow angle shares its shells).
 """
 
 from __future__ import annotations
@@ -18,17 +19,35 @@ from ..errors import PrunevisError
 from .circles import LayeredCircles, layered_circles, ransac_circle
 from .config import ReconConfig
 from .graph import CloudGraph, SegmentTree, cloud_graph, segment_tree
-from .segment import Segmentation, _continue_trunk, noise_scaled, point_spacing, surface_noise, trunk_distance
+from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
 
 
-def leader_path(tree: SegmentTree) -> list[int]:
-    """Segments of the leader, base first: the heaviest root, then always the heaviest child."""
+def subtree_tops(tree: SegmentTree, g: CloudGraph) -> np.ndarray:
+    """(s,) metres: the highest voxel centre of each segment's subtree."""
+    seg = tree.segment_of_voxel
+    ok = seg >= 0
+    top = np.full(len(tree.parent), -np.inf)
+    np.maximum.at(top, seg[ok], g.centres[ok, 2])
+    for s in np.argsort(-tree.start, kind="stable"):  # leaves first
+        p = tree.parent[s]
+        if p >= 0:
+            top[p] = max(top[p], top[s])
+    return top
+
+
+def leader_path(tree: SegmentTree, g: CloudGraph, co_dominant: float = 0.5) -> list[int]:
+    """Segments of the leader, base first: the heaviest root, then at each segment the child whose
+    subtree reaches highest among those holding at least ``co_dominant`` x the heaviest child's points
+    (of two limbs about as heavy, the trunk is the one that goes on to the top)."""
     children = tree.children()
+    top = subtree_tops(tree, g)
     roots = np.flatnonzero(tree.parent < 0)
     s = int(roots[np.argmax(tree.weight[roots])])
     path = [s]
     while children[s]:
-        s = max(children[s], key=lambda c: float(tree.weight[c]))
+        heaviest = max(float(tree.weight[c]) for c in children[s])
+        big = [c for c in children[s] if tree.weight[c] >= co_dominant * heaviest]
+        s = max(big, key=lambda c: (float(top[c]), float(tree.weight[c])))
         path.append(s)
     return path
 
@@ -39,6 +58,7 @@ def sparse_scaled(cfg: ReconConfig, spacing: float) -> ReconConfig:
     return cfg.replace(trunk_layer_m=max(cfg.trunk_layer_m, 2.0 * spacing),
                        circle_inlier_m=max(cfg.circle_inlier_m, 0.4 * spacing),
                        cylinder_inlier_m=max(cfg.cylinder_inlier_m, 0.4 * spacing),
+                       cylinder_length_m=max(cfg.cylinder_length_m, 8.0 * spacing),
                        window_margin_m=max(cfg.window_margin_m, 2.0 * spacing),
                        branch_layer_m=max(cfg.branch_layer_m, 2.0 * spacing),
                        branch_start_m=max(cfg.branch_start_m, 3.0 * spacing),
@@ -86,7 +106,38 @@ def fit_leader(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator) -
                                  max_radius=cap)
         if len(capped.radii) >= 2:
             trunk = capped
-    return _continue_trunk(points, trunk, cfg, rng, cap)
+    return resume_on_leader(points, trunk, cfg, rng, cap)
+
+
+def resume_on_leader(points: np.ndarray, trunk: LayeredCircles, cfg: ReconConfig, rng: np.random.Generator,
+                     cap: float, min_points: int = 10) -> LayeredCircles:
+    """The stack picked up again, layer by layer, wherever it stopped below the top of the leader's
+    points (n, 3): the leader is the trunk's own points, so a circle of at most 1.2 x the last radius
+    (and ``cap``) on the leader's points of the next three layers, centred on their median, restarts
+    it; a trunk that narrows at a fork or leans where it bends is followed to the top."""
+    z = points[:, 2]
+    top = float(z.max())
+    layer = cfg.trunk_layer_m
+    start = float(trunk.centers[-1, 2]) + 0.5 * layer
+    while start < top - 2 * layer:
+        r = float(trunk.radii[-1])
+        slab = points[(z >= start) & (z < start + 3 * layer)]
+        more = None
+        if len(slab) >= min_points:
+            centre = np.median(slab[:, :2], axis=0)
+            near = slab[np.linalg.norm(slab[:, :2] - centre, axis=1) < 2.0 * r + cfg.window_margin_m]
+            circle = ransac_circle(near[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m,
+                                   (min(0.002, 0.5 * r), min(1.2 * r, cap)))
+            if circle is not None and circle.inliers >= min_points:
+                more = layered_circles(points, cfg, rng, layer, start, circle.center, circle.radius,
+                                       max_radius=min(1.2 * r, cap), trusted_start=True)
+        if more is None or len(more.radii) < 2:
+            start += layer
+            continue
+        trunk = LayeredCircles(np.concatenate([trunk.centers, more.centers]), np.concatenate([trunk.radii, more.radii]),
+                               np.concatenate([trunk.point_counts, more.point_counts]))
+        start = float(trunk.centers[-1, 2]) + 0.5 * layer
+    return trunk
 
 
 def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trunk: np.ndarray,
@@ -201,7 +252,7 @@ def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
     cfg = sparse_scaled(cfg, spacing)
     g = cloud_graph(points, spacing, base_height_m=max(2 * cfg.trunk_layer_m, 0.05))
     tree = segment_tree(g)
-    path = leader_path(tree)
+    path = leader_path(tree, g)
     seg_of_point = tree.segment_of_voxel[g.voxel_of_point]
     on_path = np.zeros(len(tree.parent), bool)
     on_path[path] = True
