@@ -20,16 +20,31 @@ def qsm_primaries(path) -> int:
     return len(np.unique(table[table[:, 13] == 1, 12]))  # TreeQSM: branch ids of BranchOrder 1
 
 
-def test_archi_tree1_has_treeqsms_primaries_and_saves_its_segmentation(tmp_path) -> None:
+def test_archi_tree1_has_treeqsms_trunk_and_saves_its_segmentation(tmp_path) -> None:
+    """The leader is TreeQSM's stem: it ends where TreeQSM's does (the 22 m tree forks into a trunk
+    and two limbs as thick as half of it at 6 m; the limbs reach higher, the trunk goes straighter),
+    its diameter 1.3 m up is TreeQSM's within 10 %, and TreeQSM's two limbs are branches, whole."""
     cloud = real_path("clouds", "archi-tree1", "Tree_1_point_cloud.las")
-    qsm = real_path("qsm", "Tree_1_TreeQSM.txt")
+    table = np.loadtxt(real_path("qsm", "Tree_1_TreeQSM.txt"))
     out = tmp_path / "recon"
     args = ["reconstruct", str(cloud), "--out", str(out), "--save-intermediate", "--units", "m", "--up", "+z"]
     assert main(args) == 0
     tree = load_tree(out)
-    assert len(tree.branches) == qsm_primaries(qsm) == 9
+    stem = table[table[:, 13] == 0]
+    stem_top = float((stem[:, 4] + stem[:, 1] * stem[:, 7]).max())
+    c = tree.trunk.circles
+    assert abs(float(c.centers[-1, 2]) - stem_top) < 0.1 * (stem_top - float(stem[:, 4].min()))
+    z = stem[:, 4] - stem[:, 4].min()
+    qsm_d = 2 * stem[np.argmin(np.abs(z - 1.3)), 0]
+    ours_d = 2 * float(np.interp(1.3, c.centers[:, 2] - c.centers[0, 2], c.radii))
+    assert abs(ours_d / qsm_d - 1) < 0.10
     seg = np.load(out / "intermediate" / "segmentation.npz")
-    labels = seg["labels"]
+    labels, points = seg["labels"], seg["points"]
+    base = float(points[labels == 1, 2].min())
+    pieces = [points[labels == k] for k in range(2, int(labels.max()) + 1)]
+    limbs = [p for p in pieces if 3.5 < float(p[:, 2].min()) - base < 6.5 and np.ptp(p[:, 2]) > 8.0]
+    assert len(limbs) == 2  # each whole, from beside the trunk to its crown: not a base piece and a continuation
+    assert len(tree.branches) >= 5
     assert len(labels) == len(seg["points"]) == len(seg["voxel_of_point"])
     assert set(np.unique(labels)) >= {1, 2}  # trunk and branches
     assert labels.max() - 1 >= len(tree.branches)

@@ -1,14 +1,14 @@
 """Trunk / primary-branch segmentation by the tree's own topology (recon/graph.py's segment tree).
 
-The trunk is the leader path: from the base segment on into the child whose subtree holds the most
-points, or, where two or more children are about as heavy, the one that goes on higher, up to the
-top. Every other child of a leader segment is the root of a primary branch, and the whole subtree
-below it (its secondaries and shoots) is that branch's points. A subtree counts as a primary when it
-reaches at least ``primary_length_factor`` x the trunk's radius at its union (and ``min_shells``
-shells) beyond the leader and holds ``min_branch_points`` points; shorter ones are bumps, noise or
-stubs and stay with the trunk. The trunk's circles are fitted to the leader's points only, followed
-up to the leader's top; leader points farther than the clearance from that surface go to the
-primary they touch (the base of a branch that leaves the trunk at a narrow angle shares its shells).
+The trunk is the leader path: the straightest way from the base segment to a tip near the top (as
+TreeQSM searches the stem's top). Every other child of a leader segment is the root of a primary
+branch, and the whole subtree below it (its secondaries and shoots) is that branch's points. A
+subtree counts as a primary when it reaches at least ``primary_length_factor`` x the trunk's radius
+at its union (and ``min_shells`` shells) beyond the leader and holds ``min_branch_points`` points;
+shorter ones are bumps, noise or stubs and stay with the trunk. The trunk's circles are fitted to the
+leader's points only, followed up to the leader's top; leader points farther than the clearance
+from that surface go to the primary they touch (the base of a branch that leaves the trunk at a
+narrow angle shares its shells).
 """
 
 from __future__ import annotations
@@ -22,34 +22,68 @@ from .graph import CloudGraph, SegmentTree, cloud_graph, segment_tree
 from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
 
 
-def subtree_tops(tree: SegmentTree, g: CloudGraph) -> np.ndarray:
-    """(s,) metres: the highest voxel centre of each segment's subtree."""
+def segment_centres(tree: SegmentTree, g: CloudGraph) -> np.ndarray:
+    """(s, 3) metres: the centroid of each segment's own points."""
     seg = tree.segment_of_voxel
     ok = seg >= 0
-    top = np.full(len(tree.parent), -np.inf)
-    np.maximum.at(top, seg[ok], g.centres[ok, 2])
-    for s in np.argsort(-tree.start, kind="stable"):  # leaves first
-        p = tree.parent[s]
-        if p >= 0:
-            top[p] = max(top[p], top[s])
-    return top
+    m = len(tree.parent)
+    own = np.bincount(seg[ok], weights=g.counts[ok], minlength=m)
+    sums = np.column_stack([np.bincount(seg[ok], weights=g.counts[ok] * g.centres[ok, k], minlength=m)
+                            for k in range(3)])
+    return sums / np.maximum(own, 1e-12)[:, None]
 
 
-def leader_path(tree: SegmentTree, g: CloudGraph, co_dominant: float = 0.5) -> list[int]:
-    """Segments of the leader, base first: the heaviest root, then at each segment the child whose
-    subtree reaches highest among those holding at least ``co_dominant`` x the heaviest child's points
-    (of two limbs about as heavy, the trunk is the one that goes on to the top)."""
+def path_to(tree: SegmentTree, tip: int) -> list[int]:
+    """Segments from the root down to ``tip``, base first."""
+    path = [tip]
+    while tree.parent[path[-1]] >= 0:
+        path.append(int(tree.parent[path[-1]]))
+    return path[::-1]
+
+
+STEM_SEARCH = ((0.1, 1.05), (0.2, 1.05), (0.3, 1.1), (0.5, 1.15))
+
+
+def leader_path(tree: SegmentTree, g: CloudGraph) -> list[int]:
+    """Segments of the leader, base first: the straightest way from the heaviest root to a tip near
+    the top, as TreeQSM searches the stem's top. Tips within a fraction of the tree's height of the
+    point above the base at the top's height are candidates; of them the path whose length (through
+    segment centroids, every few percent of the height) over its base-to-tip distance is least is
+    the leader, when that ratio is within the search round's bound; else the search widens
+    (``STEM_SEARCH``: fraction of the height, bound). When no round's bound is met, the straightest
+    of the first round's candidates (those nearest the top) is the leader."""
     children = tree.children()
-    top = subtree_tops(tree, g)
+    centre = segment_centres(tree, g)
     roots = np.flatnonzero(tree.parent < 0)
-    s = int(roots[np.argmax(tree.weight[roots])])
-    path = [s]
-    while children[s]:
-        heaviest = max(float(tree.weight[c]) for c in children[s])
-        big = [c for c in children[s] if tree.weight[c] >= co_dominant * heaviest]
-        s = max(big, key=lambda c: (float(top[c]), float(tree.weight[c])))
-        path.append(s)
-    return path
+    root = int(roots[np.argmax(tree.weight[roots])])
+    tips = [s for s in range(len(tree.parent)) if not children[s] and path_to(tree, s)[0] == root]
+    if not tips:
+        return [root]
+    base = centre[root]
+    tip_xyz = centre[tips]
+    top = float(tip_xyz[:, 2].max())
+    height = max(top - float(base[2]), g.shell_m)
+    off = np.hypot(np.hypot(*(tip_xyz[:, :2] - base[:2]).T), top - tip_xyz[:, 2])
+    step = max(1, int(round(0.03 * height / g.shell_m)))
+    ratios: dict[int, float] = {}
+
+    def ratio(tip: int) -> float:
+        if tip not in ratios:
+            nodes = centre[path_to(tree, tip)]
+            nodes = np.vstack([nodes[::step], nodes[-1:]])
+            length = float(np.linalg.norm(np.diff(nodes, axis=0), axis=1).sum())
+            ratios[tip] = length / max(float(np.linalg.norm(nodes[-1] - nodes[0])), 1e-12)
+        return ratios[tip]
+
+    first = None
+    for fraction, bound in STEM_SEARCH:
+        near = [t for t, d in zip(tips, off) if d < fraction * height]
+        if near:
+            best = min(near, key=lambda t: (ratio(t), t))
+            first = best if first is None else first
+            if ratio(best) <= bound:
+                return path_to(tree, best)
+    return path_to(tree, first)  # none straight enough: the straightest of those nearest the top
 
 
 def sparse_scaled(cfg: ReconConfig, spacing: float) -> ReconConfig:
