@@ -20,6 +20,21 @@ def qsm_primaries(path) -> int:
     return len(np.unique(table[table[:, 13] == 1, 12]))  # TreeQSM: branch ids of BranchOrder 1
 
 
+def qsm_matched(tree, path) -> int:
+    """TreeQSM's primaries (BranchOrder 1) with a branch of ``tree`` whose first circle is within 10 % of the
+    tree's height of the QSM branch's first cylinder (one-to-one)."""
+    from scipy.optimize import linear_sum_assignment
+
+    table = np.loadtxt(path)
+    first = [table[table[:, 12] == b][np.argmin(table[table[:, 12] == b][:, 14]), 2:5]
+             for b in np.unique(table[table[:, 13] == 1, 12])]
+    ours = np.array([b.circles.centers[0] for b in tree.branches]).reshape(-1, 3)
+    every = np.concatenate([tree.trunk.circles.centers] + [b.circles.centers for b in tree.branches])
+    cost = np.linalg.norm(np.array(first)[:, None] - ours[None], axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    return int((cost[rows, cols] < 0.1 * np.ptp(every[:, 2])).sum())
+
+
 def test_archi_tree1_has_treeqsms_trunk_and_saves_its_segmentation(tmp_path) -> None:
     """The leader is TreeQSM's stem: it ends where TreeQSM's does (the 22 m tree forks into a trunk
     and two limbs as thick as half of it at 6 m; the limbs reach higher, the trunk goes straighter),
@@ -44,7 +59,8 @@ def test_archi_tree1_has_treeqsms_trunk_and_saves_its_segmentation(tmp_path) -> 
     pieces = [points[labels == k] for k in range(2, int(labels.max()) + 1)]
     limbs = [p for p in pieces if 3.5 < float(p[:, 2].min()) - base < 6.5 and np.ptp(p[:, 2]) > 8.0]
     assert len(limbs) == 2  # each whole, from beside the trunk to its crown: not a base piece and a continuation
-    assert len(tree.branches) >= 5
+    assert qsm_matched(tree, real_path("qsm", "Tree_1_TreeQSM.txt")) >= 5  # of TreeQSM's 9; the limbs' fits on the
+    # 5 cm-spaced cloud are what is short of 9 (see docs/reconstruction.md, Figures)
     assert len(labels) == len(seg["points"]) == len(seg["voxel_of_point"])
     assert set(np.unique(labels)) >= {1, 2}  # trunk and branches
     assert labels.max() - 1 >= len(tree.branches)
