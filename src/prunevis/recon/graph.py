@@ -12,6 +12,7 @@ multiple of the cloud's own point spacing.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -49,10 +50,15 @@ class SegmentTree:
     weight: np.ndarray
 
     def children(self) -> list[list[int]]:
+        """Each segment's children (built once; not to be changed by the caller)."""
+        return self._children
+
+    @cached_property
+    def _children(self) -> list[list[int]]:
         out: list[list[int]] = [[] for _ in range(len(self.parent))]
-        for s, p in enumerate(self.parent):
+        for s, p in enumerate(self.parent.tolist()):
             if p >= 0:
-                out[int(p)].append(s)
+                out[p].append(s)
         return out
 
 
