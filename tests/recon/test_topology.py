@@ -125,7 +125,27 @@ def test_a_short_stub_on_the_trunk_is_a_primary_when_the_length_gate_allows() ->
         _tube(rng, [-r + 0.004, 0, 0.8], [-1, 0.3, 0.1], 0.004 + 0.08, 0.01),  # a stub, 8 cm past the bark
         _tube(rng, [0, r - 0.002, 0.3], [0, 1, 0], 0.007, 0.006),  # a wart, 5 mm past it
     ])
-    seg, _, _ = segment_by_topology(cloud, 0.0, ReconConfig(primary_length_factor=2.0), np.random.default_rng(0))
+    seg, _, _ = segment_by_topology(cloud, 0.0, ReconConfig(primary_length_factor=2.0))
     assert len(seg.branch_points) == 2
     heights = sorted(float(np.median(p[:, 2])) for p in seg.branch_points)
     assert abs(heights[0] - 0.55) < 0.1 and abs(heights[1] - 0.81) < 0.05
+
+
+def test_the_seed_and_the_point_order_do_not_change_the_trunk_or_the_branches(tmp_path) -> None:
+    """The trunk's circles decide what is bark: they are drawn with a fixed seed on points in one order,
+    so another ``ReconConfig.seed`` or the same points read in another order give the same trunk."""
+    from prunevis.recon.config import ReconConfig
+
+    pts = read_cloud(real_path("clouds", "adtree", "tree7.xyz"))[::3]
+    shuffled = pts[np.random.default_rng(5).permutation(len(pts))]
+    runs = []
+    for name, p, seed in (("read", pts, 0), ("shuffled", shuffled, 3)):
+        path = tmp_path / f"{name}.xyz"
+        np.savetxt(path, p, fmt="%.6f")
+        runs.append(reconstruct(path, ReconConfig(seed=seed), units="m", up="+z"))
+    a, b = runs
+    bark = [np.unique(r.intermediates["trunk_points"].round(6), axis=0) for r in runs]
+    np.testing.assert_array_equal(bark[0], bark[1])  # the same points are bark
+    np.testing.assert_allclose(a.tree.trunk.circles.radii, b.tree.trunk.circles.radii, atol=1e-9)
+    np.testing.assert_allclose(a.tree.trunk.circles.centers, b.tree.trunk.circles.centers, atol=1e-9)
+    assert len(a.tree.branches) >= 1 and len(b.tree.branches) >= 1

@@ -204,7 +204,7 @@ def reconstruct(source: Path, cfg: ReconConfig | None = None, units: str | None 
         seg = segment_tree(merged, ground_z, cfg, rng)
     else:
         try:
-            seg, graph, cfg = segment_by_topology(merged, ground_z, cfg, rng)
+            seg, graph, cfg = segment_by_topology(merged, ground_z, cfg)
         except PrunevisError:
             if not_woody is None:
                 raise

@@ -6,9 +6,10 @@ branch, and the whole subtree below it (its secondaries and shoots) is that bran
 subtree counts as a primary when it reaches at least ``primary_length_factor`` x the trunk's radius
 at its union (and ``min_shells`` shells) beyond the leader and holds ``min_branch_points`` points;
 shorter ones are bumps, noise or stubs and stay with the trunk. The trunk's circles are fitted to the
-leader's points only, followed up to the leader's top; leader points farther than the clearance
-from that surface go to the primary they touch (the base of a branch that leaves the trunk at a
-narrow angle shares its shells).
+leader's points only, followed up to the leader's top, with draws of a fixed seed (``TRUNK_SEED``) on
+points in ``steady_order`` (what is bark is the same for every ``ReconConfig.seed`` and point order);
+leader points farther than the clearance from that surface go to the primary they touch (the base of
+a branch that leaves the trunk at a narrow angle shares its shells).
 """
 
 from __future__ import annotations
@@ -20,6 +21,17 @@ from .circles import LayeredCircles, layered_circles, ransac_circle
 from .config import ReconConfig
 from .graph import CloudGraph, SegmentTree, cloud_graph, segment_tree
 from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
+
+TRUNK_SEED = 0  # the trunk's circle draws: fixed, so the bark/branch split does not follow cfg.seed
+
+
+def steady_order(points: np.ndarray, step_m: float = 1e-4) -> np.ndarray:
+    """(n,) indices that sort a levelled cloud's points (n, 3) by height (in ``step_m`` steps), then by
+    distance from the cloud's median vertical: one order for a point set however it was read, turned
+    about the vertical or shifted, so the draws on it come out the same."""
+    z = np.floor((points[:, 2] - points[:, 2].min()) / step_m)
+    r = np.linalg.norm(points[:, :2] - np.median(points[:, :2], axis=0), axis=1)
+    return np.lexsort((r, z))
 
 
 def segment_centres(tree: SegmentTree, g: CloudGraph) -> np.ndarray:
@@ -141,6 +153,12 @@ def fit_leader(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator) -
         if len(capped.radii) >= 2:
             trunk = capped
     return resume_on_leader(points, trunk, cfg, rng, cap)
+
+
+def steady_leader(points: np.ndarray, cfg: ReconConfig) -> LayeredCircles:
+    """``fit_leader`` of the leader's points (n, 3) in ``steady_order`` with draws of ``TRUNK_SEED``: the
+    same trunk (and so the same bark) for every ``cfg.seed``, point order and turn about the vertical."""
+    return fit_leader(points[steady_order(points)], cfg, np.random.default_rng(TRUNK_SEED))
 
 
 def resume_on_leader(points: np.ndarray, trunk: LayeredCircles, cfg: ReconConfig, rng: np.random.Generator,
@@ -275,11 +293,12 @@ def subtree_mask(tree: SegmentTree, root: int) -> np.ndarray:
     return mask
 
 
-def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
-                        rng: np.random.Generator) -> tuple[Segmentation, CloudGraph, ReconConfig]:
+def segment_by_topology(points: np.ndarray, ground_z: float,
+                        cfg: ReconConfig) -> tuple[Segmentation, CloudGraph, ReconConfig]:
     """Trunk circles, trunk mask (n,), primary-branch point sets and per-point labels of a levelled
     cloud (n, 3): label 0 unassigned (not reached, or a stub), 1 trunk, 2 + k primary k. Returns the
-    segmentation, its graph and the config scaled to the cloud's spacing (for the circle fits)."""
+    segmentation, its graph and the config scaled to the cloud's spacing (for the circle fits). The
+    trunk is fitted with draws of ``TRUNK_SEED`` on the leader's points in ``steady_order``."""
     if len(points) < 50:
         raise PrunevisError(f"no trunk: only {len(points)} points")
     spacing = point_spacing(np.unique(points, axis=0)) or cfg.voxel_m  # repeated points are not denser
@@ -292,7 +311,7 @@ def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
     on_path[path] = True
     leader = (seg_of_point >= 0) & on_path[np.maximum(seg_of_point, 0)]
     cfg = cfg.replace(trunk_layer_m=leader_layer(points[leader], cfg.trunk_layer_m))
-    trunk = fit_leader(points[leader], cfg, rng)
+    trunk = steady_leader(points[leader], cfg)
     dist = trunk_distance(points, trunk)
     m = len(tree.parent)
     has = seg_of_point >= 0
@@ -310,7 +329,7 @@ def segment_by_topology(points: np.ndarray, ground_z: float, cfg: ReconConfig,
     if bark:  # strips of bark the shells cut off: the trunk is fitted again with them
         on_path[bark] = True
         leader = has & on_path[np.maximum(seg_of_point, 0)]
-        trunk = fit_leader(points[leader], cfg, rng)
+        trunk = steady_leader(points[leader], cfg)
     labels = np.where(leader, 1, 0)
     for k, r in enumerate(roots):
         inside = subtree_mask(tree, r) & ~on_path
