@@ -168,13 +168,15 @@ def _arc(path: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
 
 
-def _at(path: np.ndarray, arc: np.ndarray, s: float) -> np.ndarray:
-    """(3,) the point at arc length ``s`` (m, clipped to the path) of ``path`` (k, 3) with arc lengths ``arc``."""
-    k = int(np.clip(np.searchsorted(arc, s) - 1, 0, max(len(arc) - 2, 0)))
+def _at(path: np.ndarray, arc: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(m, 3) the points at arc lengths ``s`` (m,) (metres, clipped to the path) of ``path`` (k, 3) with arc
+    lengths ``arc`` (k,)."""
+    s = np.asarray(s, dtype=np.float64)
     if len(arc) < 2:
-        return path[0].copy()
-    w = min(max((s - arc[k]) / max(arc[k + 1] - arc[k], 1e-12), 0.0), 1.0)
-    return path[k] + w * (path[k + 1] - path[k])
+        return np.repeat(path[:1], len(s), axis=0)
+    k = np.clip(np.searchsorted(arc, s) - 1, 0, len(arc) - 2)
+    w = np.clip((s - arc[k]) / np.maximum(arc[k + 1] - arc[k], 1e-12), 0.0, 1.0)
+    return path[k] + w[:, None] * (path[k + 1] - path[k])
 
 
 def _plane(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -207,20 +209,27 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
     radii: list[float] = []
     normals: list[np.ndarray] = []
     last, t, ref_r = np.asarray(start, dtype=np.float64), direction, float(start_radius)
-    missed, s, held = 0, -layer, trusted_start
-    while s + layer <= length + 0.5 * layer and missed <= cfg.max_missed_layers:
-        s += layer
-        ahead = _at(path, arc, s + TANGENT_HALF_SPAN_M) - _at(path, arc, s - TANGENT_HALF_SPAN_M)
+    missed, held = 0, trusted_start
+    # the layers' arc lengths (summed one layer at a time) and the guide there, all at once
+    steps = np.cumsum(np.concatenate([[-layer], np.full(int((length + 0.5 * layer) / layer) + 2, layer)]))[1:]
+    steps = steps[steps <= length + 0.5 * layer]
+    aheads = _at(path, arc, steps + TANGENT_HALF_SPAN_M) - _at(path, arc, steps - TANGENT_HALF_SPAN_M)
+    on_guide = _at(path, arc, steps)
+    guide_reach = np.interp(steps, arc, axis.path_reach)
+    for i, s in enumerate(steps.tolist()):
+        if missed > cfg.max_missed_layers:
+            break
+        ahead = aheads[i]
         span = float(np.sqrt(ahead @ ahead))
         t = ahead / span if span > 1e-9 else t  # a guide that stalls: carry on as before
         if s < TANGENT_HALF_SPAN_M:  # near the start the branch axis from its basal cylinder leads
             w = max(s, 0.0) / TANGENT_HALF_SPAN_M
             t = (1 - w) * direction + w * t
             t /= np.sqrt(t @ t)
-        pred = last + float((_at(path, arc, s) - last) @ t) * t  # the last centre carried to this plane
+        pred = last + float((on_guide[i] - last) @ t) * t  # the last centre carried to this plane
         u, v = _plane(t)
         window = cfg.window_radius_factor * ref_r + cfg.window_margin_m
-        g = float(np.interp(s, arc, axis.path_reach))
+        g = float(guide_reach[i])
         lo_i, hi_i = np.searchsorted(reach, [g - REACH_SLACK_M - window, g + REACH_SLACK_M + window])
         rel = pts[lo_i:hi_i] - pred
         slab = rel[np.abs(rel @ t) < 0.5 * layer]
