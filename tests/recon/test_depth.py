@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from prunevis.recon.config import ReconConfig
-from prunevis.recon.depth import PLANE_SAMPLE, SORTED_VOXELS_ABOVE, level_cloud, ransac_plane, remove_walls, voxel_means
+from prunevis.recon.depth import SORTED_VOXELS_ABOVE, level_cloud, remove_walls, voxel_means
 
 
 def _scene(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -58,19 +58,3 @@ def test_large_clouds_get_the_same_voxel_means_as_open3d() -> None:
         ours = voxel_means(cloud, 0.003)
         assert len(ours) == len(ref) < len(cloud)
         assert np.array_equal(ours[np.lexsort(ours.T)], ref[np.lexsort(ref.T)])
-
-
-def test_a_plane_found_on_a_sample_takes_its_inliers_from_all_points() -> None:
-    rng = np.random.default_rng(2)
-    pts, _ = _scene(rng)
-    assert len(pts) > 5 * PLANE_SAMPLE  # the search runs on a subset
-    angle = np.radians(5.0)  # a floor tilted about x, moved off the origin
-    tilt = np.array([[1, 0, 0], [0, np.cos(angle), -np.sin(angle)], [0, np.sin(angle), np.cos(angle)]])
-    moved = pts @ tilt.T + [0.3, -0.2, 0.4]
-    normal, d, inliers = ransac_plane(moved, 0.01, 300, seed=0)
-    true_normal = tilt @ [0.0, 0.0, 1.0]
-    assert np.degrees(np.arccos(min(1.0, abs(float(normal @ true_normal))))) < 0.2
-    on_floor = np.abs(pts[:, 2]) < 0.005  # the 20000 floor points (noise 1 mm) and the trunk's foot
-    assert set(np.flatnonzero(on_floor)) <= set(inliers.tolist())
-    assert np.all(np.abs(moved[inliers] @ normal + d) < 0.01)
-    assert len(inliers) < 20000 + 200  # the wall and the trunk are not taken in

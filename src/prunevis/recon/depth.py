@@ -110,43 +110,26 @@ def _occupancy(points: np.ndarray, normal: np.ndarray, cell: float = 0.05, min_s
     return len(cells) / float(np.prod(shape))
 
 
-PLANE_SAMPLE = 5_000  # points: a plane is searched on a random subset this large, its inliers taken on all
-
-
-def ransac_plane(points: np.ndarray, distance_m: float, iterations: int, seed: int
-                 ) -> tuple[np.ndarray, float, np.ndarray]:
-    """The largest plane of points (n, 3): Open3D's seeded RANSAC ``segment_plane`` on at most
-    ``PLANE_SAMPLE`` of them drawn at random (the chance of drawing the plane per hypothesis is its share
-    of the points either way), then its inliers on all of them: (unit normal (3,), offset d (n . p + d = 0),
-    indices of the points within ``distance_m`` metres)."""
-    import open3d as o3d
-
-    sample = points
-    if len(points) > PLANE_SAMPLE:
-        sample = points[np.random.default_rng(seed).choice(len(points), PLANE_SAMPLE, replace=False)]
-    o3d.utility.random.seed(seed)
-    plane, _ = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample)).segment_plane(distance_m, 3, iterations)
-    normal, d = np.asarray(plane[:3], dtype=np.float64), float(plane[3])
-    scale = max(float(np.linalg.norm(normal)), 1e-12)
-    normal, d = normal / scale, d / scale
-    return normal, d, np.flatnonzero(np.abs(points @ normal + d) < distance_m)
-
-
 def remove_walls(points: np.ndarray, cfg: ReconConfig) -> np.ndarray:
     """Drop large near-vertical planes (room walls, a backdrop): RANSAC planes with normal within
     ``wall_tilt_deg`` of horizontal holding at least ``wall_min_fraction`` of the points and covering
     their extent (at least 1 m each way) densely (``_occupancy`` >= 0.5), up to four."""
+    import open3d as o3d
+
+    o3d.utility.random.seed(cfg.seed)
     rest = points
-    for k in range(4):
+    for _ in range(4):
         if len(rest) < 200:
             break
-        normal, _, inliers = ransac_plane(rest, cfg.floor_distance_m, 200, cfg.seed + k)
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(rest))
+        plane, inliers = cloud.segment_plane(cfg.floor_distance_m, 3, 200)
+        normal = np.asarray(plane[:3]) / np.linalg.norm(plane[:3])
         if len(inliers) < cfg.wall_min_fraction * len(points) or abs(normal[2]) > np.sin(np.radians(cfg.wall_tilt_deg)):
             break
-        if _occupancy(rest[inliers], normal) < 0.5:
+        if _occupancy(rest[np.asarray(inliers)], normal) < 0.5:
             break  # a sparse plane of lines: the trunk and branches that happen to lie in one plane
         keep = np.ones(len(rest), bool)
-        keep[inliers] = False
+        keep[np.asarray(inliers)] = False
         rest = rest[keep]
     return rest
 
@@ -167,14 +150,21 @@ def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def find_floor(points: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float] | None:
-    """The floor: a RANSAC plane (``ransac_plane``, seeded) with normal within ``floor_tilt_deg`` of +z
-    holding at least 5 % of the points, among the three largest planes. Returns (unit normal (3,) pointing
-    up, offset d with n . p + d = 0) or None."""
+    """The floor: a RANSAC plane (Open3D, seeded) with normal within ``floor_tilt_deg`` of +z holding at
+    least 5 % of the points, among the three largest planes. Returns (unit normal (3,) pointing up,
+    offset d with n . p + d = 0) or None."""
+    import open3d as o3d
+
+    o3d.utility.random.seed(cfg.seed)
     rest = points
-    for k in range(3):
+    for _ in range(3):
         if len(rest) < 100:
             return None
-        normal, d, inliers = ransac_plane(rest, cfg.floor_distance_m / 2, 300, cfg.seed + k)
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(rest))
+        plane, inliers = cloud.segment_plane(cfg.floor_distance_m / 2, 3, 300)
+        normal, d = np.asarray(plane[:3], dtype=np.float64), float(plane[3])
+        scale = np.linalg.norm(normal)
+        normal, d = normal / scale, d / scale
         if normal[2] < 0:
             normal, d = -normal, -d
         if len(inliers) < 0.05 * len(points):
@@ -184,7 +174,7 @@ def find_floor(points: np.ndarray, cfg: ReconConfig) -> tuple[np.ndarray, float]
             if np.mean(points @ normal + d > 0) > 0.5:
                 return normal, d
         keep = np.ones(len(rest), bool)
-        keep[inliers] = False
+        keep[np.asarray(inliers)] = False
         rest = rest[keep]
     return None
 
