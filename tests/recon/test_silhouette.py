@@ -4,7 +4,6 @@ sections of ray-cast cylinders, a synthetic frame end to end through the CLI, an
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -14,6 +13,7 @@ from prunevis.model import Branch, Cylinder, StackedCircles, Tree, Trunk
 from prunevis.model.cloud_header import ply_bytes
 from prunevis.recon.frame_fit import model_depth, tree_parts
 from prunevis.recon.silhouette import cloud_depth, cross_sections
+from prunevis.stereo.camera import Camera
 
 from ..conftest import real_path
 
@@ -21,14 +21,9 @@ from ..conftest import real_path
 SENSOR_TO_TREE = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, -1.5], [0, -1.0, 0, 0.6], [0, 0, 0, 1.0]])
 
 
-@dataclass(frozen=True)
-class Cam:
-    fx: float = 1200.0
-    fy: float = 1200.0
-    cx: float = 200.0
-    cy: float = 300.0
-    width: int = 400
-    height: int = 600
+def Cam() -> Camera:
+    """The test camera (the project's own pinhole camera)."""
+    return Camera(fx=1200.0, fy=1200.0, cx=200.0, cy=300.0, width=400, height=600)
 
 
 def _tree() -> Tree:
@@ -45,7 +40,7 @@ def _tree() -> Tree:
     return Tree("t", trunk, tuple(branches))
 
 
-def _sensor_points(depth: np.ndarray, cam: Cam) -> np.ndarray:
+def _sensor_points(depth: np.ndarray, cam: Camera) -> np.ndarray:
     rows, cols = np.nonzero(np.isfinite(depth))
     z = depth[rows, cols]
     return np.column_stack([(cols - cam.cx) * z / cam.fx, (rows - cam.cy) * z / cam.fy, z])

@@ -4,7 +4,6 @@ real DATR frames by both routes."""
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -13,18 +12,14 @@ from scipy.spatial.transform import Rotation
 from prunevis.cli import main
 from prunevis.model import StackedCircles, Tree, Trunk
 from prunevis.recon.frame_fit import frame_figures, model_depth, tree_parts
+from prunevis.stereo.camera import Camera
 
 from ..conftest import real_path
 
 
-@dataclass(frozen=True)
-class Cam:
-    fx: float = 600.0
-    fy: float = 600.0
-    cx: float = 160.0
-    cy: float = 120.0
-    width: int = 320
-    height: int = 240
+def Cam() -> Camera:
+    """The test camera (the project's own pinhole camera)."""
+    return Camera(fx=600.0, fy=600.0, cx=160.0, cy=120.0, width=320, height=240)
 
 
 # the camera 1.5 m in front of the tree (tree +y), looking along +y: x right, y down (= -z), z forward
