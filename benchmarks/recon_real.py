@@ -3,7 +3,8 @@
 - ``real_figures()``: each real scan in ../shared/real with a QSM of the same cloud (archi-tree1 against
   TreeQSM, AdTree's tree7 against PyTLidar's TreeQSM; tree1 without one) reconstructed with
   ``--units m --up +z`` and with both chosen automatically: primaries found against the QSM's (BranchOrder 1),
-  matched within a union gate of 10 % of the tree's height, the median relative diameter difference of the
+  matched within a union gate of 10 % of the tree's height (the QSM's union points taken into the tree's frame:
+  with up chosen the tree comes back turned so that up is +z), the median relative diameter difference of the
   matched ones, the trunk diameter at 1.3 m against the QSM's, and the wall time of the pipeline.
 - ``against_revision(rev)`` (``BENCH_RECON_AGAINST=<rev>``): the pipeline's wall time on a 15k-point real
   cloud (tree7), on a fused two-view synthetic capture and on archi-tree1 (LAS), for this tree and for revision
@@ -45,7 +46,9 @@ def qsm_primaries(path: Path) -> tuple[np.ndarray, np.ndarray, float]:
     return np.array(starts), np.array(diam), float(2 * trunk[np.argmin(np.abs(z - 1.3)), 0])
 
 
-def compare(tree, qsm: Path | None) -> str:
+def compare(tree, qsm: Path | None, to_tree: np.ndarray | None = None) -> str:
+    """The figures of ``tree`` against the QSM table ``qsm``, whose points are taken into the tree's frame
+    by ``to_tree`` (4, 4; the provenance's "sensor_to_tree": with up chosen the tree comes back turned up)."""
     from scipy.optimize import linear_sum_assignment
 
     c = tree.trunk.circles
@@ -55,6 +58,8 @@ def compare(tree, qsm: Path | None) -> str:
     if qsm is None:
         return text
     starts, diam, q_trunk = qsm_primaries(qsm)
+    if to_tree is not None:
+        starts = starts @ to_tree[:3, :3].T + to_tree[:3, 3]
     ours = np.array([b.circles.centers[0] for b in tree.branches]).reshape(-1, 3)
     height = float(np.ptp(np.concatenate([c.centers] + [b.circles.centers for b in tree.branches])[:, 2]))
     gate = 0.1 * height
@@ -82,7 +87,8 @@ def real_figures(say) -> None:
             except PrunevisError as exc:
                 say(f"{name} ({label}): error: {exc}")
                 continue
-            say(f"{name} ({label}): {compare(result.tree, qsm)}; {time.perf_counter() - t0:.1f} s")
+            to_tree = np.asarray(result.provenance["sensor_to_tree"])
+            say(f"{name} ({label}): {compare(result.tree, qsm, to_tree)}; {time.perf_counter() - t0:.1f} s")
 
 
 def time_child(source: str) -> None:
