@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prunevis.recon.circles import circumcircles, layered_circles, ransac_circle, running_median
+from prunevis.recon.circles import circumcircles, grows, layered_circles, ransac_circle, running_median
 from prunevis.recon.config import ReconConfig
 
 
@@ -55,3 +55,21 @@ def test_layered_circles_ignore_a_branch_beside_the_trunk() -> None:
     assert len(stack.radii) >= 25
     assert np.all(np.abs(stack.radii - 0.03) < 0.004), stack.radii
     assert np.all(np.linalg.norm(stack.centers[:, :2], axis=1) < 0.004)
+
+
+def test_a_trunk_stack_with_limited_growth_does_not_thicken_upwards() -> None:
+    """A column that widens from 5 to 10 cm over a metre (a limb's base taken into the trunk's layers) is
+    flagged by ``grows``; fitted with ``limit_growth`` no circle is wider than 1 + ``trunk_growth`` times
+    the narrowest of the ``trunk_growth_m`` below it."""
+    rng = np.random.default_rng(3)
+    z = rng.uniform(0, 2.0, 20000)
+    t = rng.uniform(0, 2 * np.pi, 20000)
+    r = np.interp(z, [0.0, 1.0, 2.0], [0.05, 0.05, 0.10])
+    pts = np.column_stack([r * np.cos(t), r * np.sin(t), z]) + rng.normal(0, 0.0007, (20000, 3))
+    cfg = ReconConfig()
+    free = layered_circles(pts, cfg, np.random.default_rng(0), 0.02, 0.0, np.zeros(2), 0.05)
+    assert grows(free, cfg) and free.radii.max() > 0.08
+    held = layered_circles(pts, cfg, np.random.default_rng(0), 0.02, 0.0, np.zeros(2), 0.05, limit_growth=True)
+    assert not grows(held, cfg.replace(trunk_growth=cfg.trunk_growth + 0.01))  # within the rule, to rounding
+    assert held.radii.max() < (1 + cfg.trunk_growth) * 0.05 + 0.002
+    assert np.all(np.abs(held.radii[held.centers[:, 2] < 0.95] - 0.05) < 0.002)  # below the widening: unchanged

@@ -208,9 +208,21 @@ def _median(values: list[float]) -> float:
     return v[h] if len(v) % 2 else 0.5 * (v[h - 1] + v[h])
 
 
+def grows(stack: LayeredCircles, cfg: ReconConfig) -> bool:
+    """Whether a stack's radius anywhere exceeds ``1 + cfg.trunk_growth`` x the narrowest of the
+    ``cfg.trunk_growth_m`` below it: a trunk does not thicken upwards, so that is a branch running
+    beside it, taken into the circles of those layers."""
+    z, r = stack.centers[:, 2], stack.radii
+    for i in range(1, len(r)):
+        below = r[(z < z[i]) & (z >= z[i] - cfg.trunk_growth_m)]
+        if len(below) and r[i] > (1 + cfg.trunk_growth) * below.min():
+            return True
+    return False
+
+
 def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
                     z_start: float, start_center: np.ndarray, start_radius: float,
-                    max_radius: float = 0.3, trusted_start: bool = False) -> LayeredCircles:
+                    max_radius: float = 0.3, trusted_start: bool = False, limit_growth: bool = False) -> LayeredCircles:
     """Stack circles up +z through ``points`` (n, 3) from ``z_start`` in layers of ``layer_m``.
 
     The first window is centred on ``start_center`` (2,) with radius scaled from ``start_radius``; each
@@ -220,7 +232,9 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
     rejected; ``cfg.max_missed_layers`` rejections in a
     row, or running out of points, end the stack. With ``trusted_start`` (the start circle was fitted
     to the structure's own points) the first circle is held to it as the later ones are to their
-    predictions. No circle is narrower than the inlier distance (a clump of noise fits any tiny circle).
+    predictions. No circle is narrower than the inlier distance (a clump of noise fits any tiny circle);
+    with ``limit_growth`` none is wider than ``1 + cfg.trunk_growth`` x the narrowest radius (median of
+    three) of the ``cfg.trunk_growth_m`` below it (``grows``).
     """
     order = np.argsort(points[:, 2], kind="stable")
     z = points[order, 2]
@@ -228,6 +242,7 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
     centers: list[tuple[complex, float]] = []
     radii: list[float] = []
     counts: list[int] = []
+    below: list[tuple[float, float]] = []  # (height, median radius) of the accepted layers
     ref_c, ref_r = complex(start_center[0], start_center[1]), float(start_radius)
     missed = 0
     z_top = float(z[-1]) if len(z) else z_start
@@ -242,6 +257,9 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
         held = bool(centers) or trusted_start
         lo_r = ref_r * (1 - cfg.radius_jump) if held else 0.001
         hi_r = min(ref_r * (1 + cfg.radius_jump), max_radius) if held else max_radius
+        narrowest = [r for h, r in below if h >= z0 - 0.5 * layer_m - cfg.trunk_growth_m] if limit_growth else []
+        if narrowest:
+            hi_r = min(hi_r, (1 + cfg.trunk_growth) * min(narrowest))
         prior = (pred, ref_r, cfg.prior_weight) if held and cfg.prior_weight > 0 else None
         lo_r = max(lo_r, 0.001, min(cfg.circle_inlier_m, 0.5 * hi_r))
         circle = _ransac(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (lo_r, hi_r), prior)
@@ -256,6 +274,7 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
         radii.append(circle[1])
         counts.append(len(win))
         ref_r = _median(radii[-3:])
+        below.append((z0 - 0.5 * layer_m, ref_r))
     if not centers:
         return LayeredCircles(np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64))
     r = running_median(np.asarray(radii), cfg.radius_median)

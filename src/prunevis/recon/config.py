@@ -42,7 +42,9 @@ class ReconConfig:
     is rejected, and so is one whose centre is more than ``centre_jump`` radii from where the circles
     below predict it; ``max_missed_layers`` rejected layers in a row end the trunk, which is then
     picked up again above the gap where it goes on; no trunk circle is wider than ``trunk_taper_cap``
-    x the median of the lowest five. The predicted circle
+    x the median of the lowest five; a leader's trunk that is, or that grows anywhere to more than
+    ``1 + trunk_growth`` x the narrowest of the ``trunk_growth_m`` below (a limb running beside it taken
+    into its layers), is fitted again with both limits (recon/topology.py). The predicted circle
     counts as ``prior_weight`` points in the RANSAC score and the refinement (0: off). When the
     points' robust spread about the fitted trunk surface times ``noise_inlier_factor`` exceeds the
     inlier distances, the trunk is refitted and the branches fitted with that wider inlier distance.
@@ -98,6 +100,8 @@ class ReconConfig:
     noise_inlier_factor: float = 1.5
     max_missed_layers: int = 8
     trunk_taper_cap: float = 1.3
+    trunk_growth: float = 0.25
+    trunk_growth_m: float = 1.0
     trunk_clearance_m: float = 0.012
     cluster_eps_m: float = 0.012
     cluster_spacing_factor: float = 3.5

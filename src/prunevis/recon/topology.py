@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import PrunevisError
-from .circles import LayeredCircles, layered_circles, ransac_circle
+from .circles import LayeredCircles, grows, layered_circles, ransac_circle
 from .config import ReconConfig
 from .graph import CloudGraph, SegmentTree, cloud_graph, segment_tree
 from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
@@ -125,7 +125,9 @@ def leader_layer(points: np.ndarray, layer_m: float, min_points: int = 40) -> fl
 
 def fit_leader(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator) -> LayeredCircles:
     """Stacked circles (z layers of ``cfg.trunk_layer_m``) of the leader's points (n, 3), from a circle
-    on its lowest layers (at least 150 points of them)."""
+    on its lowest layers (at least 150 points of them). A stack wider anywhere than ``trunk_taper_cap`` x
+    its lowest radii, or growing faster than ``circles.grows`` allows (a limb running beside the trunk
+    taken into its layers), is fitted again with both limits."""
     z0 = float(points[:, 2].min())
     height = 2 * cfg.trunk_layer_m
     while np.count_nonzero(points[:, 2] < z0 + height) < 150 and height < 16 * cfg.trunk_layer_m:
@@ -147,9 +149,9 @@ def fit_leader(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator) -
         if len(wider.radii) >= 2:
             trunk = wider
     cap = cfg.trunk_taper_cap * float(np.median(trunk.radii[:5]))  # a trunk does not thicken upwards
-    if trunk.radii.max() > cap:
+    if trunk.radii.max() > cap or grows(trunk, cfg):
         capped = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, min(circle.radius, cap),
-                                 max_radius=cap)
+                                 max_radius=cap, limit_growth=True)
         if len(capped.radii) >= 2:
             trunk = capped
     return resume_on_leader(points, trunk, cfg, rng, cap)
