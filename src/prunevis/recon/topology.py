@@ -54,16 +54,20 @@ def path_to(tree: SegmentTree, tip: int) -> list[int]:
 
 
 STEM_SEARCH = ((0.1, 1.05), (0.2, 1.05), (0.3, 1.1), (0.5, 1.15))
+HEAVY_LEADER = (0.2, 1.1)  # the heaviest way up is the leader when it ends this near the top, this straight
 
 
 def leader_path(tree: SegmentTree, g: CloudGraph) -> list[int]:
-    """Segments of the leader, base first: the straightest way from the heaviest root to a tip near
-    the top, as TreeQSM searches the stem's top. Tips within a fraction of the tree's height of the
-    point above the base at the top's height are candidates; of them the path whose length (through
-    segment centroids, every few percent of the height) over its base-to-tip distance is least is
-    the leader, when that ratio is within the search round's bound; else the search widens
-    (``STEM_SEARCH``: fraction of the height, bound). When no round's bound is met, the straightest
-    of the first round's candidates (those nearest the top) is the leader."""
+    """Segments of the leader, base first. The heaviest way up (from the heaviest root, on into the
+    child holding the most points at every fork) is the leader when its tip lies within
+    ``HEAVY_LEADER``'s fraction of the tree's height of the point above the base at the top's height
+    and its way up (through segment centroids, every few percent of the height) is at most its bound
+    x its base-to-tip distance: a leader that bends keeps its top over a straighter, lighter shoot.
+    Else the straightest way to a tip near the top, as TreeQSM searches the stem's top: tips within a
+    fraction of the height of that point are candidates, and the one whose way up is least longer
+    than its base-to-tip distance is the leader when that ratio is within the round's bound; else the
+    search widens (``STEM_SEARCH``: fraction of the height, bound). When no round's bound is met, the
+    straightest of the first round's candidates (those nearest the top) is the leader."""
     children = tree.children()
     centre = segment_centres(tree, g)
     roots = np.flatnonzero(tree.parent < 0)
@@ -87,6 +91,12 @@ def leader_path(tree: SegmentTree, g: CloudGraph) -> list[int]:
             ratios[tip] = length / max(float(np.linalg.norm(nodes[-1] - nodes[0])), 1e-12)
         return ratios[tip]
 
+    heavy = root  # TreeQSM's rule for a branch's main axis: on into the child holding the most points
+    while children[heavy]:
+        heavy = max(children[heavy], key=lambda k: (tree.weight[k], -k))
+    near_top, bound = HEAVY_LEADER
+    if heavy in tips and off[tips.index(heavy)] < near_top * height and ratio(heavy) <= bound:
+        return path_to(tree, heavy)
     first = None
     for fraction, bound in STEM_SEARCH:
         near = [t for t, d in zip(tips, off) if d < fraction * height]
