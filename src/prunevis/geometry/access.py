@@ -29,13 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .obstacles import TRUNK, TreeObstacles
-from .paths import segment_lower_bounds
+from .paths import PathBounds, path_bounds
 
 HORIZON_M = 0.06
 GROUND = "ground"
 SCORE_DECIMALS = 4  # scores (clearances, metres) are compared rounded to 0.1 mm
 SCORE_M = 10.0**-SCORE_DECIMALS
 N_DIRECTIONS = 256
+SETTLE_BATCH = 16  # directions refined per round of a query
 _GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 
 
@@ -107,14 +108,45 @@ class AccessTable:
         self.own = np.array([obstacles.index(b) for b in self.branch_ids], np.int64)
         skip = np.zeros((c, n_directions, parts), bool)
         skip[np.arange(c), :, self.own] = True  # a cut's own branch is never in its way
-        self.bounds = segment_lower_bounds(start.reshape(-1, 3), tip.reshape(-1, 3), obstacles, HORIZON_M,
-                                           skip=skip.reshape(-1, parts), anchor=obstacles.index(TRUNK),
-                                           floor_m=tool.radius_m, ceiling=self.ground.reshape(-1),
-                                           groups=np.repeat(np.arange(c), n_directions), resolution_m=SCORE_M
-                                           ).reshape(c, n_directions, parts)
+        self._paths = path_bounds(start.reshape(-1, 3), tip.reshape(-1, 3), obstacles, HORIZON_M,
+                                  skip=skip.reshape(-1, parts), anchor=obstacles.index(TRUNK),
+                                  floor_m=tool.radius_m, ceiling=self.ground.reshape(-1),
+                                  groups=np.repeat(np.arange(c), n_directions), resolution_m=SCORE_M, defer=True)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(c, n, parts) metres: the distance bounds, final where a query needed them, lower bounds elsewhere."""
+        return self._paths.values.reshape(len(self.branch_ids), -1, len(self.obstacles.keys))
+
+    @bounds.setter
+    def bounds(self, value: np.ndarray) -> None:
+        self._paths = PathBounds(np.array(value, np.float64).reshape(self._paths.values.shape))
 
     def _row(self, branch: int) -> int:
         return self.branch_ids.index(int(branch))
+
+    def _settle(self, row: int, standing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n,) scores and (n, parts) bounds of row ``row``'s directions with the parts ``standing`` (parts,)
+        bool, bounds refined until the best-scoring direction's score is final: a deferred bound is at least
+        its value and at most its high, so a direction whose high score is below the best final one is
+        never taken. Each round refines the deferred pairs that can lower the SETTLE_BATCH highest scores."""
+        n = self.directions.shape[1]
+        span = slice(row * n, (row + 1) * n)
+        paths = self._paths
+        while True:
+            value, high, deferred = paths.values[span], paths.high[span], paths.deferred[span] & standing
+            top = np.minimum(np.where(standing, high, np.inf).min(axis=1), self.ground[row])
+            need = deferred & (value < top[:, None])  # pairs whose final bound may lie below the direction's top
+            score = np.round(top, SCORE_DECIMALS)
+            best = int(np.argmax(score))
+            if not need[best].any():
+                return score, value
+            ahead = np.flatnonzero(need.any(axis=1) & (score >= score[best] - 0.5 * SCORE_M))
+            if len(ahead) < SETTLE_BATCH:
+                ahead = np.argsort(-np.where(need.any(axis=1), score, -np.inf), kind="stable")[:SETTLE_BATCH]
+            pick = np.zeros((len(paths.values), len(standing)), bool)
+            pick[row * n + ahead] = need[ahead]
+            paths.refine(pick)
 
     def check(self, branch: int, removed: Iterable[int] = ()) -> tuple[bool, float, int, tuple[str | int, ...]]:
         """(reachable, clearance_m, direction index, blocked_by) of cut ``branch`` once ``removed`` are gone."""
@@ -124,12 +156,20 @@ class AccessTable:
         for b in removed:
             if int(b) in self.obstacles.keys:
                 standing[self.obstacles.index(int(b))] = False
-        dist = np.concatenate([self.bounds[row][:, standing], self.ground[row][:, None]], axis=1)
-        score = np.round(dist.min(axis=1), SCORE_DECIMALS)
+        score, _ = self._settle(row, standing)
         best = int(np.argmax(score))
-        clearance = float(score[best]) - self.tool.radius_m
+        radius = self.tool.radius_m
+        at = row * self.directions.shape[1] + best
+        paths = self._paths
+        unsure = paths.deferred[at] & standing & (paths.values[at] < radius) & (paths.high[at] >= radius)
+        if unsure.any():
+            pick = np.zeros(paths.values.shape, bool)
+            pick[at] = unsure
+            paths.refine(pick)
+        below = np.where(paths.deferred[at], paths.high[at], paths.values[at]) < radius
+        clearance = float(score[best]) - radius
         keys = [k for k, s in zip(self.obstacles.keys, standing) if s] + [GROUND]
-        blocked = tuple(k for k, d in zip(keys, dist[best]) if d < self.tool.radius_m)
+        blocked = tuple(k for k, d in zip(keys, np.append(below[standing], self.ground[row, best] < radius)) if d)
         return clearance >= 0.0, clearance, best, blocked
 
     def reachable(self, branch: int, removed: Iterable[int] = ()) -> bool:

@@ -104,6 +104,14 @@ class _Culled:
         _refine(*self.args, ki, si, pi, self.result, self.fmin, self.parts, self.horizon, self.levels, self.tol)
         self.open_ &= ~select
 
+    def run_pairs(self, rows: np.ndarray, pairs: np.ndarray) -> None:
+        """Refine every open interval of the pairs ``pairs`` (r, p) bool of segments ``rows`` (r,) int."""
+        open_ = self.open_[rows] & pairs[:, None, :]
+        ri, si, pi = np.nonzero(open_)
+        _refine(*self.args, rows[ri], si, pi, self.result, self.fmin, self.parts, self.horizon, self.levels,
+                self.tol)
+        self.open_[rows] &= ~pairs[:, None, :]
+
     def keep_coarse(self, pairs: np.ndarray) -> None:
         """Pairs ``pairs`` (k, p) bool keep their coarse bound, unrefined."""
         self.result[pairs] = self.coarse[pairs]
@@ -121,6 +129,10 @@ class _Culled:
         """Refine every open interval of ``rows`` (k,) bool."""
         self._run(rows[:, None, None])
 
+    def final(self) -> np.ndarray:
+        """(k, p) metres: the bounds as they stand (a pair's is final once it has no open interval)."""
+        return np.where(self.ends, 0.0, np.minimum(np.minimum(self.result, self.cheap), self.horizon))
+
     def best(self) -> np.ndarray:
         """(k,) metres: min(anchor's bound, cap), the best score any query gives a segment (anchor refined)."""
         return np.minimum(np.where(self.ends[:, self.anchor_part], 0.0, self.result[:, self.anchor_part]), self.cap)
@@ -132,13 +144,14 @@ class _Culled:
         return np.minimum(self.best()[rows], np.where(self.others[rows], value, np.inf).min(axis=1))
 
 
-def _by_groups(state: _Culled, groups: np.ndarray, resolution: float) -> None:
+def _by_groups(state: _Culled, groups: np.ndarray, resolution: float, defer: bool) -> None:
     """Refine with ``groups`` (k,) int: in each group the segment with the best lower bound (the first) is
     refined fully, at all-standing score L, which every query gives it or more. A segment whose upper bound
     on any query's score (its anchor's smallest sample, cap) is below L by more than the rounding (2
     ``resolution``), or at most L and after it (ties go to the first), is never taken: it keeps its coarse
     bounds. Of the others, a pair with a sample below L - 2 resolution keeps its coarse bound too: while
-    that part stands the segment is not taken, and otherwise its bound is not asked for."""
+    that part stands the segment is not taken, and otherwise its bound is not asked for. With ``defer`` the
+    pairs left after that stay open (``PathBounds.refine``)."""
     k, anchor, margin = len(groups), state.anchor_part, state.margin
     top = np.minimum(np.where(state.ends[:, anchor], 0.0, state.fmin[:, anchor]), state.cap)
     pair_low = np.where(state.ends, 0.0, np.where(state.others, state.coarse - margin, np.inf)).min(axis=1)
@@ -163,7 +176,35 @@ def _by_groups(state: _Culled, groups: np.ndarray, resolution: float) -> None:
     rest = ~lead & ~losers
     state.anchor(rest)
     state.keep_coarse(rest[:, None] & state.others & (state.fmin < bar[:, None] - 2.0 * resolution))
-    state.pairs(rest)
+    if not defer:
+        state.pairs(rest)
+
+
+class PathBounds:
+    """The bounds of ``path_bounds``: ``values`` (k, p) metres, final except on the pairs ``deferred`` (k, p)
+    holds, which read a lower bound (their coarse bound less the margin) and whose final bound is at most
+    ``high`` (k, p) (their smallest sample); ``refine`` makes them final. A final bound equals the one
+    ``segment_lower_bounds`` gives."""
+
+    def __init__(self, values: np.ndarray, state: _Culled | None = None) -> None:
+        self.values = values
+        self.high = values.copy()
+        self.deferred: np.ndarray = np.zeros(values.shape, bool)
+        self._state = state
+        if state is not None:
+            self.deferred = np.asarray(state.open_.any(axis=1), bool)
+            self.values[self.deferred] = np.maximum(state.coarse - state.margin, 0.0)[self.deferred]
+            self.high[self.deferred] = np.minimum(state.fmin, state.horizon)[self.deferred]
+
+    def refine(self, pairs: np.ndarray) -> None:
+        """Make the bounds of the deferred pairs among ``pairs`` (k, p) bool final, in place."""
+        pairs = pairs & self.deferred
+        if self._state is None or not pairs.any():
+            return
+        rows = np.flatnonzero(pairs.any(axis=1))
+        self._state.run_pairs(rows, pairs[rows])
+        self.values[pairs] = self.high[pairs] = self._state.final()[pairs]
+        self.deferred &= ~pairs
 
 
 def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
@@ -181,6 +222,17 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
     of largest score (min over the parts standing and ceiling, rounded to ``resolution_m``; ties to the
     first); the bounds of a segment that cannot be taken by any query are left unrefined (module docstring).
     """
+    return path_bounds(a, b, parts, horizon_m, coarse_m, levels, tol_m, skip=skip, anchor=anchor, floor_m=floor_m,
+                       ceiling=ceiling, groups=groups, resolution_m=resolution_m).values
+
+
+def path_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
+                coarse_m: float = 0.04, levels: int = 3, tol_m: float = 0.00125, *,
+                skip: np.ndarray | None = None, anchor: int | None = None, floor_m: float = 0.0,
+                ceiling: np.ndarray | None = None, groups: np.ndarray | None = None,
+                resolution_m: float = 1e-4, defer: bool = False) -> PathBounds:
+    """``segment_lower_bounds`` as ``PathBounds``; with ``defer`` (and groups), the pairs of segments that
+    some query may take are left for ``PathBounds.refine`` (a query then refines only what it needs)."""
     a, b = np.asarray(a, np.float64).reshape(-1, 3), np.asarray(b, np.float64).reshape(-1, 3)
     k, ab = len(a), b - a
     length = np.linalg.norm(ab, axis=1)
@@ -212,7 +264,7 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
     if anchor is not None and k:
         f[:, anchor] = fa.reshape(-1)
     if k == 0 or n_parts == 0:
-        return np.full((k, n_parts), horizon_m)
+        return PathBounds(np.full((k, n_parts), horizon_m))
     f = f.reshape(k, s + 1, n_parts)
     # a segment with an end inside a part meets it (a segment wholly inside never crosses the surface)
     ends = np.any(parts.inside(np.concatenate([a, b]), np.tile(want, (2, 1))).reshape(2, k, n_parts), axis=0)
@@ -234,9 +286,9 @@ def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: 
             state.anchor(everything)
             state.pairs(everything)
         else:
-            _by_groups(state, np.asarray(groups, np.int64).reshape(k), resolution_m)
-    result = np.minimum(np.minimum(result, cheap), horizon_m)
-    return np.where(ends, 0.0, result)
+            _by_groups(state, np.asarray(groups, np.int64).reshape(k), resolution_m, defer)
+        return PathBounds(state.final(), state)
+    return PathBounds(np.where(ends, 0.0, np.minimum(np.minimum(result, cheap), horizon_m)))
 
 
 def capsule_mesh_distance(a: np.ndarray, b: np.ndarray, radius_m: float, vertices: np.ndarray,
