@@ -4,10 +4,11 @@
 
 In one run this prints, for the workload (all LTR cuts x 256 directions, tool R 1.5 cm, S 30 cm):
 - ours, meshes: prunevis.geometry.access.AccessTable on the tree's part meshes (Open3D BVH per part,
-  box culling, coarse-to-fine certified bounds refined only where they can decide a query), then the
-  greedy cutting order; best of N warm runs (BVHs built) and the cold first run;
-- every pair refined: the same bounds with no culling of what cannot decide a query (the engine before
-  that culling), once, with a check that the answers (reachable, clearance, direction, blockers) are the same;
+  box culling, coarse-to-fine certified bounds, each (path, part) pair measured and refined only when a
+  query of the cutting order needs it), then the greedy cutting order; best of N warm runs (BVHs built)
+  and the cold first run;
+- every pair refined: the same bounds for every pair (the engine before it worked them out on demand),
+  once, with a check that the answers (reachable, clearance, direction, blockers) are the same;
 - ours, frusta: the same against an obstacle model of 10^4 frusta (the tree's circle chains plus random
   secondary shoots on its branches), meshes left out;
 - baseline (brute force): every path sampled at the engine's finest spacing (1.25 mm) and every sample
@@ -110,8 +111,9 @@ def run_workload(label: str, tree, ids, obstacles, frusta: bool, repeats: int, b
 
 
 def full_refinement(table, ids, found) -> tuple[float, float, bool]:
-    """Wall and CPU seconds of the same paths with every (path, part) pair refined (no culling: the engine
-    before it culled), then the cutting order on it; and whether its answers equal ``found``."""
+    """Wall and CPU seconds of the same paths with every (path, part) pair refined (the engine before it
+    worked bounds out on demand), then the cutting order on it; and whether its answers equal ``found``.
+    ``table`` keeps those bounds."""
     from prunevis.geometry.access import HORIZON_M
     from prunevis.geometry.paths import segment_lower_bounds
 
@@ -119,11 +121,9 @@ def full_refinement(table, ids, found) -> tuple[float, float, bool]:
     t, c = time.perf_counter(), time.process_time()
     start = (table.points[:, None] - tool.standoff_m * table.directions).reshape(-1, 3)
     tip = (table.points[:, None] - tool.radius_m * table.directions).reshape(-1, 3)
-    bounds = segment_lower_bounds(start, tip, table.obstacles, HORIZON_M).reshape(table.bounds.shape)
-    table.bounds, kept = bounds, table.bounds
-    again = table.cutting_order(ids)
+    table.bounds = segment_lower_bounds(start, tip, table.obstacles, HORIZON_M).reshape(table.bounds.shape)
+    again = table.cutting_order(ids)  # on the bounds just set, all final
     wall, cpu = time.perf_counter() - t, time.process_time() - c
-    table.bounds = kept
     same = all((a.branch, a.reachable, a.clearance_m, a.blocked_by) == (b.branch, b.reachable, b.clearance_m,
                                                                         b.blocked_by)
                and np.array_equal(a.direction, b.direction) for a, b in zip(found, again, strict=True))

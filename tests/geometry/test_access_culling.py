@@ -1,6 +1,6 @@
-"""The access table refines only the distances that can decide a query (the trunk first, then the parts
-that can fall below it or the tool radius, then only the directions some query can choose): every query
-must get the same answer as from the full refinement of every pair."""
+"""The access table works bounds out only where a query needs them (the trunk's first pass at once, then,
+per query, the pairs that can decide it): every query must get the same answer as from the full
+refinement of every pair."""
 
 from __future__ import annotations
 

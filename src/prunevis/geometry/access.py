@@ -4,6 +4,9 @@ The tool is a capsule of radius R whose axis runs along a unit direction d from 
 standoff) to cut_point - R d (the head touching the cut point). For every cut and every candidate direction
 the table holds a lower bound on the distance from that axis path to each obstacle part (``paths``); a cut
 is reachable from d when every part still standing, other than its own branch, is at least R away.
+The bounds are worked out when a query needs them (``PathBounds``; the trunk's first pass at once): a
+query settles the pairs that can decide its answer, and gets the answer it would get with every bound
+final, since a bound not final lies between its value and its high (``_settle``).
 
 Directions: the plan's default approach d0 first, then ``n - 1`` points of a Fibonacci spiral on the
 hemisphere d . d0 >= 0, ordered by their angle from d0. The best direction has the largest clearance;
@@ -29,14 +32,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .obstacles import TRUNK, TreeObstacles
-from .paths import PathBounds, path_bounds
+from .paths import FINAL, PathBounds
 
 HORIZON_M = 0.06
 GROUND = "ground"
 SCORE_DECIMALS = 4  # scores (clearances, metres) are compared rounded to 0.1 mm
 SCORE_M = 10.0**-SCORE_DECIMALS
 N_DIRECTIONS = 256
-SETTLE_BATCH = 16  # directions refined per round of a query
+SETTLE_BATCH = 16  # directions a query's round works on
 _GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 
 
@@ -108,10 +111,8 @@ class AccessTable:
         self.own = np.array([obstacles.index(b) for b in self.branch_ids], np.int64)
         skip = np.zeros((c, n_directions, parts), bool)
         skip[np.arange(c), :, self.own] = True  # a cut's own branch is never in its way
-        self._paths = path_bounds(start.reshape(-1, 3), tip.reshape(-1, 3), obstacles, HORIZON_M,
-                                  skip=skip.reshape(-1, parts), anchor=obstacles.index(TRUNK),
-                                  floor_m=tool.radius_m, ceiling=self.ground.reshape(-1),
-                                  groups=np.repeat(np.arange(c), n_directions), resolution_m=SCORE_M, defer=True)
+        self._paths = PathBounds(start.reshape(-1, 3), tip.reshape(-1, 3), obstacles, HORIZON_M,
+                                 skip=skip.reshape(-1, parts), measured=[obstacles.index(TRUNK)])
 
     @property
     def bounds(self) -> np.ndarray:
@@ -120,33 +121,37 @@ class AccessTable:
 
     @bounds.setter
     def bounds(self, value: np.ndarray) -> None:
-        self._paths = PathBounds(np.array(value, np.float64).reshape(self._paths.values.shape))
+        """Replace every bound by ``value`` (c, n, parts), all final."""
+        self._paths.values = np.array(value, np.float64).reshape(self._paths.values.shape)
+        self._paths.high = self._paths.values.copy()
+        self._paths.stage[:] = FINAL
 
     def _row(self, branch: int) -> int:
         return self.branch_ids.index(int(branch))
 
-    def _settle(self, row: int, standing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(n,) scores and (n, parts) bounds of row ``row``'s directions with the parts ``standing`` (parts,)
-        bool, bounds refined until the best-scoring direction's score is final: a deferred bound is at least
-        its value and at most its high, so a direction whose high score is below the best final one is
-        never taken. Each round refines the deferred pairs that can lower the SETTLE_BATCH highest scores."""
+    def _settle(self, row: int, standing: np.ndarray) -> np.ndarray:
+        """(n,) scores of row ``row``'s directions with the parts ``standing`` (parts,) bool, the best one
+        final: bounds are worked out (``PathBounds``) until the best-scoring direction's top (its smallest
+        upper bound) is certain. A pair not final lies between its value and its high, so a direction's
+        score is at most its top, and its top is its score once no pair below it is still open. Each round
+        takes, in each of the SETTLE_BATCH directions of highest top still in doubt, the pair of lowest value
+        one stage on."""
         n = self.directions.shape[1]
         span = slice(row * n, (row + 1) * n)
         paths = self._paths
         while True:
-            value, high, deferred = paths.values[span], paths.high[span], paths.deferred[span] & standing
+            value, high = paths.values[span], paths.high[span]
             top = np.minimum(np.where(standing, high, np.inf).min(axis=1), self.ground[row])
-            need = deferred & (value < top[:, None])  # pairs whose final bound may lie below the direction's top
+            need = (paths.stage[span] != FINAL) & standing & (value < top[:, None])  # may lie below the top
             score = np.round(top, SCORE_DECIMALS)
             best = int(np.argmax(score))
             if not need[best].any():
-                return score, value
-            ahead = np.flatnonzero(need.any(axis=1) & (score >= score[best] - 0.5 * SCORE_M))
-            if len(ahead) < SETTLE_BATCH:
-                ahead = np.argsort(-np.where(need.any(axis=1), score, -np.inf), kind="stable")[:SETTLE_BATCH]
-            pick = np.zeros((len(paths.values), len(standing)), bool)
-            pick[row * n + ahead] = need[ahead]
-            paths.refine(pick)
+                return score
+            waiting = np.flatnonzero(need.any(axis=1))
+            ahead = waiting[np.argsort(-score[waiting], kind="stable")[:SETTLE_BATCH]]
+            lowest = np.zeros_like(need[ahead])
+            lowest[np.arange(len(ahead)), np.argmin(np.where(need[ahead], value[ahead], np.inf), axis=1)] = True
+            paths.advance(row * n + ahead, lowest)
 
     def check(self, branch: int, removed: Iterable[int] = ()) -> tuple[bool, float, int, tuple[str | int, ...]]:
         """(reachable, clearance_m, direction index, blocked_by) of cut ``branch`` once ``removed`` are gone."""
@@ -156,17 +161,17 @@ class AccessTable:
         for b in removed:
             if int(b) in self.obstacles.keys:
                 standing[self.obstacles.index(int(b))] = False
-        score, _ = self._settle(row, standing)
+        score = self._settle(row, standing)
         best = int(np.argmax(score))
         radius = self.tool.radius_m
         at = row * self.directions.shape[1] + best
         paths = self._paths
-        unsure = paths.deferred[at] & standing & (paths.values[at] < radius) & (paths.high[at] >= radius)
-        if unsure.any():
-            pick = np.zeros(paths.values.shape, bool)
-            pick[at] = unsure
-            paths.refine(pick)
-        below = np.where(paths.deferred[at], paths.high[at], paths.values[at]) < radius
+        while True:  # settle the bounds of the best direction that may lie either side of the radius
+            unsure = (paths.stage[at] != FINAL) & standing & (paths.values[at] < radius) & (paths.high[at] >= radius)
+            if not unsure.any():
+                break
+            paths.advance(np.array([at]), unsure[None])
+        below = paths.high[at] < radius
         clearance = float(score[best]) - radius
         keys = [k for k, s in zip(self.obstacles.keys, standing) if s] + [GROUND]
         blocked = tuple(k for k, d in zip(keys, np.append(below[standing], self.ground[row, best] < radius)) if d)

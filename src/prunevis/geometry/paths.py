@@ -6,31 +6,28 @@ samples every segment at spacing <= ``coarse_m``; for each part, the intervals w
 ``tol`` below that part's smallest sample so far are split in 4 and sampled again (that part only), for
 ``levels`` rounds. The result is a lower bound within max(tol, coarse_m / (2 * 4**levels)) of the true
 minimum (1.25 mm with the defaults: 4 cm, 3 levels) wherever that minimum is below H - coarse_m / 2; at
-and beyond the horizon it reads H.
-A segment that crosses a surface, or has an end inside a part, gets 0.
+and beyond the horizon it reads H. A segment that crosses a surface, or has an end inside a part, gets 0.
+Samples whose point is H or more from a part's bounding box are not measured (they read H).
 
-Culling for tool access (``anchor``): when one part stands in every query (the trunk) and a query asks only
-for the smallest bound over the parts standing and whether a bound is below a floor (the tool radius R),
-another part's bound matters only where it can fall below the level max(min(anchor's bound, ``ceiling``),
-floor). Every sample of a pair, so every bound its refinement gives, is at least its coarse bound (the
-smallest over its first-pass intervals) less m = max(tol, coarse_m / (2 * 4**levels)). So (1) before any
-distance is measured, a pair whose coarse bound from the parts' bounding boxes is m or more above
-max(min(anchor's smallest sample, ceiling), floor) keeps that bound; (2) the anchor is refined first, and a
-pair whose coarse bound is m or more above the level is not refined and keeps its coarse bound. Both stay
-certified lower bounds above the level, as the refined ones would be, so every such query gets the answer of
-the full refinement. (3) With ``groups`` (a cut's directions, of which a query takes the best-scoring one),
-each group's most promising segment is refined first and exactly; segments that no query can then take,
-and pairs whose part, while it stands, keeps their segment from being taken, keep coarse bounds
-(``_by_groups``): the segments taken keep their exact bounds.
+A pair's bound depends on that (segment, part) pair alone, so ``PathBounds`` works pair by pair, on demand:
+a pair is unmeasured (its bound is at least its bounding-box bound less m), measured (first pass: at least
+its coarse bound, the smallest over its intervals, less m; at most its smallest sample) or final. Here
+m = max(tol, coarse_m / (2 * 4**levels)): every sample of an interval is at least the interval's bound, and
+refinement stops on a piece once its bound is within tol of the smallest sample, or at the last level
+(pieces of length h / 4**levels), so every refined bound is at least the coarse bound less m. A final bound
+is the one the whole computation (``segment_lower_bounds``) gives.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
 
 _SPLIT = 4  # pieces per refined interval
+
+UNMEASURED, MEASURED, FINAL = 0, 1, 2
 
 
 class Parts(Protocol):
@@ -81,214 +78,110 @@ def _refine(a: np.ndarray, ab: np.ndarray, length: np.ndarray, s: int, f: np.nda
         g0, g1 = g[r, j], g[r, j + 1]
 
 
-Samples = tuple[np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]  # a, b - a, lengths, intervals, samples
+class PathBounds:
+    """Lower bounds on the distances from segments a-b (k, 3 each) to the p parts of ``parts``, capped at
+    ``horizon_m``, worked out pair by pair when ``advance`` asks (module docstring).
 
+    ``values`` (k, p) metres: the bound where ``stage`` (k, p) is FINAL, else a lower bound on it; ``high``
+    (k, p): an upper bound on it. ``skip`` (k, p) bool: pairs not wanted (final at the horizon). The parts
+    ``measured`` are measured at once (their first pass)."""
 
-class _Culled:
-    """The refinement of ``segment_lower_bounds`` with an anchor (module docstring): open intervals
-    ``open_`` (k, s, p) and bounds ``result`` (k, p), refined or settled row by row, in place."""
+    def __init__(self, a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
+                 coarse_m: float = 0.04, levels: int = 3, tol_m: float = 0.00125, *, skip: np.ndarray | None = None,
+                 measured: Sequence[int] = ()) -> None:
+        a, b = np.asarray(a, np.float64).reshape(-1, 3), np.asarray(b, np.float64).reshape(-1, 3)
+        k, ab = len(a), b - a
+        length = np.linalg.norm(ab, axis=1)
+        s = max(1, int(np.ceil(length.max(initial=0.0) / coarse_m)))
+        self.args = (a, ab, length, s)
+        self.parts, self.horizon, self.levels, self.tol = parts, float(horizon_m), levels, tol_m
+        self.h = (length / s)[:, None, None]
+        self.points = a[:, None] + np.linspace(0.0, 1.0, s + 1)[None, :, None] * ab[:, None]  # (k, s + 1, 3)
+        self.margin = max(tol_m, coarse_m / (2 * _SPLIT**levels))  # every refined bound >= coarse - margin
+        n_parts = parts.box_distances(self.points[:0, 0]).shape[1]
+        want = np.ones((k, n_parts), bool) if skip is None else ~np.asarray(skip, bool).reshape(k, n_parts)
+        box = parts.box_distances(self.points.reshape(-1, 3)).reshape(k, s + 1, n_parts)
+        self.near = (box < horizon_m) & want[:, None]  # the samples worth measuring
+        self.f = np.full((k, s + 1, n_parts), self.horizon)  # samples (measured ones and horizon ones)
+        self.open_ = np.zeros((k, s, n_parts), bool)  # intervals still to refine
+        self.result = np.full((k, n_parts), np.inf)  # smallest bound of the closed intervals
+        self.fmin = np.full((k, n_parts), self.horizon)  # smallest sample so far
+        box_bound = _bounds(box[:, :-1], box[:, 1:], self.h, horizon_m).min(axis=1) if k else np.zeros((0, n_parts))
+        self.stage = np.where(self.near.any(axis=1), UNMEASURED, FINAL)  # the others read the horizon
+        self.values = np.where(self.stage == UNMEASURED, np.maximum(box_bound - self.margin, 0.0), self.horizon)
+        self.high = np.full((k, n_parts), self.horizon)
+        if k and n_parts:
+            # a segment with an end inside a part meets it (a segment wholly inside never crosses the surface)
+            ends = np.any(parts.inside(np.concatenate([a, b]), np.tile(want, (2, 1))).reshape(2, k, n_parts), axis=0)
+            self.values[ends] = self.high[ends] = 0.0
+            self.stage[ends] = FINAL
+        if measured:
+            first = np.zeros((k, n_parts), bool)
+            first[:, list(measured)] = True
+            self.advance(np.arange(k), first)
 
-    def __init__(self, args: Samples, open_: np.ndarray, result: np.ndarray, fmin: np.ndarray, lb: np.ndarray,
-                 ends: np.ndarray, cheap: np.ndarray, asked: np.ndarray, anchor: int, cap: np.ndarray,
-                 floor: float, margin: float, parts: Parts, horizon: float, levels: int, tol: float) -> None:
-        self.args, self.open_, self.result, self.fmin, self.ends, self.cheap = args, open_, result, fmin, ends, cheap
-        self.coarse = lb.min(axis=1)  # (k, p): certified, and every refined bound is >= it - margin
-        self.others = asked.copy()
-        self.others[:, anchor] = False
-        self.asked, self.anchor_part, self.cap, self.floor, self.margin = asked, anchor, cap, floor, margin
-        self.parts, self.horizon, self.levels, self.tol = parts, horizon, levels, tol
+    def advance(self, rows: np.ndarray, pairs: np.ndarray) -> None:
+        """Take the pairs ``pairs`` (r, p) bool of segments ``rows`` (r,) int (distinct) one stage on: measure
+        the unmeasured ones, refine the measured ones."""
+        rows = np.asarray(rows, np.int64)
+        stage = self.stage[rows]
+        todo = pairs & (stage == MEASURED)
+        self._measure(rows, pairs & (stage == UNMEASURED))
+        self._refine(rows, todo)
 
-    def _run(self, select: np.ndarray) -> None:
-        """Refine the open intervals ``select`` (broadcasting to (k, s, p)) holds."""
-        ki, si, pi = np.nonzero(self.open_ & select)
-        _refine(*self.args, ki, si, pi, self.result, self.fmin, self.parts, self.horizon, self.levels, self.tol)
-        self.open_ &= ~select
+    def finish(self) -> np.ndarray:
+        """(k, p) metres: every bound final."""
+        while (self.stage != FINAL).any():
+            self.advance(np.arange(len(self.stage)), self.stage != FINAL)
+        return self.values
 
-    def run_pairs(self, rows: np.ndarray, pairs: np.ndarray) -> None:
-        """Refine every open interval of the pairs ``pairs`` (r, p) bool of segments ``rows`` (r,) int."""
-        open_ = self.open_[rows] & pairs[:, None, :]
-        ri, si, pi = np.nonzero(open_)
-        _refine(*self.args, rows[ri], si, pi, self.result, self.fmin, self.parts, self.horizon, self.levels,
+    def _measure(self, rows: np.ndarray, pairs: np.ndarray) -> None:
+        keep = pairs.any(axis=1)
+        rows, pairs = rows[keep], pairs[keep]
+        if not len(rows):
+            return
+        take = pairs[:, None, :] & self.near[rows]
+        n_parts = pairs.shape[1]
+        got = self.parts.distances(self.points[rows].reshape(-1, 3), self.horizon, take.reshape(-1, n_parts))
+        f = np.where(take, got.reshape(take.shape), self.f[rows])
+        self.f[rows] = f
+        lb = _bounds(f[:, :-1], f[:, 1:], self.h[rows], self.horizon)  # (r, s, p)
+        fmin = f.min(axis=1)
+        open_ = (lb < fmin[:, None] - self.tol) & pairs[:, None, :]
+        self.open_[rows] |= open_
+        self.fmin[rows] = np.where(pairs, fmin, self.fmin[rows])
+        self.result[rows] = np.where(pairs, np.where(open_, np.inf, lb).min(axis=1), self.result[rows])
+        self.values[rows] = np.where(pairs, np.maximum(lb.min(axis=1) - self.margin, 0.0), self.values[rows])
+        self.high[rows] = np.where(pairs, np.minimum(fmin, self.horizon), self.high[rows])
+        self.stage[rows] = np.where(pairs, MEASURED, self.stage[rows])
+        self._close(rows, pairs & ~open_.any(axis=1))
+
+    def _refine(self, rows: np.ndarray, pairs: np.ndarray) -> None:
+        keep = pairs.any(axis=1)
+        rows, pairs = rows[keep], pairs[keep]
+        if not len(rows):
+            return
+        ri, si, pi = np.nonzero(self.open_[rows] & pairs[:, None, :])
+        _refine(*self.args, self.f, rows[ri], si, pi, self.result, self.fmin, self.parts, self.horizon, self.levels,
                 self.tol)
         self.open_[rows] &= ~pairs[:, None, :]
+        self._close(rows, pairs)
 
-    def keep_coarse(self, pairs: np.ndarray) -> None:
-        """Pairs ``pairs`` (k, p) bool keep their coarse bound, unrefined."""
-        self.result[pairs] = self.coarse[pairs]
-        self.open_ &= ~pairs[:, None, :]
-
-    def anchor(self, rows: np.ndarray) -> None:
-        """Refine the anchor on ``rows`` (k,) bool; their pairs that cannot decide a query keep coarse bounds."""
-        column = np.zeros(self.result.shape[1], bool)
-        column[self.anchor_part] = True
-        self._run(rows[:, None, None] & column)
-        level = np.maximum(self.best(), self.floor)
-        self.keep_coarse(rows[:, None] & self.others & (self.coarse >= level[:, None] + self.margin))
-
-    def pairs(self, rows: np.ndarray) -> None:
-        """Refine every open interval of ``rows`` (k,) bool."""
-        self._run(rows[:, None, None])
-
-    def final(self) -> np.ndarray:
-        """(k, p) metres: the bounds as they stand (a pair's is final once it has no open interval)."""
-        return np.where(self.ends, 0.0, np.minimum(np.minimum(self.result, self.cheap), self.horizon))
-
-    def best(self) -> np.ndarray:
-        """(k,) metres: min(anchor's bound, cap), the best score any query gives a segment (anchor refined)."""
-        return np.minimum(np.where(self.ends[:, self.anchor_part], 0.0, self.result[:, self.anchor_part]), self.cap)
-
-    def score(self, rows: np.ndarray) -> np.ndarray:
-        """(r,) metres: the all-standing scores of segments ``rows`` (r,) int, once fully refined."""
-        value = np.where(self.ends[rows], 0.0, np.minimum(np.minimum(self.result[rows], self.cheap[rows]),
-                                                          self.horizon))
-        return np.minimum(self.best()[rows], np.where(self.others[rows], value, np.inf).min(axis=1))
-
-
-def _by_groups(state: _Culled, groups: np.ndarray, resolution: float, defer: bool) -> None:
-    """Refine with ``groups`` (k,) int: in each group the segment with the best lower bound (the first) is
-    refined fully, at all-standing score L, which every query gives it or more. A segment whose upper bound
-    on any query's score (its anchor's smallest sample, cap) is below L by more than the rounding (2
-    ``resolution``), or at most L and after it (ties go to the first), is never taken: it keeps its coarse
-    bounds. Of the others, a pair with a sample below L - 2 resolution keeps its coarse bound too: while
-    that part stands the segment is not taken, and otherwise its bound is not asked for. With ``defer`` the
-    pairs left after that stay open (``PathBounds.refine``)."""
-    k, anchor, margin = len(groups), state.anchor_part, state.margin
-    top = np.minimum(np.where(state.ends[:, anchor], 0.0, state.fmin[:, anchor]), state.cap)
-    pair_low = np.where(state.ends, 0.0, np.where(state.others, state.coarse - margin, np.inf)).min(axis=1)
-    low = np.maximum(np.minimum(np.minimum(state.coarse[:, anchor] - margin, state.cap), pair_low), 0.0)
-    n_groups = int(groups.max(initial=-1)) + 1
-    high = np.full(n_groups, -np.inf)
-    np.maximum.at(high, groups, low)
-    first = np.full(n_groups, k)
-    at_high = np.flatnonzero(low == high[groups])
-    np.minimum.at(first, groups[at_high], at_high)
-    first = np.where(first < k, first, -1)  # -1: a group with no segment
-    lead = np.zeros(k, bool)
-    lead[first[first >= 0]] = True
-    state.anchor(lead)
-    state.pairs(lead)
-    score = np.full(n_groups, -np.inf)
-    score[first >= 0] = state.score(first[first >= 0])
-    bar = score[groups]  # L of each segment's group
-    later = np.arange(k) > first[groups]
-    losers = (((top <= bar) & later) | (top < bar - 2.0 * resolution)) & ~lead
-    state.keep_coarse(losers[:, None] & state.asked)
-    rest = ~lead & ~losers
-    state.anchor(rest)
-    state.keep_coarse(rest[:, None] & state.others & (state.fmin < bar[:, None] - 2.0 * resolution))
-    if not defer:
-        state.pairs(rest)
-
-
-class PathBounds:
-    """The bounds of ``path_bounds``: ``values`` (k, p) metres, final except on the pairs ``deferred`` (k, p)
-    holds, which read a lower bound (their coarse bound less the margin) and whose final bound is at most
-    ``high`` (k, p) (their smallest sample); ``refine`` makes them final. A final bound equals the one
-    ``segment_lower_bounds`` gives."""
-
-    def __init__(self, values: np.ndarray, state: _Culled | None = None) -> None:
-        self.values = values
-        self.high = values.copy()
-        self.deferred: np.ndarray = np.zeros(values.shape, bool)
-        self._state = state
-        if state is not None:
-            self.deferred = np.asarray(state.open_.any(axis=1), bool)
-            self.values[self.deferred] = np.maximum(state.coarse - state.margin, 0.0)[self.deferred]
-            self.high[self.deferred] = np.minimum(state.fmin, state.horizon)[self.deferred]
-
-    def refine(self, pairs: np.ndarray) -> None:
-        """Make the bounds of the deferred pairs among ``pairs`` (k, p) bool final, in place."""
-        pairs = pairs & self.deferred
-        if self._state is None or not pairs.any():
-            return
-        rows = np.flatnonzero(pairs.any(axis=1))
-        self._state.run_pairs(rows, pairs[rows])
-        self.values[pairs] = self.high[pairs] = self._state.final()[pairs]
-        self.deferred &= ~pairs
+    def _close(self, rows: np.ndarray, done: np.ndarray) -> None:
+        """Pairs ``done`` (r, p) bool of segments ``rows`` (r,) have no open interval left: final."""
+        final = np.minimum(self.result[rows], self.horizon)
+        self.values[rows] = np.where(done, final, self.values[rows])
+        self.high[rows] = np.where(done, final, self.high[rows])
+        self.stage[rows] = np.where(done, FINAL, self.stage[rows])
 
 
 def segment_lower_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
                          coarse_m: float = 0.04, levels: int = 3, tol_m: float = 0.00125, *,
-                         skip: np.ndarray | None = None, anchor: int | None = None, floor_m: float = 0.0,
-                         ceiling: np.ndarray | None = None, groups: np.ndarray | None = None,
-                         resolution_m: float = 1e-4) -> np.ndarray:
+                         skip: np.ndarray | None = None) -> np.ndarray:
     """(k, p) metres: lower bounds on the smallest distance from segments a-b (k, 3 each) to each of the p
-    parts of ``parts`` (capped at ``horizon_m``; see the module docstring for the accuracy).
-
-    skip : (k, p) bool, pairs not wanted (they read ``horizon_m``). anchor : a part standing in every query;
-    then bounds of the other parts are exact (as without it) only where they can fall below
-    max(min(anchor's bound, ceiling (k,) metres), floor_m), and above it elsewhere (module docstring).
-    groups : (k,) int (with anchor), segments that are alternatives: a query takes, in each group, the segment
-    of largest score (min over the parts standing and ceiling, rounded to ``resolution_m``; ties to the
-    first); the bounds of a segment that cannot be taken by any query are left unrefined (module docstring).
-    """
-    return path_bounds(a, b, parts, horizon_m, coarse_m, levels, tol_m, skip=skip, anchor=anchor, floor_m=floor_m,
-                       ceiling=ceiling, groups=groups, resolution_m=resolution_m).values
-
-
-def path_bounds(a: np.ndarray, b: np.ndarray, parts: Parts, horizon_m: float = np.inf,
-                coarse_m: float = 0.04, levels: int = 3, tol_m: float = 0.00125, *,
-                skip: np.ndarray | None = None, anchor: int | None = None, floor_m: float = 0.0,
-                ceiling: np.ndarray | None = None, groups: np.ndarray | None = None,
-                resolution_m: float = 1e-4, defer: bool = False) -> PathBounds:
-    """``segment_lower_bounds`` as ``PathBounds``; with ``defer`` (and groups), the pairs of segments that
-    some query may take are left for ``PathBounds.refine`` (a query then refines only what it needs)."""
-    a, b = np.asarray(a, np.float64).reshape(-1, 3), np.asarray(b, np.float64).reshape(-1, 3)
-    k, ab = len(a), b - a
-    length = np.linalg.norm(ab, axis=1)
-    s = max(1, int(np.ceil(length.max(initial=0.0) / coarse_m)))
-    h = (length / s)[:, None, None]
-    pts = (a[:, None] + np.linspace(0.0, 1.0, s + 1)[None, :, None] * ab[:, None]).reshape(-1, 3)
-    margin = max(tol_m, coarse_m / (2 * _SPLIT**levels))  # every refined bound >= the coarse one - margin
-    n_parts = parts.box_distances(pts[:0]).shape[1]
-    want = np.ones((k, n_parts), bool) if skip is None else ~np.asarray(skip, bool).reshape(k, n_parts)
-    asked = want.copy()
-    cheap = np.full((k, n_parts), np.inf)  # bounds of pairs settled without measuring them
-    box = parts.box_distances(pts).reshape(k, s + 1, n_parts)
-    near = box < horizon_m  # the pairs worth measuring
-    if anchor is not None and k:
-        only = np.zeros_like(near)
-        only[..., anchor] = near[..., anchor] & want[:, None, anchor]
-        fa = parts.distances(pts, horizon_m, only.reshape(-1, n_parts))[:, anchor].reshape(k, s + 1)
-        # the anchor's bound is at most its smallest sample, so no query asks below this level
-        upper = np.maximum(np.minimum(fa.min(axis=1), horizon_m if ceiling is None else ceiling), floor_m)
-        coarse = _bounds(box[:, :-1], box[:, 1:], h, horizon_m).min(axis=1)  # <= the true coarse bound
-        settled: np.ndarray = want & (coarse - margin >= upper[:, None])
-        settled[:, anchor] = False
-        cheap = np.where(settled, coarse, np.inf)
-        want &= ~settled
-    measure = near & want[:, None]
-    if anchor is not None and k:
-        measure[..., anchor] = False  # measured above
-    f = parts.distances(pts, horizon_m, measure.reshape(-1, n_parts))
-    if anchor is not None and k:
-        f[:, anchor] = fa.reshape(-1)
-    if k == 0 or n_parts == 0:
-        return PathBounds(np.full((k, n_parts), horizon_m))
-    f = f.reshape(k, s + 1, n_parts)
-    # a segment with an end inside a part meets it (a segment wholly inside never crosses the surface)
-    ends = np.any(parts.inside(np.concatenate([a, b]), np.tile(want, (2, 1))).reshape(2, k, n_parts), axis=0)
-    lb = _bounds(f[:, :-1], f[:, 1:], h, horizon_m)  # (k, s, p)
-    fmin = f.min(axis=1)  # (k, p): the smallest sample so far
-    open_: np.ndarray = lb < fmin[:, None] - tol_m  # intervals that may hide a minimum below the samples
-    result = np.where(open_, np.inf, lb).min(axis=1)
-    open_ &= ~ends[:, None]  # those read 0 anyway
-    args: Samples = (a, ab, length, s, f)
-    if anchor is None:
-        ki, si, pi = np.nonzero(open_)
-        _refine(*args, ki, si, pi, result, fmin, parts, horizon_m, levels, tol_m)
-    else:
-        cap = np.full(k, horizon_m) if ceiling is None else np.minimum(ceiling, horizon_m)
-        state = _Culled(args, open_, result, fmin, lb, ends, cheap, asked, anchor, cap, floor_m, margin, parts,
-                        horizon_m, levels, tol_m)
-        if groups is None:
-            everything = np.ones(k, bool)
-            state.anchor(everything)
-            state.pairs(everything)
-        else:
-            _by_groups(state, np.asarray(groups, np.int64).reshape(k), resolution_m, defer)
-        return PathBounds(state.final(), state)
-    return PathBounds(np.where(ends, 0.0, np.minimum(np.minimum(result, cheap), horizon_m)))
+    parts of ``parts`` (capped at ``horizon_m``; see the module docstring for the accuracy). skip : (k, p)
+    bool, pairs not wanted (they read ``horizon_m``)."""
+    return PathBounds(a, b, parts, horizon_m, coarse_m, levels, tol_m, skip=skip).finish()
 
 
 def capsule_mesh_distance(a: np.ndarray, b: np.ndarray, radius_m: float, vertices: np.ndarray,
