@@ -17,13 +17,22 @@ In one run this prints, for the workload (all LTR cuts x 256 directions, tool R 
 - the greedy order against brute force over all orders on small crowded trees (reachable cuts, ratio).
 Timings are wall times (and the process's CPU time, all threads) on this machine, as loaded as it is during
 the run; the load average is printed first.
+
+With ``BENCH_ACCESS_AGAINST=<git revision>``: both workloads by this tree and by that revision (its src/),
+fresh processes taking turns (3 rounds each, best of 3 warm runs in each), CPU and wall seconds, and
+whether the answers (reachable, clearance, direction, blockers, order) are the same.
+``BENCH_ACCESS_ONLY_AGAINST=1`` skips the rest.
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import json
+import os
+import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -150,26 +159,81 @@ def order_against_brute_force(trees: int) -> None:
         f"= {np.mean(ratios):.3f} (min {min(ratios):.3f}); thickest-first fell short of the best on {blocked}")
 
 
+def load_tree1():
+    from prunevis.model import load_tree
+    from prunevis.pruning.algorithms import ltr_algorithm
+    from prunevis.pruning.measure import measure_tree
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tree = load_tree(TREE1)
+    return tree, ltr_algorithm(measure_tree(tree), 1.0)
+
+
+def workload_child(kind: str, out: str) -> None:
+    """One workload (``kind`` meshes or frusta) in this process: best of 3 warm runs, answers, as JSON."""
+    import prunevis
+    from prunevis.access import access_table
+    from prunevis.geometry.access import Tool
+    from prunevis.geometry.obstacles import TreeObstacles
+
+    tree, ids = load_tree1()
+    obstacles = TreeObstacles(tree) if kind == "meshes" else \
+        TreeObstacles(tree, shoot_frusta(tree, 10_000), meshes=False)
+    tool = Tool(0.015, 0.30)
+    access_table(tree, ids, tool, obstacles=obstacles).cutting_order(ids)  # BVHs built
+    wall, cpu = [], []
+    for _ in range(3):
+        t, c = time.perf_counter(), time.process_time()
+        found = access_table(tree, ids, tool, obstacles=obstacles).cutting_order(ids)
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    answers = [[a.branch, a.order, bool(a.reachable), float(a.clearance_m), [str(k) for k in a.blocked_by],
+                [float(x) for x in a.direction]] for a in found]
+    Path(out).write_text(json.dumps({"wall": min(wall), "cpu": min(cpu), "answers": answers,
+                                     "source": str(Path(prunevis.__file__).parent)}))
+
+
+def against_revision(rev: str, rounds: int = 3) -> None:
+    """Both workloads by this tree and by revision ``rev``, fresh processes taking turns."""
+    say(f"\naccess workloads against {rev} (fresh processes taking turns, {rounds} rounds each, best; "
+        f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "archive", rev, "src"], cwd=Path(__file__).resolve().parents[1],
+                                 check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        for kind in ("meshes", "frusta"):
+            runs: dict[str, list[dict]] = {"old": [], "new": []}
+            for _ in range(rounds):
+                for who, path in (("new", None), ("old", Path(tmp) / "src")):
+                    env = dict(os.environ)
+                    if path is not None:
+                        env["PYTHONPATH"] = str(path)
+                    out = Path(tmp) / f"{who}.json"
+                    subprocess.run([sys.executable, __file__, "--workload-child", kind, str(out)], env=env,
+                                   check=True)
+                    runs[who].append(json.loads(out.read_text()))
+            new, old = runs["new"], runs["old"]
+            assert old[0]["source"].startswith(tmp), old[0]["source"]
+            c1, w1 = min(r["cpu"] for r in new), min(r["wall"] for r in new)
+            c0, w0 = min(r["cpu"] for r in old), min(r["wall"] for r in old)
+            same = new[0]["answers"] == old[0]["answers"]
+            say(f"{kind}: {rev} {c0:.3f} s CPU, {w0:.3f} s wall; this tree {c1:.3f} s CPU, {w1:.3f} s wall -> "
+                f"{c0 / c1:.1f}x CPU, {w0 / w1:.1f}x wall; same answers: {same}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     from prunevis.geometry.obstacles import TreeObstacles
-    from prunevis.model import load_tree
-    from prunevis.pruning.algorithms import ltr_algorithm
-    from prunevis.pruning.measure import measure_tree
 
     if not TREE1.is_dir():
         say(f"bench access: {TREE1} is not present")
         return
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        tree = load_tree(TREE1)
-    ids = ltr_algorithm(measure_tree(tree), 1.0)
+    tree, ids = load_tree1()
     verts = len(tree.trunk.mesh.vertices if tree.trunk.mesh else []) + sum(len(b.mesh.vertices) for b in tree.branches
                                                                             if b.mesh is not None)
-    import os
-
     say(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     say(f"tree1: {len(tree.branches)} branches, {verts} mesh vertices loaded; LTR 1.0 cuts {ids}")
     repeats = 1 if args.quick else 3
@@ -181,4 +245,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:2] == ["--workload-child"]:
+        workload_child(*sys.argv[2:4])
+    else:
+        if not os.environ.get("BENCH_ACCESS_ONLY_AGAINST"):
+            main()
+        if os.environ.get("BENCH_ACCESS_AGAINST"):
+            against_revision(os.environ["BENCH_ACCESS_AGAINST"])

@@ -51,6 +51,14 @@ def access_table(tree: Tree, branch_ids: Sequence[int], tool: Tool, *, measures:
     return AccessTable(obstacles, branch_ids, points, approach, tool, tree.ground_z, n_directions)
 
 
+def settled_access_table(tree: Tree, branch_ids: Sequence[int], tool: Tool, **kwargs) -> AccessTable:
+    """``access_table`` (same arguments) with the bounds the cutting order of all ``branch_ids`` needs
+    already worked out: for a caller whose later queries must be quick (the window's main thread)."""
+    table = access_table(tree, branch_ids, tool, **kwargs)
+    table.cutting_order(list(branch_ids))
+    return table
+
+
 def access_by_branch(found: Iterable[CutAccess]) -> dict[int, dict]:
     """{branch id: the access block and checked approach} as ``make_plan(access=...)`` takes it."""
     return {c.branch: {**c.to_dict(), "approach": [float(x) for x in c.direction]} for c in found}

@@ -2,8 +2,9 @@
 draws the current cut's tool; the Automatic tab's Only reachable switch; Export with the access check.
 
 The access table of the open tree (every branch, 256 directions) is computed once per tree, tool and cut
-distance, on a worker thread (no dialog: the window stays usable), while the window model's ``access``
-reads "checking"; the marks follow when it is ready. The marks are the engine's plan
+distance, on a worker thread (no dialog: the window stays usable), with the bounds the cutting order of
+every branch needs worked out there too (later queries refine little on the main thread), while the
+window model's ``access`` reads "checking"; the marks follow when it is ready. The marks are the engine's plan
 (``prunevis.access.plan_with_access``), never a second rule here.
 """
 
@@ -62,10 +63,10 @@ class AccessController(QObject):
         return self._table if self._key == self._key_of(session) else None
 
     def _job(self, session: Session) -> Callable[[], AccessTable]:
-        from ..access import access_table, settings_tool
+        from ..access import settings_tool, settled_access_table
 
         settings = self.window.settings
-        return partial(access_table, session.tree, session.tree.branch_ids, settings_tool(settings),
+        return partial(settled_access_table, session.tree, session.tree.branch_ids, settings_tool(settings),
                        measures=session.measures, cut_distance_m=settings.cut_distance_m)
 
     def when_ready(self, session: Session, then: Callable[[AccessTable], None]) -> None:
