@@ -80,10 +80,9 @@ class MeshParts:
             near = point_box_distance(points, self.lo[cols], self.hi[cols]) < horizon_m
         else:
             near = mask[:, cols]
-        for j, part in enumerate(cols):
+        for j in np.flatnonzero(near.any(axis=0)):
+            part = cols[j]
             rows = np.flatnonzero(near[:, j])
-            if not len(rows):
-                continue
             out[rows, part] = np.minimum(self.part_distance(int(part), points[rows]), horizon_m)
         return out
 
@@ -109,7 +108,7 @@ class MeshParts:
         """(n,) metres: min(distance of each point (n, 3) to the part ``parts`` (n,) names, ``horizon_m``)."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.full(len(points), float(horizon_m))
-        for part in np.unique(parts):
+        for part in np.intersect1d(parts, self.filled):  # an empty part reads the horizon
             rows = np.flatnonzero(parts == part)
             out[rows] = np.minimum(self.part_distance(int(part), points[rows]), horizon_m)
         return out
