@@ -12,7 +12,7 @@ from prunevis.geometry.frustum import (
     segment_frustum_distance,
 )
 from prunevis.geometry.mesh import MeshParts
-from prunevis.geometry.paths import capsule_mesh_distance, segment_lower_bounds
+from prunevis.geometry.paths import FINAL, PathBounds, capsule_mesh_distance, segment_lower_bounds
 from prunevis.model.frustum import circles_to_mesh
 
 from .access_trees import straight
@@ -77,6 +77,22 @@ def test_segment_bounds_are_below_and_near_the_sampled_distance():
         assert np.all(got[:, p] <= np.minimum(true, 0.06) + 1e-5)
         near = true < 0.04
         assert np.all(got[near, p] >= true[near] - 0.0015)
+
+
+def test_bounds_worked_out_pair_by_pair_stay_between_value_and_high_and_end_as_all_at_once():
+    rng = np.random.default_rng(4)
+    p0, r0, p1, r1 = random_frusta(rng, 300)
+    parts = FrustumParts(p0, r0, p1, r1, rng.integers(0, 4, 300), 4)
+    a, b = rng.uniform(-0.3, 0.3, (120, 3)), rng.uniform(-0.3, 0.3, (120, 3))
+    skip = rng.random((120, 4)) < 0.2
+    want = segment_lower_bounds(a, b, parts, horizon_m=0.06, skip=skip)
+    lazy = PathBounds(a, b, parts, horizon_m=0.06, skip=skip, measured=[0])
+    assert (lazy.stage[:, 1:] != FINAL).any()  # not worked out yet
+    while (lazy.stage != FINAL).any():
+        assert np.all(lazy.values <= want + 1e-12) and np.all(want <= lazy.high + 1e-12)
+        rows = rng.choice(120, 30, replace=False)
+        lazy.advance(rows, rng.random((30, 4)) < 0.5)
+    assert np.array_equal(lazy.values, want)
 
 
 def test_capsule_mesh_distance_of_a_tool_beside_a_cylinder():
