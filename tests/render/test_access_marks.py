@@ -38,7 +38,9 @@ def test_marks_and_tool_land_where_the_cuts_project():
     mid = camera.project(0.5 * (start + tip), 600, 400)[0]
     colour = 0.67 * np.array(TOOL) + 0.33 * 128  # drawn at alpha 170 over grey
     assert _near(image, mid, colour.astype(int))
-    assert access_caption(cuts[1]) == "2 blocked: trunk" and access_caption(cuts[0]) == "1"
+    assert access_caption(cuts[1]) == "2: branch 3 blocked by trunk" and access_caption(cuts[0]) == "1: branch 1"
+    assert access_caption(_cut(4, [0, 0, 1], [1, 0, 0], 3, False, ["trunk", 7])) == \
+        "3: branch 4 blocked by trunk, branch 7"
     assert (image == blank).all(axis=2).mean() > 0.9  # marks, not a repaint
 
 

@@ -20,15 +20,6 @@ def paint_access(painter: QPainter, project: Callable[[np.ndarray], np.ndarray],
     checked = [c for c in cuts if "access" in c]
     if current is None and checked:
         current = int(checked[0]["branch"])
-    for cut in checked:
-        if tool is not None and int(cut["branch"]) == current:
-            start, tip = tool_outline(cut, tool)
-            a, b, edge = project(np.stack([start, tip, tip + float(tool["radius_m"]) * right]))
-            pen = QPen(QColor(*TOOL, 170))
-            pen.setWidthF(max(2.0, 2.0 * float(np.linalg.norm(edge - b))))
-            pen.setCapStyle(Qt.PenCapStyle.RoundCap)
-            painter.setPen(pen)
-            painter.drawLine(QPointF(*a), QPointF(*b))
     metrics = painter.fontMetrics()
     r = 6.0
     for cut in checked:
@@ -43,3 +34,12 @@ def paint_access(painter: QPainter, project: Callable[[np.ndarray], np.ndarray],
         painter.fillRect(box, QColor(0, 0, 0, 150))
         painter.setPen(colour)
         painter.drawText(box, Qt.AlignmentFlag.AlignCenter, text)
+    for cut in checked:  # the current cut's tool last, over the captions
+        if tool is not None and int(cut["branch"]) == current:
+            start, tip = tool_outline(cut, tool)
+            a, b, edge = project(np.stack([start, tip, tip + float(tool["radius_m"]) * right]))
+            pen = QPen(QColor(*TOOL, 170))
+            pen.setWidthF(max(2.0, 2.0 * float(np.linalg.norm(edge - b))))
+            pen.setCapStyle(Qt.PenCapStyle.RoundCap)
+            painter.setPen(pen)
+            painter.drawLine(QPointF(*a), QPointF(*b))
