@@ -196,9 +196,11 @@ class FrustumParts:
         (n, n_parts) bool holds (if given)."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
         out = np.zeros((len(points), self.n_parts), bool)
-        if len(self.r0) == 0 or len(points) == 0:
+        rows = np.arange(len(points)) if mask is None else np.flatnonzero(mask.any(axis=1))
+        if len(self.r0) == 0 or len(rows) == 0:
             return out
-        pi, mi = self._candidates(points)
-        d = point_frustum_distance(points[pi], self.p0[mi], self.e[mi], self.length[mi], self.r0[mi], self.r1[mi])
-        out[pi[d <= 0.0], self.part[mi[d <= 0.0]]] = True
+        pi, mi = self._candidates(points[rows])
+        d = point_frustum_distance(points[rows[pi]], self.p0[mi], self.e[mi], self.length[mi], self.r0[mi],
+                                   self.r1[mi])
+        out[rows[pi[d <= 0.0]], self.part[mi[d <= 0.0]]] = True
         return out if mask is None else out & mask

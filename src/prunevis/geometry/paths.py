@@ -112,7 +112,8 @@ class PathBounds:
         self.high = np.full((k, n_parts), self.horizon)
         if k and n_parts:
             # a segment with an end inside a part meets it (a segment wholly inside never crosses the surface)
-            ends = np.any(parts.inside(np.concatenate([a, b]), np.tile(want, (2, 1))).reshape(2, k, n_parts), axis=0)
+            boxed = np.concatenate([box[:, 0] <= 0.0, box[:, -1] <= 0.0]) & np.tile(want, (2, 1))  # in the box
+            ends = np.any(parts.inside(np.concatenate([a, b]), boxed).reshape(2, k, n_parts), axis=0)
             self.values[ends] = self.high[ends] = 0.0
             self.stage[ends] = FINAL
         if measured:
