@@ -13,6 +13,7 @@ import numpy as np
 
 from .config import ReconConfig
 
+MIDDLE_SHIFT = 0.25  # own points: a window round the layer's median is tried too when it is this x r off
 SMALL_WINDOW = 24  # points: below, circle hypotheses are scored without the matrix product
 
 
@@ -210,7 +211,8 @@ def _median(values: list[float]) -> float:
 
 def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator, layer_m: float,
                     z_start: float, start_center: np.ndarray, start_radius: float,
-                    max_radius: float = 0.3, trusted_start: bool = False) -> LayeredCircles:
+                    max_radius: float = 0.3, trusted_start: bool = False, own_points: bool = False
+                    ) -> LayeredCircles:
     """Stack circles up +z through ``points`` (n, 3) from ``z_start`` in layers of ``layer_m``.
 
     The first window is centred on ``start_center`` (2,) with radius scaled from ``start_radius``; each
@@ -221,6 +223,10 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
     row, or running out of points, end the stack. With ``trusted_start`` (the start circle was fitted
     to the structure's own points) the first circle is held to it as the later ones are to their
     predictions. No circle is narrower than the inlier distance (a clump of noise fits any tiny circle).
+    With ``own_points`` (the points are the structure's own, as a trunk's leader is) a layer whose median
+    point lies off the prediction is also tried in a window round that median, and the circle with more
+    inliers is kept: where the trunk goes on from a fork its axis steps sideways onto the stem that
+    continues it, and a window carried straight on would hold that stem's arc and its sibling's.
     """
     order = np.argsort(points[:, 2], kind="stable")
     z = points[order, 2]
@@ -238,16 +244,25 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
         slab = xy[lo:hi]
         pred = _predict(centers, z0 - 0.5 * layer_m) if centers else ref_c
         window_r = cfg.window_radius_factor * ref_r + cfg.window_margin_m
-        win = slab[np.abs(slab - pred) < window_r]
         held = bool(centers) or trusted_start
         lo_r = ref_r * (1 - cfg.radius_jump) if held else 0.001
         hi_r = min(ref_r * (1 + cfg.radius_jump), max_radius) if held else max_radius
-        prior = (pred, ref_r, cfg.prior_weight) if held and cfg.prior_weight > 0 else None
         lo_r = max(lo_r, 0.001, min(cfg.circle_inlier_m, 0.5 * hi_r))
-        circle = _ransac(win, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (lo_r, hi_r), prior)
-        good = circle is not None and circle[2] >= max(5, 0.3 * len(win))
-        if good and abs(circle[0] - pred) > cfg.centre_jump * ref_r + 0.5 * cfg.window_margin_m:
-            good = False
+        guesses = [pred]
+        if own_points and centers and len(slab) >= 5:  # also round the layer's middle: the stem a fork goes on in
+            middle = complex(np.median(slab.real), np.median(slab.imag))
+            if abs(middle - pred) > MIDDLE_SHIFT * ref_r:
+                guesses.append(middle)
+        circle, good, win = None, False, slab[:0]
+        for guess in guesses:
+            w = slab[np.abs(slab - guess) < window_r]
+            prior = (guess, ref_r, cfg.prior_weight) if held and cfg.prior_weight > 0 else None
+            c = _ransac(w, rng, cfg.ransac_iterations, cfg.circle_inlier_m, (lo_r, hi_r), prior)
+            ok = c is not None and c[2] >= max(5, 0.3 * len(w))
+            if ok and abs(c[0] - guess) > cfg.centre_jump * ref_r + 0.5 * cfg.window_margin_m:
+                ok = False
+            if ok and (not good or c[2] > circle[2]):
+                circle, good, win = c, True, w
         if not good:
             missed += 1 if centers else 0  # nothing yet: keep climbing to the first good layer
             continue

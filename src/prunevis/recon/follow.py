@@ -24,6 +24,7 @@ TANGENT_HALF_SPAN_M = 0.025  # the guide's direction at s is that of the chord f
 GRAPH_REACH = 2.5  # voxels closer than this many voxel sizes are neighbours
 REACH_SLACK_M = 0.05  # a layer's points lie within this (and the window) of its arc length, geodesically
 MAX_BRIDGES = 10  # gaps in the data crossed per branch, at most
+FACE_M = 1e-9  # a point on a layer's face is in it (the union point lies on the first layer's), however rounded
 
 
 @dataclass(frozen=True)
@@ -232,7 +233,7 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
         g = float(guide_reach[i])
         lo_i, hi_i = np.searchsorted(reach, [g - REACH_SLACK_M - window, g + REACH_SLACK_M + window])
         rel = pts[lo_i:hi_i] - pred
-        slab = rel[np.abs(rel @ t) < 0.5 * layer]
+        slab = rel[np.abs(rel @ t) < 0.5 * layer + FACE_M]
         xy = np.column_stack([slab @ u, slab @ v])
         win = xy[np.hypot(xy[:, 0], xy[:, 1]) < window]
         hi = min(ref_r * (1 + cfg.radius_jump), max_radius) if held else max_radius

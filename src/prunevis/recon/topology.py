@@ -22,6 +22,7 @@ from .config import ReconConfig
 from .graph import CloudGraph, SegmentTree, cloud_graph, segment_tree
 from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
 
+BASE_REACH = 2.0  # a branch's base shares the leader's shells this x the trunk's radius from its own points, at most
 TRUNK_SEED = 0  # the trunk's circle draws: fixed, so the bark/branch split does not follow cfg.seed
 
 
@@ -137,19 +138,20 @@ def fit_leader(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generator) -
     if circle is None:
         raise PrunevisError(f"no trunk: no circle fits the {len(slab)} lowest points of the leader")
     cap = max(3.0 * circle.radius, 0.02)
-    trunk = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, circle.radius, max_radius=cap)
+    trunk = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, circle.radius, max_radius=cap,
+                            own_points=True)
     if len(trunk.radii) < 2:
         raise PrunevisError("no trunk: fewer than two trunk layers gave a circle (is the up axis right? try --up)")
     inlier = cfg.noise_inlier_factor * surface_noise(points, trunk)
     if inlier > 1.2 * cfg.circle_inlier_m:  # noisier than the defaults assume: refit with wider inliers
         wider = layered_circles(points, noise_scaled(cfg, inlier), rng, cfg.trunk_layer_m, z0, circle.center,
-                                circle.radius, max_radius=cap)
+                                circle.radius, max_radius=cap, own_points=True)
         if len(wider.radii) >= 2:
             trunk = wider
     cap = cfg.trunk_taper_cap * float(np.median(trunk.radii[:5]))  # a trunk does not thicken upwards
     if trunk.radii.max() > cap:
         capped = layered_circles(points, cfg, rng, cfg.trunk_layer_m, z0, circle.center, min(circle.radius, cap),
-                                 max_radius=cap)
+                                 max_radius=cap, own_points=True)
         if len(capped.radii) >= 2:
             trunk = capped
     return resume_on_leader(points, trunk, cfg, rng, cap)
@@ -182,7 +184,7 @@ def resume_on_leader(points: np.ndarray, trunk: LayeredCircles, cfg: ReconConfig
                                    (min(0.002, 0.5 * r), min(1.2 * r, cap)))
             if circle is not None and circle.inliers >= min_points:
                 more = layered_circles(points, cfg, rng, layer, start, circle.center, circle.radius,
-                                       max_radius=min(1.2 * r, cap), trusted_start=True)
+                                       max_radius=min(1.2 * r, cap), trusted_start=True, own_points=True)
         if more is None or len(more.radii) < 2:
             start += layer
             continue
@@ -237,7 +239,8 @@ def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trun
     return roots, bark
 
 
-def grow_bases(points: np.ndarray, labels: np.ndarray, off: np.ndarray, link_m: float) -> np.ndarray:
+def grow_bases(points: np.ndarray, labels: np.ndarray, off: np.ndarray, link_m: float,
+               reach_m: float = np.inf) -> np.ndarray:
     """Labels (n,) with the leader's points off the trunk surface (``off`` (n,) bool) given to the branch
     (label >= 2) they reach through each other by steps under ``link_m`` metres, nearest first: the
     base of a branch that runs beside the trunk shares its shells, and comes back to it here."""
@@ -253,7 +256,8 @@ def grow_bases(points: np.ndarray, labels: np.ndarray, off: np.ndarray, link_m: 
     n = len(idx)
     graph = coo_matrix((w, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
     sources = np.flatnonzero(labels[idx] >= 2)
-    dist, _, source = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True)
+    dist, _, source = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True,
+                               limit=reach_m)
     grown = labels.copy()
     ok = np.isfinite(dist) & (source >= 0)
     grown[idx[ok]] = labels[idx[source[ok]]]
@@ -335,7 +339,8 @@ def segment_by_topology(points: np.ndarray, ground_z: float,
         inside = subtree_mask(tree, r) & ~on_path
         labels[has & inside[np.maximum(seg_of_point, 0)]] = 2 + k
     dist = trunk_distance(points, trunk)
-    labels = grow_bases(points, labels, leader & (dist > cfg.trunk_clearance_m), g.link_m)
+    labels = grow_bases(points, labels, leader & (dist > cfg.trunk_clearance_m), g.link_m,
+                        BASE_REACH * float(trunk.radii.max()))
     labels[(labels >= 2) & (dist < cfg.trunk_clearance_m) & (points[:, 2] <= trunk.centers[-1, 2])] = 1
     labels = join_fragments(points, labels, 2 * g.link_m)
     pieces = []
