@@ -15,6 +15,7 @@ from .cylinders import model_branch
 from .segment import Segmentation
 
 SAME_BRANCH_DEG = 30.0
+SPARSE_LAYERS = (1.0, 2.0, 3.0)  # layer depths tried in turn, x the branch layer
 
 
 def _trunk_at(seg: Segmentation, z: float) -> tuple[np.ndarray, np.ndarray, float]:
@@ -24,9 +25,16 @@ def _trunk_at(seg: Segmentation, z: float) -> tuple[np.ndarray, np.ndarray, floa
 
 
 def _fit(k: int, pts: np.ndarray, attach: np.ndarray, seg: Segmentation, cfg: ReconConfig) -> Branch | None:
+    """``model_branch`` of one segmented branch; where its layers hold too few points for two circles (a
+    thin branch of a sparse scan), again with layers ``SPARSE_LAYERS`` x as deep."""
     trunk_at = _trunk_at(seg, float(attach[2]))
-    piece_rng = np.random.default_rng([cfg.seed, k])  # a branch's RANSAC draws do not shift the others'
-    return model_branch(k, pts, attach, cfg, piece_rng, max_radius=max(trunk_at[2], 0.005), trunk=trunk_at)
+    for scale in SPARSE_LAYERS:
+        piece_rng = np.random.default_rng([cfg.seed, k])  # a branch's RANSAC draws do not shift the others'
+        layered = cfg.replace(branch_layer_m=scale * cfg.branch_layer_m)
+        branch = model_branch(k, pts, attach, layered, piece_rng, max_radius=max(trunk_at[2], 0.005), trunk=trunk_at)
+        if branch is not None:
+            return branch
+    return None
 
 
 def overlapping(a: Branch, b: Branch) -> bool:

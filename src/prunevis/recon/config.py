@@ -101,7 +101,7 @@ class ReconConfig:
     trunk_clearance_m: float = 0.012
     cluster_eps_m: float = 0.012
     cluster_spacing_factor: float = 3.5
-    min_branch_points: int = 30
+    min_branch_points: int = 15
     primary_length_factor: float = 4.0
     attach_distance_m: float = 0.04
     bridge_m: float = 0.07

@@ -198,7 +198,9 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
     it as ``recon.circles.layered_circles`` holds its layers (radius within ``cfg.radius_jump``, centre
     within ``cfg.centre_jump`` radii); ``cfg.max_missed_layers`` rejected layers in a row, or the end of
     the points, end it. The start circle seeds the first window and is not itself a circle of the stack;
-    when it is not ``trusted_start`` (a guess, not fitted to the branch's points) the first circle is free."""
+    when it is not ``trusted_start`` (a guess, not fitted to the branch's points) the first circle is free.
+    Where the guide goes on beyond the last circle (a tip too thin or sparse for a circle a layer), the last
+    radius (the median of the last three) is carried along it, one circle a layer, to where its points end."""
     layer = cfg.branch_layer_m
     axis = main_axis(points, start, start_radius, layer, cfg.bridge_m)
     order = np.argsort(axis.reach[axis.on_axis], kind="stable")
@@ -210,7 +212,7 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
     radii: list[float] = []
     normals: list[np.ndarray] = []
     last, t, ref_r = np.asarray(start, dtype=np.float64), direction, float(start_radius)
-    missed, held = 0, trusted_start
+    missed, held, last_s = 0, trusted_start, 0.0
     # the layers' arc lengths (summed one layer at a time) and the guide there, all at once
     steps = np.cumsum(np.concatenate([[-layer], np.full(int((length + 0.5 * layer) / layer) + 2, layer)]))[1:]
     steps = steps[steps <= length + 0.5 * layer]
@@ -246,7 +248,7 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
         if not good:
             missed += 1 if centres else 0  # nothing yet: keep going out to the first good layer
             continue
-        missed, held = 0, True
+        missed, held, last_s = 0, True, s
         last = pred + circle.center[0] * u + circle.center[1] * v
         centres.append(last)
         radii.append(circle.radius)
@@ -254,8 +256,14 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
         ref_r = float(np.median(radii[-3:]))
     if not centres:
         return FollowedCircles(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)), axis.on_axis)
-    return FollowedCircles(np.asarray(centres), running_median(np.asarray(radii), cfg.radius_median),
-                           np.asarray(normals), axis.on_axis)
+    radii_out = running_median(np.asarray(radii), cfg.radius_median)
+    rest = np.flatnonzero(steps > last_s + 0.5 * layer)  # the guide goes on where no circle could be fitted
+    if len(rest):  # a thin tip: the last radius carried along the guide, out to its points' end
+        tip = aheads[rest] / np.maximum(np.linalg.norm(aheads[rest], axis=1, keepdims=True), 1e-12)
+        centres.extend(on_guide[rest])
+        normals.extend(tip)
+        radii_out = np.concatenate([radii_out, np.full(len(rest), float(np.median(radii[-3:])))])
+    return FollowedCircles(np.asarray(centres), radii_out, np.asarray(normals), axis.on_axis)
 
 
 def off_trunk(points: np.ndarray, trunk_point: np.ndarray, trunk_axis: np.ndarray, trunk_radius: float,
