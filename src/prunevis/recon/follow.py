@@ -18,6 +18,7 @@ import numpy as np
 
 from .circles import ransac_circle, running_median
 from .config import ReconConfig
+from .graph import voxelise
 
 SHELL_LAYERS = 2  # geodesic shell width, in layers
 TANGENT_HALF_SPAN_M = 0.025  # the guide's direction at s is that of the chord from s - this to s + this
@@ -48,16 +49,6 @@ class FollowedCircles:
     radii: np.ndarray
     normals: np.ndarray
     on_axis: np.ndarray
-
-
-def _voxels(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Voxel centroids (v, 3), point counts (v,) and each point's voxel (n,)."""
-    keys = np.floor((points - points.min(axis=0)) / size).astype(np.int64)
-    _, voxel_of, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    voxel_of = voxel_of.reshape(-1)
-    centroids = np.zeros((len(counts), 3))
-    np.add.at(centroids, voxel_of, points)
-    return centroids / counts[:, None], counts, voxel_of
 
 
 def _geodesic(centroids: np.ndarray, sources: np.ndarray, reach: float, bridge: float
@@ -97,7 +88,7 @@ def main_axis(points: np.ndarray, start: np.ndarray, start_radius: float, voxel_
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    centroids, counts, voxel_of = _voxels(points, voxel_m)
+    voxel_of, centroids, counts = voxelise(points, voxel_m)
     near = np.linalg.norm(centroids - start, axis=1)
     sources = np.flatnonzero(near <= start_radius + voxel_m)
     if len(sources) == 0:
@@ -128,7 +119,8 @@ def main_axis(points: np.ndarray, start: np.ndarray, start_radius: float, voxel_
     cross = child != parent_of
     parent = np.full(p, -1, np.int64)
     if cross.any():
-        pairs, votes = np.unique(np.stack([child[cross], parent_of[cross]], 1), axis=0, return_counts=True)
+        keys, votes = np.unique(child[cross] * p + parent_of[cross], return_counts=True)  # pairs in row order
+        pairs = np.column_stack([keys // p, keys % p])
         order = np.lexsort((-votes, pairs[:, 0]))  # per child, most votes first
         pairs = pairs[order]
         first = np.concatenate([[True], pairs[1:, 0] != pairs[:-1, 0]])

@@ -62,6 +62,15 @@ class SegmentTree:
         return out
 
 
+def distinct_rows(points: np.ndarray) -> np.ndarray:
+    """The distinct rows of ``points`` (n, d) in lexicographic order: ``np.unique(points, axis=0)``, a few
+    times faster (one lexsort of the columns)."""
+    if len(points) < 2:
+        return np.array(points, copy=True)
+    ordered = points[np.lexsort(points.T[::-1])]
+    return ordered[np.r_[True, (ordered[1:] != ordered[:-1]).any(axis=1)]]
+
+
 def voxelise(points: np.ndarray, voxel_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Points (n, 3) to voxels of ``voxel_m``: (voxel of each point (n,), centroids (v, 3), counts (v,))."""
     keys = np.floor((points - points.min(axis=0)) / voxel_m).astype(np.int64)
@@ -143,9 +152,11 @@ def _most_linked_below(seg: np.ndarray, shell: np.ndarray, edges: np.ndarray) ->
     its own lower part, not the trunk a shortest path hops over from, is its parent."""
     a, b = np.concatenate([edges[:, 0], edges[:, 1]]), np.concatenate([edges[:, 1], edges[:, 0]])
     down = (seg[a] >= 0) & (seg[b] >= 0) & (shell[b] == shell[a] - 1)
-    pairs, counts = np.unique(np.column_stack([seg[a[down]], seg[b[down]]]), axis=0, return_counts=True)
-    if not len(pairs):
+    m = int(seg.max()) + 1 if len(seg) else 1
+    keys, counts = np.unique(seg[a[down]] * m + seg[b[down]], return_counts=True)  # the pairs in row order
+    if not len(keys):
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    pairs = np.column_stack([keys // m, keys % m])
     order = np.lexsort((pairs[:, 1], -counts, pairs[:, 0]))  # per segment: most links first, ties by id
     pairs = pairs[order]
     keep = np.ones(len(pairs), bool)

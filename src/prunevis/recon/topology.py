@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import PrunevisError
 from .circles import LayeredCircles, layered_circles, ransac_circle
 from .config import ReconConfig
-from .graph import CloudGraph, SegmentTree, cloud_graph, segment_tree
+from .graph import CloudGraph, SegmentTree, cloud_graph, distinct_rows, segment_tree
 from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
 
 TRUNK_SEED = 0  # the trunk's circle draws: fixed, so the bark/branch split does not follow cfg.seed
@@ -301,7 +301,7 @@ def segment_by_topology(points: np.ndarray, ground_z: float,
     trunk is fitted with draws of ``TRUNK_SEED`` on the leader's points in ``steady_order``."""
     if len(points) < 50:
         raise PrunevisError(f"no trunk: only {len(points)} points")
-    spacing = point_spacing(np.unique(points, axis=0)) or cfg.voxel_m  # repeated points are not denser
+    spacing = point_spacing(distinct_rows(points)) or cfg.voxel_m  # repeated points are not denser
     cfg = sparse_scaled(cfg, spacing)
     g = cloud_graph(points, spacing, base_height_m=max(2 * cfg.trunk_layer_m, 0.05))
     tree = segment_tree(g)
