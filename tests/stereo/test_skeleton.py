@@ -77,3 +77,18 @@ def test_order_pieces_handles_a_loop_and_an_empty_image() -> None:
     sk, _ = centre_line(ring)
     pieces = order_pieces(sk, np.ones(sk.shape))
     assert len(pieces) == 1 and len(pieces[0].pixels) > 20
+
+
+def test_thin_line_is_scikit_images_thin():
+    from scipy import ndimage
+    from skimage.morphology import skeletonize, thin
+
+    from prunevis.stereo.skeleton import thin_line
+
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        blobs = ndimage.binary_dilation(rng.random((90, 110)) < 0.02, iterations=int(rng.integers(1, 5)))
+        blobs[0, :] = blobs[:, -1] = True  # shapes on the image's edge
+        for image in (blobs, skeletonize(blobs)):
+            assert np.array_equal(thin_line(image), thin(image))
+    assert not thin_line(np.zeros((4, 5), bool)).any()

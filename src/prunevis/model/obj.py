@@ -172,12 +172,15 @@ def obj_text(parts: dict[str, Mesh]) -> str:
         m = mesh.with_normals()
         n = len(m.vertices)
         out.append(f"o {name}")
-        out.append("\n".join("v %.6f %.6f %.6f" % tuple(v) for v in m.vertices))
-        uvs = m.uvs if m.uvs is not None else np.zeros((n, 2))
-        out.append("\n".join("vt %.5f %.5f" % tuple(t) for t in uvs))
+        out.append(_lines("v %.6f %.6f %.6f", m.vertices))
+        out.append(_lines("vt %.5f %.5f", m.uvs if m.uvs is not None else np.zeros((n, 2))))
         assert m.normals is not None
-        out.append("\n".join("vn %.4f %.4f %.4f" % tuple(v) for v in m.normals))
-        f = m.faces + offset + 1
-        out.append("\n".join(f"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}" for a, b, c in f))
+        out.append(_lines("vn %.4f %.4f %.4f", m.normals))
+        out.append(_lines("f %d/%d/%d %d/%d/%d %d/%d/%d", np.repeat(m.faces + offset + 1, 3, axis=1)))
         offset += n
     return "\n".join(out) + "\n"
+
+
+def _lines(fmt: str, rows: np.ndarray) -> str:
+    """The rows (k, m) formatted one a line with ``fmt`` (m fields), joined by newlines: one % operation."""
+    return "\n".join([fmt] * len(rows)) % tuple(np.asarray(rows).ravel().tolist())

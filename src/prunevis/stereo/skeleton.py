@@ -1,7 +1,8 @@
 """Steps 2-4 of the citrus route: distance transform, thinning, junction removal, short-shoot removal.
 
 Thinning is scikit-image's ``skeletonize`` (Zhang-Suen) followed by ``thin`` (Guo and Hall's
-two-subiteration parallel algorithm, as in Lam, Lee and Suen 1992) on its result. Both delete only simple
+two-subiteration parallel algorithm, as in Lam, Lee and Suen 1992; here ``thin_line``: scikit-image's
+``thin`` evaluated on the line's pixels only, not on every pixel of the image) on its result. Both delete only simple
 pixels (the 8-connectivity of the image is preserved), as the paper's Yokoi connectivity-number thinning
 does. ``skeletonize`` alone leaves staircase corners with a redundant 4-neighbour, which would count as
 junctions (more than two neighbours) on every diagonal bend; ``thin`` alone yields a strictly
@@ -26,15 +27,55 @@ EIGHT = np.ones((3, 3), bool)
 def centre_line(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Thinned centre line (h, w) bool and Euclidean distance transform (h, w) float, pixels, of ``mask``
     (its 3x3 maximum: the ridge value on a line one pixel off the centre)."""
-    from skimage.morphology import skeletonize, thin
+    from skimage.morphology import skeletonize
 
     mask = np.asarray(mask, bool)
     skeleton = np.zeros_like(mask)
     rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
     if len(rows):
         box = (slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2))
-        skeleton[box] = thin(skeletonize(mask[box]))
+        skeleton[box] = thin_line(skeletonize(mask[box]))
     return skeleton, ridge_distance(mask)
+
+
+# the 8 neighbours and their bits in the code of a pixel's neighbourhood (scikit-image's ``thin``: 1 east,
+# then anticlockwise: 2 north-east, 4 north, ... 128 south-east)
+_NEIGHBOURS = ((0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1), (1, 0), (1, 1))
+
+
+def _thinning_tables() -> tuple[np.ndarray, np.ndarray]:
+    """(256,) bool each: whether a pixel with that neighbourhood code goes in Guo and Hall's first and
+    second subiteration (conditions G1, G2 and G3 or G3'; scikit-image's G123_LUT and G123P_LUT)."""
+    bits = (np.arange(256)[:, None] >> np.arange(8)) & 1 == 1  # (256, 8) neighbour k set
+    nxt, prev = np.roll(bits, -1, axis=1), np.roll(bits, 1, axis=1)  # neighbour k + 1, k - 1 (mod 8)
+    even = np.array([0, 2, 4, 6])
+    g1 = (~bits[:, even] & (bits[:, even + 1] | bits[:, (even + 2) % 8])).sum(axis=1) == 1
+    odd = np.array([1, 3, 5, 7])
+    n1, n2 = (bits[:, odd] | prev[:, odd]).sum(axis=1), (bits[:, odd] | nxt[:, odd]).sum(axis=1)
+    g2 = np.isin(np.minimum(n1, n2), (2, 3))
+    g3 = ~((bits[:, 1] | bits[:, 2] | ~bits[:, 7]) & bits[:, 0])
+    g3p = ~((bits[:, 5] | bits[:, 6] | ~bits[:, 3]) & bits[:, 4])
+    return g1 & g2 & g3, g1 & g2 & g3p
+
+
+def thin_line(image: np.ndarray) -> np.ndarray:
+    """``skimage.morphology.thin`` of ``image`` (h, w) bool, to convergence, the same pixels: each
+    subiteration codes the neighbourhoods of the set pixels only (a thin line is a few per cent of its
+    box), deletes those its table marks at once, and the passes stop when one deletes nothing."""
+    tables = _thinning_tables()
+    grid = np.pad(np.asarray(image, bool), 1)
+    rows, cols = np.nonzero(grid)
+    while True:
+        before = len(rows)
+        for table in tables:
+            code = np.zeros(len(rows), np.int64)
+            for bit, (dr, dc) in enumerate(_NEIGHBOURS):
+                code |= grid[rows + dr, cols + dc].astype(np.int64) << bit
+            gone = table[code]
+            grid[rows[gone], cols[gone]] = False
+            rows, cols = rows[~gone], cols[~gone]
+        if len(rows) == before:
+            return grid[1:-1, 1:-1].copy()
 
 
 def ridge_distance(mask: np.ndarray) -> np.ndarray:
