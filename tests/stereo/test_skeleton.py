@@ -92,3 +92,18 @@ def test_thin_line_is_scikit_images_thin():
         for image in (blobs, skeletonize(blobs)):
             assert np.array_equal(thin_line(image), thin(image))
     assert not thin_line(np.zeros((4, 5), bool)).any()
+
+
+def test_free_ends_are_the_ends_two_steps_or_more_from_a_removed_pixel():
+    from scipy import ndimage
+    from skimage.morphology import skeletonize
+
+    rng = np.random.default_rng(6)
+    blobs = ndimage.binary_dilation(rng.random((120, 140)) < 0.01, iterations=3)
+    skeleton = skeletonize(blobs)
+    split, _ = remove_junctions(skeleton)
+    pieces = order_pieces(split, np.full(skeleton.shape, 2.0))
+    near = ndimage.binary_dilation(skeleton & ~split, structure=np.ones((3, 3), bool), iterations=2)
+    ends = np.array([[p.pixels[0], p.pixels[-1]] for p in pieces])
+    assert len(pieces) > 5
+    assert np.array_equal(free_ends(pieces, skeleton, split), ~near[ends[..., 0], ends[..., 1]])

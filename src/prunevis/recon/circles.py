@@ -201,7 +201,7 @@ def _predict(centers: list[tuple[complex, float]], z: float, span: int = 6) -> c
     return mean + num / den * (z - top - zm)
 
 
-def _median(values: list[float]) -> float:
+def median_of_few(values: list[float]) -> float:
     """np.median of a few floats."""
     v = sorted(values)
     h = len(v) // 2
@@ -255,7 +255,7 @@ def layered_circles(points: np.ndarray, cfg: ReconConfig, rng: np.random.Generat
         centers.append((circle[0], z0 - 0.5 * layer_m))
         radii.append(circle[1])
         counts.append(len(win))
-        ref_r = _median(radii[-3:])
+        ref_r = median_of_few(radii[-3:])
     if not centers:
         return LayeredCircles(np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64))
     r = running_median(np.asarray(radii), cfg.radius_median)

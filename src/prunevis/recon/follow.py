@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .circles import ransac_circle, running_median
+from .circles import median_of_few, ransac_circle, running_median
 from .config import ReconConfig
 from .graph import voxelise
 
@@ -242,7 +242,7 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
         centres.append(last)
         radii.append(circle.radius)
         normals.append(t)
-        ref_r = float(np.median(radii[-3:]))
+        ref_r = median_of_few(radii[-3:])
     if not centres:
         return FollowedCircles(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)), axis.on_axis)
     return FollowedCircles(np.asarray(centres), running_median(np.asarray(radii), cfg.radius_median),

@@ -230,11 +230,15 @@ def _argmax_per_label(values: np.ndarray, labels: np.ndarray) -> np.ndarray:
 def free_ends(pieces: list[Piece], skeleton: np.ndarray, split: np.ndarray) -> np.ndarray:
     """(n, 2) bool: whether each end (first, last pixel) of each piece is free, i.e. not next to a
     pixel that junction removal took out of ``skeleton`` (``split`` is the skeleton after removal)."""
-    from scipy import ndimage
+    from scipy.spatial import cKDTree
 
-    near = ndimage.binary_dilation(skeleton & ~split, structure=EIGHT, iterations=2)
     ends = np.array([[p.pixels[0], p.pixels[-1]] for p in pieces], np.int64).reshape(-1, 2, 2)
-    return ~near[ends[..., 0], ends[..., 1]]
+    removed = np.argwhere(skeleton & ~split)
+    if not len(removed) or not len(ends):
+        return np.ones(ends.shape[:2], bool)
+    # within two 8-neighbour steps (the 5 x 5 square) of a removed pixel: Chebyshev distance <= 2
+    gap, _ = cKDTree(removed).query(ends.reshape(-1, 2), p=np.inf, distance_upper_bound=2.5)
+    return (gap > 2.0).reshape(-1, 2)
 
 
 def remove_short_shoots(pieces: list[Piece], min_length_to_radius: float = 4.0,

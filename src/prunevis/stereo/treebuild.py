@@ -108,12 +108,15 @@ def _trunk_radius_at_union(trunk: Trunk, branches: list[Chain], axes: list[tuple
 
 def _joined(base: Mesh, parts: list[Chain], sides: int) -> Mesh:
     """``base`` with the frustum modules of ``parts`` added (secondary shoots in their primary's mesh)."""
+    parts = [c for c in parts if len(c.points) >= 2]
     if not parts:
         return base
-    meshes = [base] + [_mesh(c.points, c.radii, sides) for c in parts if len(c.points) >= 2]
-    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
-    return Mesh(np.concatenate([m.vertices for m in meshes]),
-                np.concatenate([m.faces + o for m, o in zip(meshes, offsets)]))
+    v, f = paper_frustum_modules(np.concatenate([c.points[:-1] for c in parts]),  # every part's modules at once
+                                 np.concatenate([c.radii[:-1] for c in parts]),
+                                 np.concatenate([c.points[1:] for c in parts]),
+                                 np.concatenate([c.radii[1:] for c in parts]), sides)
+    faces = f.astype(np.int64) + len(base.vertices)
+    return Mesh(np.concatenate([base.vertices, v]), np.concatenate([base.faces, faces]))
 
 
 def _on_trunk(result: StereoResult) -> np.ndarray:
