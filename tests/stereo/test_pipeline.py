@@ -183,3 +183,15 @@ def test_real_rgbd_frame_runs_through(tmp_path) -> None:
 def test_cli_refuses_mixed_inputs(tmp_path, capsys) -> None:
     code = main(["stereo", "--left", "a.png", "--color", "b.png", "--out", str(tmp_path / "x")])
     assert code == 2 and "either --left" in capsys.readouterr().err
+
+
+def test_nearest_depth_gives_fill_depths_values_pixel_by_pixel():
+    from prunevis.stereo.depth import NearestDepth, fill_depth
+
+    rng = np.random.default_rng(7)
+    mask = rng.random((40, 50)) < 0.6
+    depth = np.where(rng.random((40, 50)) < 0.3, rng.uniform(1.0, 2.0, (40, 50)), np.nan)
+    filled, nearest = fill_depth(depth, mask), NearestDepth(depth, mask)
+    for row, col in rng.integers(0, (40, 50), size=(200, 2)):
+        assert np.array_equal(nearest[row, col], filled[row, col], equal_nan=True)
+    assert np.isnan(filled[~mask]).all() and np.isfinite(filled[mask]).all()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..errors import PrunevisError
@@ -36,22 +38,51 @@ def sgbm_depth(left: np.ndarray, right: np.ndarray, camera: Camera, max_disparit
     return depth
 
 
+class NearestDepth:
+    """``fill_depth``'s values at the pixels asked for, without filling the whole image: ``filled[row, col]``
+    is a ``mask`` pixel's measured depth, else that of its nearest mask pixel with one (a k-d tree over those
+    pixels, built at the first pixel that needs it); NaN off the mask. Raises PrunevisError when no mask
+    pixel has a depth."""
+
+    def __init__(self, depth: np.ndarray, mask: np.ndarray) -> None:
+        self.depth, self.mask = depth, mask
+        self.valid = mask & np.isfinite(depth)
+        if not self.valid.any():
+            raise PrunevisError("no pixel of the branch mask has a depth")
+        self._tree: Any = None  # scipy.spatial.cKDTree
+        self._known = np.zeros((0, 2), np.int64)
+
+    def nearest(self, pixels: np.ndarray) -> np.ndarray:
+        """(k,) metres: the depth of the nearest pixel with a measured depth to each pixel (k, 2) rows, cols."""
+        from scipy.spatial import cKDTree
+
+        if self._tree is None:
+            self._known = np.argwhere(self.valid)
+            self._tree = cKDTree(self._known)
+        _, i = self._tree.query(pixels)
+        return self.depth[self._known[i, 0], self._known[i, 1]]
+
+    def __getitem__(self, pixel: tuple[int, int]) -> float:
+        row, col = pixel
+        if self.valid[row, col]:
+            return float(self.depth[row, col])
+        return float(self.nearest(np.array([[row, col]]))[0]) if self.mask[row, col] else float("nan")
+
+    def image(self) -> np.ndarray:
+        """(h, w) metres: every mask pixel's value; NaN off the mask."""
+        filled = np.where(self.valid, self.depth, np.nan)
+        missing = np.argwhere(self.mask & ~self.valid)
+        if len(missing):
+            filled[missing[:, 0], missing[:, 1]] = self.nearest(missing)
+        return filled
+
+
 def fill_depth(depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """(h, w) depth in metres with every ``mask`` pixel lacking depth given its nearest valid mask pixel's.
 
     Pixels outside ``mask`` become NaN. Raises PrunevisError when no mask pixel has a depth.
     """
-    from scipy.spatial import cKDTree
-
-    valid = mask & np.isfinite(depth)
-    if not valid.any():
-        raise PrunevisError("no pixel of the branch mask has a depth")
-    filled = np.where(valid, depth, np.nan)
-    known, missing = np.argwhere(valid), np.argwhere(mask & ~valid)
-    if len(missing):
-        _, nearest = cKDTree(known).query(missing)
-        filled[missing[:, 0], missing[:, 1]] = depth[known[nearest, 0], known[nearest, 1]]
-    return filled
+    return NearestDepth(depth, mask).image()
 
 
 def drop_background_depth(depth: np.ndarray, mask: np.ndarray, camera: Camera, margin_px: float = 2.0,

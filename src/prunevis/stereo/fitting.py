@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera
+from .depth import NearestDepth
 from .skeleton import Piece
 
 
@@ -80,7 +81,7 @@ def _smooth(values: np.ndarray, size: int) -> np.ndarray:
     return ndimage.median_filter(values, size=min(size, len(values)) | 1, mode="nearest")
 
 
-def depth_along(piece: Piece, depth: np.ndarray, filled: np.ndarray, smooth_px: int = 9,
+def depth_along(piece: Piece, depth: np.ndarray, filled: NearestDepth | np.ndarray, smooth_px: int = 9,
                 free: tuple[bool, bool] = (False, False)) -> np.ndarray:
     """(k,) surface depth in metres along ``piece``: the measured values, interpolated along the piece over
     gaps (NaN in ``depth``), values off the running median (over 3 windows or an eighth of the piece) by
@@ -106,12 +107,13 @@ def depth_along(piece: Piece, depth: np.ndarray, filled: np.ndarray, smooth_px: 
     return _smooth(z, smooth_px)
 
 
-def fit_piece(piece: Piece, depth: np.ndarray, filled: np.ndarray, camera: Camera, tolerance_px: float = 1.5,
-              smooth_px: int = 9, free: tuple[bool, bool] = (False, False), straighten: bool = False
-              ) -> FittedPiece:
+def fit_piece(piece: Piece, depth: np.ndarray, filled: NearestDepth | np.ndarray, camera: Camera,
+              tolerance_px: float = 1.5, smooth_px: int = 9, free: tuple[bool, bool] = (False, False),
+              straighten: bool = False) -> FittedPiece:
     """Fit ``piece`` and give its key points 3D positions and radii.
 
-    depth : (h, w) metres with NaN where unknown; filled : the same filled inside the mask; depth and radius
+    depth : (h, w) metres with NaN where unknown; filled : the same filled inside the mask (``depth.NearestDepth`` or
+    ``fill_depth``'s image); depth and radius
     along the piece are median-filtered over ``smooth_px`` pixels (see ``depth_along``, also for ``free``).
     ``straighten``: fit a running mean of the pixel positions over one diameter instead of the pixels (for
     a path through junctions, where the thinned line kinks towards each branch).

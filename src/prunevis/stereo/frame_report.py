@@ -16,10 +16,9 @@ def frame_report(result: StereoResult, tree: Tree, obstacles: ObstacleModel, sen
     """{"sensor_to_tree": 4x4 (camera metres -> the tree directory's frame), "frame_fit": the figures of the
     tree directory's model (trunk + primaries), "frame_fit_obstacles": those of the obstacle model (every
     piece), "plausibility": ``recon.single_view.plausibility``} against the segmented mask and the measured depth."""
-    measured = result.depth if result.measured is None else result.measured
-    tree_fit = frame_figures(tree_parts(tree, sides), sensor_to_tree, result.camera, result.mask, measured)
+    tree_fit = frame_figures(tree_parts(tree, sides), sensor_to_tree, result.camera, result.mask, result.measured)
     obstacle_fit = frame_figures([obstacles.mesh(sides)] if len(obstacles) else [], sensor_to_tree, result.camera,
-                                 result.mask, measured)
+                                 result.mask, result.measured)
     return {"sensor_to_tree": np.asarray(sensor_to_tree, dtype=float).tolist(), "frame_fit": tree_fit.as_dict(),
             "frame_fit_obstacles": obstacle_fit.as_dict(), "plausibility": plausibility(tree)}
 

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import PrunevisError
 from .camera import Camera, check_size, read_camera, read_color, read_depth_mm
-from .depth import drop_background_depth, fill_depth, sgbm_depth
+from .depth import NearestDepth, drop_background_depth, fill_depth, sgbm_depth
 from .fitting import FittedPiece, fit_piece
 from .segment import BarkColour, mask_box, segment_branches
 from .skeleton import centre_line, free_ends, order_pieces, remove_junctions, remove_short_shoots, trunk_path
@@ -41,22 +42,25 @@ class StereoOptions:
 
 @dataclass(frozen=True, eq=False)
 class StereoResult:
-    """What the route found in one image. mask, skeleton : (h, w) bool; depth : (h, w) metres (filled
-    inside the mask); pieces : the fitted pieces; seconds : wall time per step; trunk : the fitted trunk
-    path through the whole skeleton (``skeleton.trunk_path``), junctions included; measured : (h, w) the
-    depth as measured, metres, NaN where none."""
+    """What the route found in one image. mask, skeleton : (h, w) bool; measured : (h, w) the depth as
+    measured, metres, NaN where none; pieces : the fitted pieces; seconds : wall time per step; trunk : the
+    fitted trunk path through the whole skeleton (``skeleton.trunk_path``), junctions included."""
 
     camera: Camera
     mask: np.ndarray
     skeleton: np.ndarray
-    depth: np.ndarray
+    measured: np.ndarray
     pieces: list[FittedPiece]
     junctions: int
     short_shoots: int
     seconds: dict[str, float]
     trunk: FittedPiece | None = None
-    measured: np.ndarray | None = None
     short_pieces: list[FittedPiece] = field(default_factory=list)
+
+    @cached_property
+    def depth(self) -> np.ndarray:
+        """(h, w) metres: ``measured`` filled inside the mask (``depth.fill_depth``), made when first asked for."""
+        return fill_depth(self.measured, self.mask)
 
     @property
     def centre_line_px(self) -> int:
@@ -115,7 +119,7 @@ def process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stereo
         return replace(p, piece=replace(p.piece, pixels=p.piece.pixels + offset))
 
     return replace(r, camera=camera, mask=full(r.mask, False), skeleton=full(r.skeleton, False),
-                   depth=full(r.depth, np.nan), measured=None if r.measured is None else full(r.measured, np.nan),
+                   measured=full(r.measured, np.nan),
                    pieces=[moved(p) for p in r.pieces], short_pieces=[moved(p) for p in r.short_pieces],
                    trunk=None if r.trunk is None else moved(r.trunk))
 
@@ -124,7 +128,7 @@ def _process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stere
              seconds: dict[str, float] | None) -> StereoResult:
     seconds = dict(seconds or {})
     t = time.perf_counter()
-    filled = fill_depth(depth, mask)
+    filled = NearestDepth(depth, mask)  # the filled depth where a piece has none of its own
     skeleton, edt = centre_line(mask)  # thinning is the slow step: done on the mask's bounding box
     seconds["thinning"] = time.perf_counter() - t
     t = time.perf_counter()
@@ -146,7 +150,7 @@ def _process(mask: np.ndarray, depth: np.ndarray, camera: Camera, options: Stere
     trunk = None if path is None else fit_piece(path, depth, filled, camera, options.tolerance_px,
                                                  2 * options.smooth_px + 1, (True, True), straighten=True)
     seconds["fitting"] = time.perf_counter() - t
-    return StereoResult(camera, mask, skeleton, filled, fitted, junctions, short, seconds, trunk, depth, short_fitted)
+    return StereoResult(camera, mask, skeleton, depth, fitted, junctions, short, seconds, trunk, short_fitted)
 
 
 def run_rgbd(color: Path, depth: Path, intrinsics: Path, options: StereoOptions = StereoOptions()) -> StereoResult:
