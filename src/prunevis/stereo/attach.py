@@ -23,7 +23,8 @@ def attach(owners: list[tuple[np.ndarray, np.ndarray]], pieces: dict[int, tuple[
     Returns {key: owner index} and the detached keys.
 
     Each piece end keeps its nearest member pixel (distance, that pixel's radius, its owner), updated
-    against each piece that joins, so a join costs one query of the pieces' ends against the new piece."""
+    against each piece that joins, so a join costs one query of the ends of the pieces still left against
+    the new piece."""
     from scipy.spatial import cKDTree
 
     keys = list(pieces)
@@ -34,17 +35,21 @@ def attach(owners: list[tuple[np.ndarray, np.ndarray]], pieces: dict[int, tuple[
     rad = np.zeros((len(keys), 2))
     owner = np.full((len(keys), 2), -1)
 
+    left = np.ones(len(keys), bool)
+
     def absorb(px: np.ndarray, r: np.ndarray, who: int) -> None:
-        if not len(px):
+        """The ends of the pieces still left take ``px`` as their nearest member where it is nearer."""
+        rows = np.flatnonzero(left)
+        if not len(px) or not len(rows):
             return
-        d, j = cKDTree(np.asarray(px, float)).query(ends.reshape(-1, 2))
+        d, j = cKDTree(np.asarray(px, float)).query(ends[rows].reshape(-1, 2))
         d, j = d.reshape(-1, 2), j.reshape(-1, 2)
-        closer = d < dist
-        dist[closer], rad[closer], owner[closer] = d[closer], np.asarray(r)[j[closer]], who
+        piece, end = np.nonzero(d < dist[rows])
+        at = rows[piece], end
+        dist[at], rad[at], owner[at] = d[piece, end], np.asarray(r)[j[piece, end]], who
 
     for k, (px, r) in enumerate(owners):
         absorb(px, r, k)
-    left = np.ones(len(keys), bool)
     is_linked = np.array([k in (linked or ()) for k in keys])
     owner_of: dict[int, int] = {}
     while left.any():

@@ -198,26 +198,29 @@ def _extend(trunk: Chain, pool: dict[int, Chain], upward: bool) -> Chain:
     that continue it, best first: gap under 6 end radii + 2 cm, chord within 40 degrees of the end
     direction and starting ahead of it, first radius at least 40 % of the end's; score radius x alignment
     / (1 + gap / end radius). Every piece is tried both ways round, all at once."""
-    while pool:
+    keys = list(pool)
+    firsts = np.array([p for k in keys for p in (pool[k].points[0], pool[k].points[-1])]).reshape(-1, 3)  # (2L, 3)
+    lasts = np.array([p for k in keys for p in (pool[k].points[-1], pool[k].points[0])]).reshape(-1, 3)
+    r0 = np.array([r for k in keys for r in (pool[k].radii[0], pool[k].radii[-1])])
+    chord = lasts - firsts
+    chord_len = np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
+    taken = np.zeros(len(r0), bool)  # both ways round of the pieces already grown into the trunk
+    while not taken.all():
         end = trunk.points[-1] if upward else trunk.points[0]
         inner = trunk.points[-2] if upward else trunk.points[1]
         r_end = float(trunk.radii[-1] if upward else trunk.radii[0])
         d = end - inner
         d /= max(float(np.linalg.norm(d)), 1e-12)
-        keys = list(pool)
-        firsts = np.array([p for k in keys for p in (pool[k].points[0], pool[k].points[-1])])  # (2L, 3)
-        lasts = np.array([p for k in keys for p in (pool[k].points[-1], pool[k].points[0])])
-        r0 = np.array([r for k in keys for r in (pool[k].radii[0], pool[k].radii[-1])])
         step = firsts - end
         gap = np.linalg.norm(step, axis=1)
-        chord = lasts - firsts
-        align = chord @ d / np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
+        align = chord @ d / chord_len
         ahead = np.where(gap > 2 * r_end, step @ d / np.maximum(gap, 1e-12), 1.0)
-        ok = (gap <= 6 * r_end + 0.02) & (align >= COS_40) & (ahead >= COS_50) & (r0 >= 0.4 * r_end)
+        ok = (gap <= 6 * r_end + 0.02) & (align >= COS_40) & (ahead >= COS_50) & (r0 >= 0.4 * r_end) & ~taken
         if not ok.any():
             return trunk
         score = np.where(ok, r0 * align / (1.0 + gap / max(r_end, 1e-6)), -np.inf)
         best = int(np.argmax(score))
+        taken[2 * (best // 2):2 * (best // 2) + 2] = True
         cand = pool.pop(keys[best // 2])
         cand = cand if best % 2 == 0 else _flip(cand)
         if upward:
@@ -245,13 +248,18 @@ def build_tree(result: StereoResult, name: str, sides: int = 12) -> tuple[Tree, 
     tp, tr = trunk.points, tapering(trunk.radii)
     branches, branch_ids, secondary = [], [], []
     image_slack = _image_slack(result)
-    for key, c in sorted(pool.items()):
-        ends = np.stack([c.points[0], c.points[-1]])
-        dist = point_segment_distance(ends[:, None], tp[None, :-1], tp[None, 1:])  # (2 ends, trunk segments)
-        j = np.argmin(dist, axis=1)
-        slack = dist[[0, 1], j] - 2 * np.maximum(tr[j], tr[j + 1]) - 0.01
-        if image_slack is not None:  # in the image where there is a trunk path: depth noise cannot part them
-            slack = image_slack(result.pieces[key].piece.pixels[[0, -1]])
+    keys = sorted(pool)
+    if image_slack is not None and keys:  # in the image where there is a trunk path: depth noise cannot part them
+        slacks = image_slack(np.concatenate([result.pieces[k].piece.pixels[[0, -1]] for k in keys])).reshape(-1, 2)
+    for i, key in enumerate(keys):
+        c = pool[key]
+        if image_slack is not None:
+            slack = slacks[i]
+        else:
+            ends = np.stack([c.points[0], c.points[-1]])
+            dist = point_segment_distance(ends[:, None], tp[None, :-1], tp[None, 1:])  # (2 ends, trunk segments)
+            j = np.argmin(dist, axis=1)
+            slack = dist[[0, 1], j] - 2 * np.maximum(tr[j], tr[j + 1]) - 0.01
         if slack.min() > 0:
             secondary.append(key)
             continue
