@@ -32,6 +32,7 @@ from .fitting import point_segment_distance
 from .modules import paper_frustum_modules
 from .obstacle import ObstacleModel
 from .pipeline import StereoResult
+from .segment import mask_box
 
 MIN_BRANCH_LENGTH_TO_RADIUS = 4.0
 MIN_PRIMARY_LENGTH_M = 0.05  # shorter "primaries" are stubs: no pruning decision is made on them
@@ -67,9 +68,11 @@ def _linked(result: StereoResult, trunk_pixels: np.ndarray, keys: list[int]) -> 
     """The keys of pieces in the trunk's connected component of the mask."""
     from scipy import ndimage
 
-    labels, _ = ndimage.label(result.mask, structure=np.ones((3, 3), bool))
-    trunk_labels = set(np.unique(labels[trunk_pixels[:, 0], trunk_pixels[:, 1]]).tolist()) - {0}
-    return {k for k in keys if int(labels[tuple(_pixels(result, k)[0][0])]) in trunk_labels}
+    rs, cs = mask_box(result.mask, 1)  # the components of the mask lie in its bounding box
+    labels, _ = ndimage.label(result.mask[rs, cs], structure=np.ones((3, 3), bool))
+    at = np.array([rs.start, cs.start])
+    trunk_labels = set(np.unique(labels[trunk_pixels[:, 0] - at[0], trunk_pixels[:, 1] - at[1]]).tolist()) - {0}
+    return {k for k in keys if int(labels[tuple(_pixels(result, k)[0][0] - at)]) in trunk_labels}
 
 
 def _plausible(c: Chain, trunk: Chain) -> Chain:
