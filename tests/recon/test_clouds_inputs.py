@@ -90,3 +90,14 @@ def test_ply_and_pcd_with_intensity_labels_and_colours(tmp_path) -> None:
 def test_real_xyz_clouds() -> None:
     for name, n in (("tree1.xyz", 11855), ("tree7.xyz", 15130)):
         assert read_cloud(real_path("clouds", "adtree", name)).shape == (n, 3)
+
+
+def test_comments_after_numbers_are_ignored_with_either_sign(tmp_path):
+    from prunevis.recon.cloud_text import read_text_cloud
+
+    rows = [f"{i} {2 * i} {3 * i}" for i in range(5)]
+    (tmp_path / "hash.xyz").write_text("\n".join(r + " # note" for r in rows) + "\n")
+    (tmp_path / "slash.xyz").write_text("\n".join(r + " // note" for r in rows) + "\n# end\n")
+    expected = np.array([[i, 2 * i, 3 * i] for i in range(5)], float)
+    assert np.array_equal(read_text_cloud(tmp_path / "hash.xyz"), expected)
+    assert np.array_equal(read_text_cloud(tmp_path / "slash.xyz"), expected)

@@ -3,8 +3,9 @@
 Rows are split on whitespace, commas or semicolons. Further columns (intensity, labels, colours,
 normals) are ignored, whatever they hold. ``#`` and ``//`` start comments. Lines before the first row of
 numbers are a header and skipped: column names (``X Y Z Intensity``, ``//X,Y,Z``) or the point count
-that Leica's .pts puts first. Parsing is numpy's C reader (``np.loadtxt``); on a defect the file is
-scanned once more to name the first bad line.
+that Leica's .pts puts first. Parsing is numpy's C reader (``np.loadtxt``; with ``#`` the only comment
+sign where no ``//`` occurs, which keeps every line in C); on a defect the file is scanned once more to
+name the first bad line.
 """
 
 from __future__ import annotations
@@ -61,12 +62,24 @@ def _first_bad_line(path: Path, skip: int) -> TreeFormatError:
     return TreeFormatError(path, "not a readable text point cloud")
 
 
+def _holds(path: Path, text: bytes) -> bool:
+    """Whether the file's bytes contain ``text`` (mapped, not read into memory)."""
+    import mmap
+
+    with open(path, "rb") as handle:
+        if handle.seek(0, 2) == 0:
+            return False
+        with mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ) as data:
+            return data.find(text) >= 0
+
+
 def read_text_cloud(path: Path) -> np.ndarray:
     """(n, 3) float64 x y z of a text cloud; TreeFormatError naming the file and line on any defect."""
     path = Path(path)
     skip, delimiter = _layout(path)
+    comments = ("#", "//") if _holds(path, b"//") else "#"  # one comment character: numpy's reader stays in C
     try:
-        pts = np.loadtxt(path, dtype=np.float64, comments=("#", "//"), delimiter=delimiter, skiprows=skip,
+        pts = np.loadtxt(path, dtype=np.float64, comments=comments, delimiter=delimiter, skiprows=skip,
                          usecols=(0, 1, 2), ndmin=2, encoding="utf-8")
     except (ValueError, IndexError, UnicodeDecodeError):
         raise _first_bad_line(path, skip) from None
