@@ -5,7 +5,7 @@
   ``--units m --up +z`` and with both chosen automatically: primaries found against the QSM's (BranchOrder 1),
   matched within a union gate of 10 % of the tree's height, the median relative diameter difference of the
   matched ones, the trunk diameter at 1.3 m against the QSM's, and the wall time of the pipeline.
-- ``against_revision(rev)`` (``BENCH_RECON_AGAINST=<rev>``): the pipeline's wall time on a 15k-point real
+- ``against_revision(rev)`` (``BENCH_RECON_AGAINST=<rev>``): the pipeline's wall and CPU time on a 15k-point real
   cloud (tree7), on a fused two-view synthetic capture and on archi-tree1 (LAS), for this tree and for revision
   ``rev``, each in fresh processes taking turns (import time excluded), printed as ratios.
 """
@@ -86,15 +86,17 @@ def real_figures(say) -> None:
 
 
 def time_child(source: str) -> None:
-    """Run in a fresh process: the pipeline's wall time on ``source`` (imports excluded)."""
+    """Run in a fresh process: the pipeline's wall and CPU time (every thread's) on ``source`` (imports
+    excluded)."""
     from prunevis.recon.pipeline import reconstruct
 
     args = (None, "m", "+z") if Path(source).is_file() else ()
     reconstruct(Path(source), *args)  # warm imports and caches
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result = reconstruct(Path(source), *args)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     stages = " ".join(f"{k}={v:.3f}" for k, v in result.provenance["timings_s"].items())
-    sys.stdout.write(f"TIME {time.perf_counter() - t0:.3f} {stages}\n")
+    sys.stdout.write(f"TIME {wall:.3f} {cpu:.3f} {stages}\n")
 
 
 def against_revision(rev: str, say, rounds: int = 2) -> None:
@@ -113,7 +115,7 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
         for label, source in inputs:
             if not Path(source).exists():
                 continue
-            times: dict[str, list[tuple[float, str]]] = {"this": [], rev: []}
+            times: dict[str, list[tuple[float, float, str]]] = {"this": [], rev: []}
             for _ in range(rounds):
                 for key, path in (("this", None), (rev, Path(tmp) / "src")):
                     env = dict(os.environ)
@@ -121,12 +123,13 @@ def against_revision(rev: str, say, rounds: int = 2) -> None:
                         env["PYTHONPATH"] = str(path)
                     out = subprocess.run([sys.executable, __file__, "--time-child", str(source)], env=env,
                                          check=True, capture_output=True, text=True).stdout
-                    total, *stages = out.split("TIME", 1)[1].split("\n", 1)[0].split()
-                    times[key].append((float(total), ", ".join(s.replace("=", " ") for s in stages)))
-            (mine, mine_stages), (theirs, their_stages) = min(times["this"]), min(times[rev])
+                    total, cpu, *stages = out.split("TIME", 1)[1].split("\n", 1)[0].split()
+                    times[key].append((float(total), float(cpu), ", ".join(s.replace("=", " ") for s in stages)))
+            (mine, mine_cpu, mine_stages), (theirs, their_cpu, their_stages) = min(times["this"]), min(times[rev])
             target = targets.get(label)
             say(f"{label}: this tree {mine:.2f} s, {rev} {theirs:.2f} s = {theirs / mine:.2f}x "
-                f"(best of {rounds}, fresh processes taking turns"
+                f"(CPU {mine_cpu:.2f} s, {their_cpu:.2f} s = {their_cpu / mine_cpu:.2f}x; best of {rounds}, "
+                "fresh processes taking turns"
                 + (f"; target {target:.0f} s: {'met' if mine <= target else 'not met'})" if target else ")"))
             say(f"    stages (s), this tree: {mine_stages}; {rev}: {their_stages}")
 
