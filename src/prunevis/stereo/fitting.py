@@ -19,11 +19,13 @@ from .skeleton import Piece
 
 
 def point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(k,) distances of points (k, d) to the segments a-b, a and b (d,) or (k, d)."""
+    """(k,) distances of points (k, d) to the segments a-b, a and b (d,) or (k, d). Plain ufuncs (np.sum,
+    np.clip and np.linalg.norm to the bit, without their wrappers: this runs once per split of every piece)."""
     ab = b - a
-    denom = np.maximum(np.sum(ab * ab, axis=-1), 1e-300)
-    t = np.clip(np.sum((points - a) * ab, axis=-1) / denom, 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[..., None] * ab), axis=-1)
+    denom = np.maximum(np.add.reduce(ab * ab, axis=-1), 1e-300)
+    t = np.minimum(np.maximum(np.add.reduce((points - a) * ab, axis=-1) / denom, 0.0), 1.0)
+    gap = points - (a + t[..., None] * ab)
+    return np.sqrt(np.add.reduce(gap * gap, axis=-1))
 
 
 def douglas_peucker(points: np.ndarray, tolerance: float) -> np.ndarray:
