@@ -108,7 +108,11 @@ def remove_junctions(skeleton: np.ndarray, edt: np.ndarray | None = None) -> tup
     """
     from scipy.spatial import cKDTree
 
-    junction = skeleton & (neighbour_count(skeleton) > 2)
+    rows, cols = np.nonzero(skeleton)
+    grid = np.pad(skeleton, 1)  # each line pixel's 8-neighbours, on the line's pixels only
+    count = sum(grid[rows + 1 + dr, cols + 1 + dc].astype(np.int64) for dr, dc in _NEIGHBOURS)
+    junction = np.zeros(skeleton.shape, bool)
+    junction[rows[count > 2], cols[count > 2]] = True
     out = skeleton & ~junction
     if edt is not None and junction.any():
         centres = np.argwhere(junction)
