@@ -61,12 +61,12 @@ def _geodesic(centroids: np.ndarray, sources: np.ndarray, reach: float, bridge: 
     from scipy.spatial import cKDTree
 
     tree = cKDTree(centroids)
-    pairs = tree.query_pairs(reach, output_type="ndarray")
-    rows, cols = list(pairs[:, 0]), list(pairs[:, 1])
+    pairs = tree.query_pairs(reach, output_type="ndarray").reshape(-1, 2)
+    rows, cols = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+    length = np.linalg.norm(centroids[rows] - centroids[cols], axis=1) + 1e-9
     n = len(centroids)
     for _ in range(MAX_BRIDGES + 1):
-        graph = coo_matrix((np.linalg.norm(centroids[rows] - centroids[cols], axis=1) + 1e-9, (rows, cols)),
-                           shape=(n, n)).tocsr()
+        graph = coo_matrix((length, (rows, cols)), shape=(n, n)).tocsr()
         dist, pred, _ = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True)
         lost = np.flatnonzero(~np.isfinite(dist))
         reached = np.flatnonzero(np.isfinite(dist))
@@ -76,8 +76,9 @@ def _geodesic(centroids: np.ndarray, sources: np.ndarray, reach: float, bridge: 
         if gap.min() > bridge:
             break
         k = int(np.argmin(gap))  # one link per round: the shortest; the piece it reaches comes with it
-        rows.append(int(lost[k]))
-        cols.append(int(reached[nearest[k]]))
+        a, b = int(lost[k]), int(reached[nearest[k]])
+        rows, cols = np.append(rows, a), np.append(cols, b)
+        length = np.append(length, np.linalg.norm(centroids[[a]] - centroids[[b]], axis=1) + 1e-9)
     return dist, pred, graph
 
 
