@@ -55,3 +55,16 @@ def test_layered_circles_ignore_a_branch_beside_the_trunk() -> None:
     assert len(stack.radii) >= 25
     assert np.all(np.abs(stack.radii - 0.03) < 0.004), stack.radii
     assert np.all(np.linalg.norm(stack.centers[:, :2], axis=1) < 0.004)
+
+
+def test_running_median_is_nanmedian_over_nan_padded_windows():
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        n, width = int(rng.integers(0, 30)), int(rng.choice([1, 3, 5, 7]))
+        values = rng.normal(size=n) * 10 ** rng.uniform(-4, 1)
+        values[rng.random(n) < 0.2] = 0.5  # ties
+        half = width // 2
+        pad = np.pad(values, half, constant_values=np.nan)
+        expected = values if width <= 1 or n < 3 else np.nanmedian(
+            np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1), axis=1)
+        assert np.array_equal(running_median(values, width), expected)

@@ -139,3 +139,15 @@ def test_a_turned_branch_gives_the_same_circles(seed):
     assert a is not None and b is not None
     assert abs(a.diameter - b.diameter) < 0.0005
     assert abs(len(a.circles) - len(b.circles)) <= 2
+
+
+def test_guide_smoothing_is_the_running_mean_of_the_points_around_each():
+    from prunevis.recon.follow import _smooth
+
+    rng = np.random.default_rng(9)
+    for k in range(3, 25):
+        path = rng.normal(size=(k, 3)) * 10 ** rng.uniform(-3, 3)
+        for width in (3, 5):
+            half = width // 2
+            expected = np.array([path[max(0, i - half):i + half + 1].mean(axis=0) for i in range(k)])
+            assert np.array_equal(_smooth(path, width), expected)

@@ -174,13 +174,20 @@ class LayeredCircles:
 
 
 def running_median(values: np.ndarray, width: int) -> np.ndarray:
-    """Running median of odd ``width`` (edges use the available neighbours)."""
+    """Running median of odd ``width`` (edges use the available neighbours): np.nanmedian over the windows of
+    the values padded with NaN, to the bit, without its masked-array cost (whole windows by one partition,
+    the few shorter ones at the ends one by one)."""
     if width <= 1 or len(values) < 3:
         return values.copy()
-    half = width // 2
-    pad = np.pad(np.asarray(values, dtype=np.float64), half, constant_values=np.nan)
-    windows = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
-    return np.nanmedian(windows, axis=1)  # at the ends a shorter window: an end value is not repeated
+    half, v = width // 2, np.asarray(values, dtype=np.float64)
+    n = len(v)
+    out = np.empty(n)
+    if n > 2 * half:  # whole windows: their middle value
+        windows = np.lib.stride_tricks.sliding_window_view(v, 2 * half + 1)
+        out[half:n - half] = np.partition(windows, half, axis=1)[:, half]
+    for i in [i for i in range(n) if i < half or i >= n - half]:  # at the ends a shorter window: an end value
+        out[i] = median_of_few(v[max(i - half, 0):i + half + 1].tolist())  # is not repeated
+    return out
 
 
 def _predict(centers: list[tuple[complex, float]], z: float, span: int = 6) -> complex:

@@ -150,11 +150,13 @@ def _smooth(path: np.ndarray, width: int = 3) -> np.ndarray:
     """(k, 3) a running mean of ``width`` points along ``path`` (k, 3) (shorter at the ends)."""
     if len(path) < 3:
         return path
-    half = width // 2
-    out = np.empty_like(path)
-    for i in range(len(path)):
-        out[i] = path[max(0, i - half):i + half + 1].mean(axis=0)
-    return out
+    half, k = width // 2, len(path)
+    lo, hi = np.maximum(np.arange(k) - half, 0), np.minimum(np.arange(k) + half + 1, k)
+    total = path[lo].astype(np.float64)  # each window summed from its first point on, as np.mean sums it
+    for step in range(1, 2 * half + 1):
+        more = lo + step < hi
+        total[more] += path[(lo + step)[more]]
+    return total / (hi - lo)[:, None]
 
 
 def _arc(path: np.ndarray) -> np.ndarray:
