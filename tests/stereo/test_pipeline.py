@@ -195,3 +195,18 @@ def test_nearest_depth_gives_fill_depths_values_pixel_by_pixel():
     for row, col in rng.integers(0, (40, 50), size=(200, 2)):
         assert np.array_equal(nearest[row, col], filled[row, col], equal_nan=True)
     assert np.isnan(filled[~mask]).all() and np.isfinite(filled[mask]).all()
+
+
+def test_read_alpha_is_read_colors_mask(tmp_path):
+    from PIL import Image
+
+    from prunevis.stereo.camera import read_alpha, read_color
+
+    rng = np.random.default_rng(10)
+    rgba = rng.integers(0, 256, size=(6, 7, 4), dtype=np.uint8)
+    Image.fromarray(rgba, "RGBA").save(tmp_path / "a.png")
+    Image.fromarray(rgba[..., :3], "RGB").save(tmp_path / "b.png")
+    rgb, alpha = read_color(tmp_path / "a.png")
+    assert np.array_equal(read_alpha(tmp_path / "a.png"), alpha) and np.array_equal(alpha, rgba[..., 3] > 127)
+    assert np.array_equal(rgb, rgba[..., :3]) and rgb.flags.c_contiguous
+    assert read_alpha(tmp_path / "b.png") is None

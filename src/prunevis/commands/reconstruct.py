@@ -79,12 +79,12 @@ def _read_frame(args: argparse.Namespace) -> tuple:
     from pathlib import Path
 
     from ..errors import PrunevisError
-    from ..stereo.camera import check_size, read_camera, read_color, read_depth_mm
+    from ..stereo.camera import check_size, read_alpha, read_camera, read_depth_mm
 
     if not (args.color and args.depth and args.intrinsics):
         raise PrunevisError("give all of --color, --depth and --intrinsics for the frame figures")
     camera = read_camera(Path(args.intrinsics))
-    _, mask = read_color(Path(args.color))
+    mask = read_alpha(Path(args.color))
     if mask is None:
         raise PrunevisError(f"{args.color}: no alpha channel: the tree mask is read from it")
     depth = read_depth_mm(Path(args.depth))

@@ -109,8 +109,8 @@ def read_camera(path: Path, need_baseline: bool = False) -> Camera:
     return Camera(fx, fy, cx, cy, width, height, baseline, c2t, max_disp)
 
 
-def read_color(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """(h, w, 3) uint8 RGB of an image file and its (h, w) bool alpha mask (None without alpha)."""
+def _read_rgba(path: Path) -> np.ndarray:
+    """(h, w, 3 or 4) uint8 RGB(A) of an image file (grey repeated into RGB, 16 bits scaled to 8)."""
     arr = read_image(Path(path))
     if arr.ndim == 2:
         arr = np.repeat(arr[..., None], 3, axis=2)
@@ -120,9 +120,21 @@ def read_color(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
         arr = np.concatenate([np.repeat(arr[..., :1], 3, axis=2), arr[..., 1:]], axis=2)
     if arr.shape[2] not in (3, 4):
         raise TreeFormatError(path, f"colour image must have 3 or 4 channels, found {arr.shape[2]}")
+    return arr
+
+
+def read_color(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """(h, w, 3) uint8 RGB of an image file and its (h, w) bool alpha mask (None without alpha)."""
+    arr = _read_rgba(path)
     if arr.shape[2] == 4:
         return np.ascontiguousarray(arr[..., :3]), arr[..., 3] > 127
     return arr, None
+
+
+def read_alpha(path: Path) -> np.ndarray | None:
+    """``read_color``'s alpha mask alone (no copy of the colours made)."""
+    arr = _read_rgba(path)
+    return arr[..., 3] > 127 if arr.shape[2] == 4 else None
 
 
 def read_depth_mm(path: Path) -> np.ndarray:

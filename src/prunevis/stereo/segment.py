@@ -77,7 +77,8 @@ def clean_mask(mask: np.ndarray, min_area_px: int = 60, max_hole_px: int = 40, m
             if box is None or small[label] or label in border:
                 continue
             hole = np.pad(holes[box] == label, 1)  # its own inscribed disc: the edge of the hole is mask
-            small[label] = float(ndimage.distance_transform_edt(hole).max()) <= max_slit_px
+            edt = cv2.distanceTransform(hole.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)  # exact, as scipy's
+            small[label] = float(edt.max()) <= max_slit_px
         small[border] = False
         mask = mask | small[holes]
     return mask
