@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .circles import ransac_circle, running_median
+from .circles import median_of_few, ransac_circle, running_median
 from .config import ReconConfig
+from .graph import voxelise
 
 SHELL_LAYERS = 2  # geodesic shell width, in layers
 TANGENT_HALF_SPAN_M = 0.025  # the guide's direction at s is that of the chord from s - this to s + this
@@ -51,16 +52,6 @@ class FollowedCircles:
     on_axis: np.ndarray
 
 
-def _voxels(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Voxel centroids (v, 3), point counts (v,) and each point's voxel (n,)."""
-    keys = np.floor((points - points.min(axis=0)) / size).astype(np.int64)
-    _, voxel_of, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    voxel_of = voxel_of.reshape(-1)
-    centroids = np.zeros((len(counts), 3))
-    np.add.at(centroids, voxel_of, points)
-    return centroids / counts[:, None], counts, voxel_of
-
-
 def _geodesic(centroids: np.ndarray, sources: np.ndarray, reach: float, bridge: float
               ) -> tuple[np.ndarray, np.ndarray, object]:
     """Geodesic distance (v,) from ``sources`` over the voxel graph (edges shorter than ``reach`` m;
@@ -71,12 +62,12 @@ def _geodesic(centroids: np.ndarray, sources: np.ndarray, reach: float, bridge: 
     from scipy.spatial import cKDTree
 
     tree = cKDTree(centroids)
-    pairs = tree.query_pairs(reach, output_type="ndarray")
-    rows, cols = list(pairs[:, 0]), list(pairs[:, 1])
+    pairs = tree.query_pairs(reach, output_type="ndarray").reshape(-1, 2)
+    rows, cols = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+    length = np.linalg.norm(centroids[rows] - centroids[cols], axis=1) + 1e-9
     n = len(centroids)
     for _ in range(MAX_BRIDGES + 1):
-        graph = coo_matrix((np.linalg.norm(centroids[rows] - centroids[cols], axis=1) + 1e-9, (rows, cols)),
-                           shape=(n, n)).tocsr()
+        graph = coo_matrix((length, (rows, cols)), shape=(n, n)).tocsr()
         dist, pred, _ = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True)
         lost = np.flatnonzero(~np.isfinite(dist))
         reached = np.flatnonzero(np.isfinite(dist))
@@ -86,8 +77,9 @@ def _geodesic(centroids: np.ndarray, sources: np.ndarray, reach: float, bridge: 
         if gap.min() > bridge:
             break
         k = int(np.argmin(gap))  # one link per round: the shortest; the piece it reaches comes with it
-        rows.append(int(lost[k]))
-        cols.append(int(reached[nearest[k]]))
+        a, b = int(lost[k]), int(reached[nearest[k]])
+        rows, cols = np.append(rows, a), np.append(cols, b)
+        length = np.append(length, np.linalg.norm(centroids[[a]] - centroids[[b]], axis=1) + 1e-9)
     return dist, pred, graph
 
 
@@ -98,7 +90,7 @@ def main_axis(points: np.ndarray, start: np.ndarray, start_radius: float, voxel_
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    centroids, counts, voxel_of = _voxels(points, voxel_m)
+    voxel_of, centroids, counts = voxelise(points, voxel_m)
     near = np.linalg.norm(centroids - start, axis=1)
     sources = np.flatnonzero(near <= start_radius + voxel_m)
     if len(sources) == 0:
@@ -129,7 +121,8 @@ def main_axis(points: np.ndarray, start: np.ndarray, start_radius: float, voxel_
     cross = child != parent_of
     parent = np.full(p, -1, np.int64)
     if cross.any():
-        pairs, votes = np.unique(np.stack([child[cross], parent_of[cross]], 1), axis=0, return_counts=True)
+        keys, votes = np.unique(child[cross] * p + parent_of[cross], return_counts=True)  # pairs in row order
+        pairs = np.column_stack([keys // p, keys % p])
         order = np.lexsort((-votes, pairs[:, 0]))  # per child, most votes first
         pairs = pairs[order]
         first = np.concatenate([[True], pairs[1:, 0] != pairs[:-1, 0]])
@@ -158,11 +151,13 @@ def _smooth(path: np.ndarray, width: int = 3) -> np.ndarray:
     """(k, 3) a running mean of ``width`` points along ``path`` (k, 3) (shorter at the ends)."""
     if len(path) < 3:
         return path
-    half = width // 2
-    out = np.empty_like(path)
-    for i in range(len(path)):
-        out[i] = path[max(0, i - half):i + half + 1].mean(axis=0)
-    return out
+    half, k = width // 2, len(path)
+    lo, hi = np.maximum(np.arange(k) - half, 0), np.minimum(np.arange(k) + half + 1, k)
+    total = path[lo].astype(np.float64)  # each window summed from its first point on, as np.mean sums it
+    for step in range(1, 2 * half + 1):
+        more = lo + step < hi
+        total[more] += path[(lo + step)[more]]
+    return total / (hi - lo)[:, None]
 
 
 def _arc(path: np.ndarray) -> np.ndarray:
@@ -253,7 +248,7 @@ def follow_branch(points: np.ndarray, start: np.ndarray, start_radius: float, di
         centres.append(last)
         radii.append(circle.radius)
         normals.append(t)
-        ref_r = float(np.median(radii[-3:]))
+        ref_r = median_of_few(radii[-3:])
     if not centres:
         return FollowedCircles(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)), axis.on_axis)
     radii_out = running_median(np.asarray(radii), cfg.radius_median)
