@@ -188,3 +188,48 @@ def test_a_bending_leader_keeps_its_top_over_a_straighter_shoot(turn) -> None:
     turned = Rotation.from_rotvec([0.0, 0.0, turn]).as_matrix()
     tree, graph = _chain_tree(leader @ turned.T, shoot @ turned.T, 24)
     assert leader_path(tree, graph)[-1] == len(leader) - 1
+
+
+def _polyline_tree(parts: list[tuple[np.ndarray, int, float]]):
+    """A segment tree of one voxel per segment from polylines: each part is its nodes (k, 3), the index
+    (in all nodes so far) of the node its first node hangs on (-1 for the base) and its points per node."""
+    from prunevis.recon.graph import CloudGraph, SegmentTree
+
+    centres = np.vstack([nodes for nodes, _, _ in parts])
+    parent, counts = [], []
+    for nodes, hang, points in parts:
+        first = len(parent)
+        parent += [hang] + list(range(first, first + len(nodes) - 1))
+        counts += [points] * len(nodes)
+    parent_a, counts_a = np.array(parent), np.array(counts, float)
+    n = len(centres)
+    step = np.linalg.norm(centres - centres[np.maximum(parent_a, 0)], axis=1)
+    start = np.zeros(n)
+    for s in range(1, n):
+        start[s] = start[parent_a[s]] + step[s]
+    weight, reach = counts_a.copy(), start.copy()
+    for s in np.argsort(-start, kind="stable"):
+        if parent_a[s] >= 0:
+            weight[parent_a[s]] += weight[s]
+            reach[parent_a[s]] = max(reach[parent_a[s]], reach[s])
+    ids = np.arange(n)
+    graph = CloudGraph(ids, centres, counts_a, np.zeros((0, 2), np.int64), start, parent_a, 0.01, 0.05, 0.04)
+    return SegmentTree(ids, parent_a, start, reach, weight), graph
+
+
+@pytest.mark.parametrize("axis", ["x", "y"])
+@pytest.mark.parametrize("tilt", [-3.0, -1.5, 0.0, 1.5, 3.0])
+def test_a_thinner_limb_as_straight_as_the_stem_does_not_take_its_place_when_tilted(axis, tilt) -> None:
+    """A stem straight up to 2 m, a limb from 0.5 m as straight as the stem that reaches 2.3 m (its tip 8.7 %
+    of the height off the point above the base at the top's height, the stem's 13 %: tilting by a degree
+    or two takes one or the other across the stem search's first bound), and a heavy side branch at
+    1.5 m (so the heaviest way up ends far from the top): the leader is the stem however it is tilted,
+    the heavier of the two at their fork."""
+    from prunevis.recon.topology import leader_path
+
+    stem = np.column_stack([np.zeros(41), np.zeros(41), np.linspace(0.0, 2.0, 41)])
+    limb = stem[10] + np.linspace(0, 1, 37)[1:, None] * np.array([0.2, 0.0, 1.8])
+    side = stem[30] + np.linspace(0, 1, 21)[1:, None] * np.array([0.0, 1.0, 0.0])
+    turn = Rotation.from_euler(axis, tilt, degrees=True).as_matrix()
+    tree, graph = _polyline_tree([(stem @ turn.T, -1, 50.0), (limb @ turn.T, 10, 20.0), (side @ turn.T, 30, 80.0)])
+    assert leader_path(tree, graph) == list(range(41))

@@ -53,7 +53,19 @@ def path_to(tree: SegmentTree, tip: int) -> list[int]:
     return path[::-1]
 
 
-STEM_SEARCH = ((0.1, 1.05), (0.2, 1.05), (0.3, 1.1), (0.5, 1.15))
+def heaviest_way(tree: SegmentTree, children: list[list[int]], root: int, tips: list[int]) -> list[int]:
+    """Segments from ``root`` to one of ``tips``, base first: at every fork on into the child holding the
+    most points of those whose subtree holds one of ``tips``."""
+    leads = np.zeros(len(tree.parent), bool)
+    for tip in tips:
+        leads[path_to(tree, tip)] = True
+    path = [root]
+    while path[-1] not in tips:
+        path.append(max((k for k in children[path[-1]] if leads[k]), key=lambda k: (tree.weight[k], -k)))
+    return path
+
+
+STEM_SEARCH = ((0.2, 1.05), (0.3, 1.1), (0.5, 1.15))
 HEAVY_LEADER = (0.2, 1.1)  # the heaviest way up is the leader when it ends this near the top, this straight
 
 
@@ -63,11 +75,13 @@ def leader_path(tree: SegmentTree, g: CloudGraph) -> list[int]:
     ``HEAVY_LEADER``'s fraction of the tree's height of the point above the base at the top's height
     and its way up (through segment centroids, every few percent of the height) is at most its bound
     x its base-to-tip distance: a leader that bends keeps its top over a straighter, lighter shoot.
-    Else the straightest way to a tip near the top, as TreeQSM searches the stem's top: tips within a
-    fraction of the height of that point are candidates, and the one whose way up is least longer
-    than its base-to-tip distance is the leader when that ratio is within the round's bound; else the
-    search widens (``STEM_SEARCH``: fraction of the height, bound). When no round's bound is met, the
-    straightest of the first round's candidates (those nearest the top) is the leader."""
+    Else a straight way to a tip near the top, as TreeQSM searches the stem's top: tips within a
+    fraction of the height of that point whose way up is at most the round's bound x their base-to-tip
+    distance are candidates, and the leader is the heaviest way up among them (at every fork on into
+    the child holding the most points of those that lead to a candidate), so a thinner limb as
+    straight as the stem that a small tilt brings into the round does not take the stem's place; else
+    the search widens (``STEM_SEARCH``: fraction of the height, bound). When no round has a candidate,
+    the straightest of the first round's tips (those nearest the top) is the leader."""
     children = tree.children()
     centre = segment_centres(tree, g)
     roots = np.flatnonzero(tree.parent < 0)
@@ -101,10 +115,10 @@ def leader_path(tree: SegmentTree, g: CloudGraph) -> list[int]:
     for fraction, bound in STEM_SEARCH:
         near = [t for t, d in zip(tips, off) if d < fraction * height]
         if near:
-            best = min(near, key=lambda t: (ratio(t), t))
-            first = best if first is None else first
-            if ratio(best) <= bound:
-                return path_to(tree, best)
+            first = min(near, key=lambda t: (ratio(t), t)) if first is None else first
+            straight = [t for t in near if ratio(t) <= bound]
+            if straight:
+                return heaviest_way(tree, children, root, straight)
     return path_to(tree, first)  # none straight enough: the straightest of those nearest the top
 
 
