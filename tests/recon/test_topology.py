@@ -221,10 +221,10 @@ def _polyline_tree(parts: list[tuple[np.ndarray, int, float]]):
 @pytest.mark.parametrize("tilt", [-3.0, -1.5, 0.0, 1.5, 3.0])
 def test_a_thinner_limb_as_straight_as_the_stem_does_not_take_its_place_when_tilted(axis, tilt) -> None:
     """A stem straight up to 2 m, a limb from 0.5 m as straight as the stem that reaches 2.3 m (its tip 8.7 %
-    of the height off the point above the base at the top's height, the stem's 13 %: tilting by a degree
-    or two takes one or the other across the stem search's first bound), and a heavy side branch at
-    1.5 m (so the heaviest way up ends far from the top): the leader is the stem however it is tilted,
-    the heavier of the two at their fork."""
+    of the height off the point above the base at the top's height, the stem's 13 %: a tilt of a degree
+    or two takes the limb's tip in and out of 10 %, where the straightest tip within 10 % took the stem's
+    place), and a heavy side branch at 1.5 m (so the heaviest way up ends far from the top): the leader
+    is the stem however it is tilted, the heavier of the two at their fork."""
     from prunevis.recon.topology import leader_path
 
     stem = np.column_stack([np.zeros(41), np.zeros(41), np.linspace(0.0, 2.0, 41)])
