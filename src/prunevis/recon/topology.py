@@ -1,8 +1,9 @@
 """Trunk / primary-branch segmentation by the tree's own topology (recon/graph.py's segment tree).
 
-The trunk is the leader path: the straightest way from the base segment to a tip near the top (as
-TreeQSM searches the stem's top). Every other child of a leader segment is the root of a primary
-branch, and the whole subtree below it (its secondaries and shoots) is that branch's points. A
+The trunk is the leader path: the heaviest way up from the base segment where it ends near the top
+and is straight, else the heaviest way among the straight ways to tips near the top. Every other
+child of a leader segment is the root of a primary branch, and the whole subtree below it (its
+secondaries and shoots) is that branch's points. A
 subtree counts as a primary when it reaches at least ``primary_length_factor`` x the trunk's radius
 at its union (and ``min_shells`` shells) beyond the leader and holds ``min_branch_points`` points;
 shorter ones are bumps, noise or stubs and stay with the trunk. The trunk's circles are fitted to the
@@ -59,8 +60,8 @@ def heaviest_way(tree: SegmentTree, children: list[list[int]], root: int, tips: 
     leads = np.zeros(len(tree.parent), bool)
     for tip in tips:
         leads[path_to(tree, tip)] = True
-    path = [root]
-    while path[-1] not in tips:
+    ends, path = set(tips), [root]
+    while path[-1] not in ends:
         path.append(max((k for k in children[path[-1]] if leads[k]), key=lambda k: (tree.weight[k], -k)))
     return path
 
