@@ -59,8 +59,8 @@ def main() -> int:
     seen: dict = {}
     real_primaries = topology.primaries
 
-    def spy(tree, path, surface, on_trunk, min_length, lowest, near, cfg):
-        roots, bark = real_primaries(tree, path, surface, on_trunk, min_length, lowest, near, cfg)
+    def spy(tree, path, surface, on_trunk, min_length, lowest, near, cfg, radii=None):
+        roots, bark = real_primaries(tree, path, surface, on_trunk, min_length, lowest, near, cfg, radii)
         seen.update(tree=tree, path=path, surface=surface, on_trunk=on_trunk, min_length=min_length,
                     roots=roots, bark=bark, cfg=cfg)
         return roots, bark

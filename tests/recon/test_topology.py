@@ -233,3 +233,28 @@ def test_a_thinner_limb_as_straight_as_the_stem_does_not_take_its_place_when_til
     turn = Rotation.from_euler(axis, tilt, degrees=True).as_matrix()
     tree, graph = _polyline_tree([(stem @ turn.T, -1, 50.0), (limb @ turn.T, 10, 20.0), (side @ turn.T, 30, 80.0)])
     assert leader_path(tree, graph) == list(range(41))
+
+
+@pytest.mark.parametrize("turn", [0.0, 4.0])
+def test_a_short_thin_branch_is_a_primary_by_its_own_shape_and_a_thick_bump_is_not(turn) -> None:
+    """A 6 mm branch reaching 11 cm past the bark of a 4.5 cm trunk is short for the trunk's length rule
+    (4 trunk radii: 18 cm) but long for its own radius: a primary; a 2.5 cm limb stump as long is
+    not (under ``primary_shape_factor`` own radii); neither without the own-shape rule. The same
+    turned about the vertical."""
+    from prunevis.recon.config import ReconConfig
+    from prunevis.recon.topology import segment_by_topology
+
+    rng = np.random.default_rng(5)
+    r = 0.045
+    cloud = np.concatenate([
+        _tube(rng, [0, 0, 0.0], [0, 0, 1], 1.4, r),
+        _tube(rng, [r - 0.004, 0, 0.5], [1, 0, 0.3], 0.6, 0.015),  # a long branch
+        _tube(rng, [-r + 0.004, 0, 0.8], [-1, 0.3, 0.2], 0.004 + 0.11, 0.006),  # thin, 11 cm past the bark
+        _tube(rng, [0, r - 0.01, 0.25], [0.2, 1, 0.1], 0.01 + 0.11, 0.025),  # thick, 11 cm past the bark
+    ]) @ Rotation.from_euler("z", turn).as_matrix().T
+    found = {}
+    for factor in (8.0, 0.0):
+        seg, _, _ = segment_by_topology(cloud, 0.0, ReconConfig(primary_shape_factor=factor))
+        found[factor] = sorted(round(float(np.median(p[:, 2])), 1) for p in seg.branch_points)
+    assert found[8.0] == [0.6, 0.8]
+    assert found[0.0] == [0.6]

@@ -107,6 +107,7 @@ class ReconConfig:
     cluster_spacing_factor: float = 3.5
     min_branch_points: int = 15
     primary_length_factor: float = 4.0
+    primary_shape_factor: float = 8.0
     attach_distance_m: float = 0.04
     bridge_m: float = 0.07
     union_merge_m: float = 0.04

@@ -5,8 +5,11 @@ and is straight, else the heaviest way among the straight ways to tips near the 
 child of a leader segment is the root of a primary branch, and the whole subtree below it (its
 secondaries and shoots) is that branch's points. A
 subtree counts as a primary when it reaches at least ``primary_length_factor`` x the trunk's radius
-at its union (and ``min_shells`` shells) beyond the leader and holds ``min_branch_points`` points;
-shorter ones are bumps, noise or stubs and stay with the trunk. The trunk's circles are fitted to the
+at its union (and three shells) beyond the leader and holds ``min_branch_points`` points, or when it
+is long for its own shape: it reaches ``primary_shape_factor`` x its own radius (from the covariance
+of its points) and at least 2 trunk radii (and three shells), with ``SHAPE_SUPPORT`` x
+``min_branch_points`` points (a thin shoot or stub on a thick trunk); shorter or thicker ones are
+bumps, noise or limb stumps and stay with the trunk. The trunk's circles are fitted to the
 leader's points only, followed up to the leader's top, with draws of a fixed seed (``TRUNK_SEED``) on
 points in ``steady_order`` (what is bark is the same for every ``ReconConfig.seed`` and point order);
 leader points farther than the clearance from that surface go to the primary they touch (the base of
@@ -24,6 +27,7 @@ from .graph import CloudGraph, SegmentTree, cloud_graph, distinct_rows, segment_
 from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
 
 BASE_REACH = 2.0  # a branch's base shares the leader's shells this x the trunk's radius from its own points, at most
+SHAPE_SUPPORT = 2 / 3  # a branch long for its own radius needs this x min_branch_points points
 TRUNK_SEED = 0  # the trunk's circle draws: fixed, so the bark/branch split does not follow cfg.seed
 
 
@@ -221,16 +225,41 @@ def resume_on_leader(points: np.ndarray, trunk: LayeredCircles, cfg: ReconConfig
     return trunk
 
 
+def segment_moments(points: np.ndarray, segment: np.ndarray, m: int) -> np.ndarray:
+    """(m, 13): per segment of ``segment`` (n,) (-1: none) the count, the sums of x, y, z and of their
+    nine products of its points (n, 3, taken about their mean): summed over a subtree, what the
+    covariance of its points needs."""
+    ok = segment >= 0
+    s, p = segment[ok], points[ok]
+    p = p - p.mean(axis=0) if len(p) else p
+    cols = [np.ones(len(p))] + [p[:, k] for k in range(3)] + [p[:, i] * p[:, j] for i in range(3) for j in range(3)]
+    return np.column_stack([np.bincount(s, c, m) for c in cols])
+
+
+def own_radius(moments: np.ndarray) -> float:
+    """Metres: the radius of a branch from the moments of its points (a row of ``segment_moments``),
+    sqrt(2 x the middle eigenvalue of their covariance) (a piece of a cylinder of radius r, short or
+    long, has r^2 / 2 across its axis); inf under 3 points."""
+    if moments[0] < 3:
+        return np.inf
+    mean = moments[1:4] / moments[0]
+    cov = moments[4:].reshape(3, 3) / moments[0] - np.outer(mean, mean)
+    return float(np.sqrt(2.0 * max(float(np.linalg.eigvalsh(cov)[1]), 0.0)))
+
+
 def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trunk: np.ndarray,
               min_length_m: np.ndarray, lowest_m: np.ndarray,
-              near_m: np.ndarray, cfg: ReconConfig) -> tuple[list[int], list[int]]:
+              near_m: np.ndarray, cfg: ReconConfig, moments: np.ndarray | None = None) -> tuple[list[int], list[int]]:
     """Roots of the primary branches, and the segments off the leader that are trunk after all.
 
     Children of leader segments are looked at in turn: one whose points lie on the trunk surface
     (``on_trunk`` (s,) bool: a strip of bark the leader's shells cut off, a flare) is trunk, and its
     own children are looked at instead; any other is a primary when its subtree reaches at least
     ``min_length_m`` (s,) metres from the trunk surface (``surface_m`` (s,): the largest distance of
-    a segment's points from it) and holds ``min_branch_points`` points. The rest are stubs. A
+    a segment's points from it) and holds ``min_branch_points`` points, or, given the segments' point
+    ``moments`` (``segment_moments``), when it reaches ``near_m`` and ``cfg.primary_shape_factor`` x
+    its own radius (``own_radius`` of its subtree's points) with ``SHAPE_SUPPORT`` x
+    ``min_branch_points`` points. The rest are stubs. A
     branch that forks into two or more such subtrees where it still comes within ``near_m`` (s,)
     metres of the trunk surface (``lowest_m`` (s,): the smallest distance of a segment's points from
     it) is two branches whose bases touch, not one: the forks are looked at instead."""
@@ -240,6 +269,11 @@ def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trun
         p = tree.parent[s]
         if p >= 0:
             reach[p] = max(reach[p], reach[s])
+    if moments is not None:
+        total = moments.copy()  # each subtree's points' moments, gathered leaves first
+        for s in np.argsort(-tree.start, kind="stable"):
+            if tree.parent[s] >= 0:
+                total[tree.parent[s]] += total[s]
     on_path = set(path)
     roots, bark = [], []
     stack = [c for s in path for c in children[s] if c not in on_path]
@@ -249,7 +283,9 @@ def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trun
             bark.append(c)
             stack.extend(children[c])
             continue
-        if tree.weight[c] < cfg.min_branch_points or reach[c] < min_length_m[c]:
+        if not (tree.weight[c] >= cfg.min_branch_points and reach[c] >= min_length_m[c]) and not (
+                moments is not None and tree.weight[c] >= SHAPE_SUPPORT * cfg.min_branch_points
+                and reach[c] >= max(near_m[c], cfg.primary_shape_factor * own_radius(total[c]))):
             continue
 
         def big(x: int, c: int = c) -> list[int]:
@@ -355,8 +391,10 @@ def segment_by_topology(points: np.ndarray, ground_z: float,
     min_length = np.maximum(3 * g.shell_m, cfg.primary_length_factor * radius_at)
     lowest = np.full(m, np.inf)
     np.minimum.at(lowest, sp, sd)
+    near = np.maximum(2 * radius_at, 3 * g.shell_m)
+    moments = segment_moments(points, seg_of_point, m) if cfg.primary_shape_factor > 0 else None
     roots, bark = primaries(tree, path, surface, on_trunk, min_length, lowest,
-                            np.maximum(2 * radius_at, 3 * g.shell_m), cfg)
+                            near, cfg, moments)
     if bark:  # strips of bark the shells cut off: the trunk is fitted again with them
         on_path[bark] = True
         leader = has & on_path[np.maximum(seg_of_point, 0)]
