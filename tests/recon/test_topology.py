@@ -233,3 +233,20 @@ def test_a_thinner_limb_as_straight_as_the_stem_does_not_take_its_place_when_til
     turn = Rotation.from_euler(axis, tilt, degrees=True).as_matrix()
     tree, graph = _polyline_tree([(stem @ turn.T, -1, 50.0), (limb @ turn.T, 10, 20.0), (side @ turn.T, 30, 80.0)])
     assert leader_path(tree, graph) == list(range(41))
+
+
+@pytest.mark.parametrize("axis", ["x", "y"])
+@pytest.mark.parametrize("tilt", [-2.0, -1.0, 0.0, 1.0, 2.0])
+def test_a_heavier_limb_whose_tip_sits_on_the_search_bound_does_not_take_the_stem_when_tilted(axis, tilt) -> None:
+    """A straight stem up to 2 m, and from 0.5 m a straight limb heavier than the stem above their fork whose
+    tip (at 1.8 m, 35 cm out) lies 20.2 % of the height off the point above the base at the top's height,
+    on the stem search's first bound (a degree's tilt takes it in or out), with a heavy side branch (so the
+    heaviest way up ends far from the top): the leader is the stem however the tree is tilted."""
+    from prunevis.recon.topology import leader_path
+
+    stem = np.column_stack([np.zeros(41), np.zeros(41), np.linspace(0.0, 2.0, 41)])
+    limb = stem[10] + np.linspace(0, 1, 27)[1:, None] * np.array([0.35, 0.0, 1.3])
+    side = limb[5] + np.linspace(0, 1, 21)[1:, None] * np.array([0.0, 1.0, 0.0])
+    turn = Rotation.from_euler(axis, tilt, degrees=True).as_matrix()
+    tree, graph = _polyline_tree([(stem @ turn.T, -1, 20.0), (limb @ turn.T, 10, 40.0), (side @ turn.T, 46, 80.0)])
+    assert leader_path(tree, graph) == list(range(41))

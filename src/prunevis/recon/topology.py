@@ -1,7 +1,8 @@
 """Trunk / primary-branch segmentation by the tree's own topology (recon/graph.py's segment tree).
 
 The trunk is the leader path: the heaviest way up from the base segment where it ends near the top
-and is straight, else the heaviest way among the straight ways to tips near the top. Every other
+and is straight, else the heaviest way among the straight ways to tips near the top, each weighed by
+how far inside the search's bounds its tip lies. Every other
 child of a leader segment is the root of a primary branch, and the whole subtree below it (its
 secondaries and shoots) is that branch's points. A
 subtree counts as a primary when it reaches at least ``primary_length_factor`` x the trunk's radius
@@ -55,15 +56,19 @@ def path_to(tree: SegmentTree, tip: int) -> list[int]:
     return path[::-1]
 
 
-def heaviest_way(tree: SegmentTree, children: list[list[int]], root: int, tips: list[int]) -> list[int]:
-    """Segments from ``root`` to one of ``tips``, base first: at every fork on into the child holding the
-    most points of those whose subtree holds one of ``tips``."""
-    leads = np.zeros(len(tree.parent), bool)
-    for tip in tips:
-        leads[path_to(tree, tip)] = True
-    ends, path = set(tips), [root]
-    while path[-1] not in ends:
-        path.append(max((k for k in children[path[-1]] if leads[k]), key=lambda k: (tree.weight[k], -k)))
+def heaviest_way(tree: SegmentTree, children: list[list[int]], root: int, margin: dict[int, float]) -> list[int]:
+    """Segments from ``root`` to one of the tips in ``margin`` (tip: how far inside the search's bounds it
+    lies, 0 on a bound, 1 at best), base first: at every fork on into the child whose points times the best
+    margin of the tips it holds is the largest, so a tip that a small tilt takes across a bound weighs
+    next to nothing on either side of it."""
+    best = np.full(len(tree.parent), -1.0)
+    for tip, m in margin.items():
+        path = path_to(tree, tip)
+        best[path] = np.maximum(best[path], m)
+    path = [root]
+    while path[-1] not in margin:
+        path.append(max((k for k in children[path[-1]] if best[k] >= 0),
+                        key=lambda k: (tree.weight[k] * best[k], tree.weight[k], -k)))
     return path
 
 
@@ -79,9 +84,11 @@ def leader_path(tree: SegmentTree, g: CloudGraph) -> list[int]:
     x its base-to-tip distance: a leader that bends keeps its top over a straighter, lighter shoot.
     Else a straight way to a tip near the top, as TreeQSM searches the stem's top: tips within a
     fraction of the height of that point whose way up is at most the round's bound x their base-to-tip
-    distance are candidates, and the leader is the heaviest way up among them (at every fork on into
-    the child holding the most points of those that lead to a candidate), so a thinner limb as
-    straight as the stem that a small tilt brings into the round does not take the stem's place; else
+    distance are candidates, each with its margin (how far inside both bounds it lies, 0 on one), and
+    the leader is the heaviest way up among them (at every fork on into the child whose points times
+    its best candidate's margin are the most), so a thinner limb as straight as the stem that a small
+    tilt brings into the round does not take the stem's place, nor a heavier limb whose tip a small
+    tilt takes across a bound (it weighs next to nothing either side of it); else
     the search widens (``STEM_SEARCH``: fraction of the height, bound). When no round has a candidate,
     the straightest of the first round's tips (those nearest the top) is the leader."""
     children = tree.children()
@@ -118,9 +125,10 @@ def leader_path(tree: SegmentTree, g: CloudGraph) -> list[int]:
         near = [t for t, d in zip(tips, off) if d < fraction * height]
         if near:
             first = min(near, key=lambda t: (ratio(t), t)) if first is None else first
-            straight = [t for t in near if ratio(t) <= bound]
-            if straight:
-                return heaviest_way(tree, children, root, straight)
+            margin = {t: min(1.0 - d / (fraction * height), (bound - ratio(t)) / (bound - 1.0))
+                      for t, d in zip(tips, off) if d < fraction * height and ratio(t) <= bound}
+            if margin:
+                return heaviest_way(tree, children, root, margin)
     return path_to(tree, first)  # none straight enough: the straightest of those nearest the top
 
 
