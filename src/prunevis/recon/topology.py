@@ -301,8 +301,11 @@ def join_fragments(points: np.ndarray, labels: np.ndarray, near_m: float) -> np.
     ids, sizes = np.unique(labels[labels >= 2], return_counts=True)
     for k in ids[np.argsort(sizes, kind="stable")]:
         mine = labels == k
-        others = np.flatnonzero((labels >= 2) & ~mine)
-        if not mine.any() or not len(others):
+        if not mine.any():
+            continue
+        lo, hi = points[mine].min(axis=0) - near_m, points[mine].max(axis=0) + near_m
+        others = np.flatnonzero((labels >= 2) & ~mine & np.all((points >= lo) & (points <= hi), axis=1))
+        if not len(others):  # only the other branches' points within reach of this one's box are searched
             continue
         gap, j = cKDTree(points[others]).query(points[mine], distance_upper_bound=near_m)
         near = np.isfinite(gap)
