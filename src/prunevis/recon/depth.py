@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import ReconConfig
+from .graph import column_max, column_min
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,7 +46,7 @@ def voxel_means(points: np.ndarray, voxel_m: float) -> np.ndarray:
     half a voxel; sums in input order). Up to ``SORTED_VOXELS_ABOVE`` points Open3D's ``voxel_down_sample``
     (in its hash order); above, the same means from a sort of voxel keys, ordered by voxel (x, then y, then z),
     four times as fast at 300k points."""
-    origin = points.min(axis=0) if len(points) else np.zeros(3)
+    origin = column_min(points) if len(points) else np.zeros(3)
     local = points - origin
     if len(points) <= SORTED_VOXELS_ABOVE:
         import open3d as o3d
@@ -53,7 +54,7 @@ def voxel_means(points: np.ndarray, voxel_m: float) -> np.ndarray:
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(local))
         return np.asarray(cloud.voxel_down_sample(voxel_m).points) + origin
     cell = np.floor((local + 0.5 * voxel_m) / voxel_m).astype(np.int64)
-    dims = cell.max(axis=0) + 1
+    dims = column_max(cell) + 1
     if float(dims[0]) * float(dims[1]) * float(dims[2]) < 2.0**62:
         _, inv = np.unique((cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2], return_inverse=True)
     else:  # too many cells for one int64 key

@@ -26,6 +26,7 @@ import numpy as np
 from ..model.fit import BranchSupport, TreeFit, fit_json
 from ..model.tree import Tree
 from .config import ReconConfig
+from .graph import column_max, column_min
 
 EXACT_WITHIN_M = 0.25
 LEAF_M = 0.0025  # metres; the octree's smallest cells
@@ -115,8 +116,8 @@ def _cells(p: np.ndarray) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray
     cloud spans over 2 km): each point's leaf (n,); per level l = 0..L the cells' integer corners (c_l, 3) in
     leaf units, each cell's parent (c_l,) at level l - 1 and its number of points (c_l,); the grid origin
     (3,), the leaf size (m) and L. Level 0 is one cell."""
-    origin = p.min(axis=0)
-    leaf = max(LEAF_M, float(np.ptp(p, axis=0).max()) / 2**20)  # 21 bits a coordinate in one int64 key
+    origin = column_min(p)
+    leaf = max(LEAF_M, float((column_max(p) - origin).max()) / 2**20)  # 21 bits a coordinate in one int64 key
     q = np.floor((p - origin) / leaf).astype(np.int64)
     depth = max(int(np.ceil(np.log2(q.max() + 1))), 0)
     bits = max(depth, 1)

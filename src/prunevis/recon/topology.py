@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import PrunevisError
 from .circles import LayeredCircles, grows, layered_circles, ransac_circle
 from .config import ReconConfig
-from .graph import CloudGraph, SegmentTree, cloud_graph, distinct_rows, segment_tree
+from .graph import CloudGraph, SegmentTree, cloud_graph, column_max, column_min, distinct_rows, segment_tree
 from .segment import Segmentation, noise_scaled, point_spacing, surface_noise, trunk_distance
 
 BASE_REACH = 2.0  # a branch's base shares the leader's shells this x the trunk's radius from its own points, at most
@@ -303,7 +303,7 @@ def join_fragments(points: np.ndarray, labels: np.ndarray, near_m: float) -> np.
         mine = labels == k
         if not mine.any():
             continue
-        lo, hi = points[mine].min(axis=0) - near_m, points[mine].max(axis=0) + near_m
+        lo, hi = column_min(points[mine]) - near_m, column_max(points[mine]) + near_m
         others = np.flatnonzero((labels >= 2) & ~mine & np.all((points >= lo) & (points <= hi), axis=1))
         if not len(others):  # only the other branches' points within reach of this one's box are searched
             continue
