@@ -56,12 +56,14 @@ def _refine(z: np.ndarray, c: complex, r: float, iterations: int, prior: tuple[c
     pc, pr, w = prior if prior is not None else (0j, 0.0, 0.0)
     rows = np.ones((4, len(z)))  # ux, uy, 1, residual: the Jacobian's columns (negated) and the residuals
     unit = rows[:2].T  # (n, 2) view: the unit vectors from the centre, written as complex below
+    dz, dist = np.empty_like(z), np.empty(len(z))  # reused by every step
+    flat = dz.view(np.float64).reshape(-1, 2)
     for _ in range(iterations):
-        dz = z - c
-        dist = np.abs(dz)
+        np.subtract(z, c, out=dz)
+        np.abs(dz, out=dist)
         np.maximum(dist, 1e-12, out=dist)
         np.divide(dz, dist, out=dz)
-        unit[:] = dz.view(np.float64).reshape(-1, 2)
+        unit[:] = flat
         np.subtract(dist, r, out=rows[3])
         # normal equations of the Jacobian [-ux, -uy, -1]: a 3x3 solve, not a least-squares one on n x 3
         (a, b, d, e), (_, f, g, h), (_, _, k, m) = (rows[:3] @ rows.T).tolist()
