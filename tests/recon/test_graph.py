@@ -1,6 +1,15 @@
 import numpy as np
 
-from prunevis.recon.graph import distinct_rows, voxelise
+from prunevis.recon.graph import column_max, column_min, distinct_rows, voxelise
+
+
+def test_column_bounds_are_numpys_min_and_max_down_the_rows():
+    rng = np.random.default_rng(2)
+    for a in (rng.normal(size=(1, 3)), rng.normal(size=(5000, 3)) + 1e6, rng.integers(-9, 9, size=(300, 4)),
+              np.where(rng.random((50, 3)) < 0.1, np.nan, rng.normal(size=(50, 3)))):
+        for mine, numpys in ((column_min(a), a.min(axis=0)), (column_max(a), a.max(axis=0))):
+            assert mine.dtype == numpys.dtype
+            assert np.array_equal(mine, numpys, equal_nan=True)
 
 
 def test_distinct_rows_are_numpys_unique_rows():
