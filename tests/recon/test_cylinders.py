@@ -58,3 +58,20 @@ def test_the_measured_circle_uses_the_points_of_several_layers() -> None:
     got = measured_radius(pts, centre, axis, 0.0085, cfg, np.random.default_rng(0))  # the stack said 1.7 cm
     assert abs(got - 0.01) < 0.0008
     assert measured_radius(pts[:5], centre, axis, 0.0085, cfg, np.random.default_rng(0)) == 0.0085  # too few
+
+
+def test_a_branch_bending_beyond_its_union_is_measured_across_its_base() -> None:
+    """A 2 cm branch leaves a 6 cm trunk along +x and bends 60 deg 3 cm beyond its measuring point: the line
+    through its first 15 cm of centres is a chord 53 deg off its base (cut across it, the measured circle
+    was 22.7 mm), the line through the few centres beside the measuring point is nearer its base."""
+    rng = np.random.default_rng(5)
+    start = np.array([0.03, 0.0, 0.5])
+    bend = np.array([np.cos(np.radians(60.0)), np.sin(np.radians(60.0)), 0.0])
+    base, _ = _cylinder_points(np.array([1.0, 0.0, 0.0]), 0.01, 0.06, 1200, 0.0005, rng, start)
+    beyond, _ = _cylinder_points(bend, 0.01, 0.2, 4000, 0.0005, rng, start + [0.06, 0.0, 0.0])
+    pts = np.vstack([base, beyond])
+    trunk = (np.array([0.0, 0.0, 0.5]), np.array([0.0, 0.0, 1.0]), 0.03)
+    branch = model_branch(0, pts, start, ReconConfig(), np.random.default_rng(0), max_radius=0.03, trunk=trunk)
+    assert branch is not None
+    assert abs(branch.diameter - 0.02) < 0.002
+    assert abs(branch.circles.normals[0][0]) > np.cos(np.radians(35.0))  # nearer across the base than the chord

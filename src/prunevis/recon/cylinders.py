@@ -22,6 +22,9 @@ from .follow import follow_branch, off_trunk
 MESH_SIDES = 16  # sides of the branch mesh parts (the writer's default for the trunk)
 FOLLOWED_MAX_TURN_DEG = 60.0  # the growing direction from the followed centres, within this of the cylinder's
 MEASURE_HALF_WIDTH_M = 0.015  # the measured circle is fitted to the points this far either side of it
+MEASURE_REFERENCE_CIRCLES = 7  # the measured circle is held to the median radius of this many circles from it,
+MEASURE_RADIUS_JUMP = 0.1  # within this fraction of it,
+MEASURE_AXIS_LAYERS = 4.5  # and lies across the line through the circle centres of this many layers from it
 
 
 @dataclass(frozen=True)
@@ -132,11 +135,13 @@ def refined_axis(centres: np.ndarray, axis: np.ndarray, length_m: float, max_tur
 
 
 def measured_radius(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, radius: float, cfg: ReconConfig,
-                    rng: np.random.Generator, half_width_m: float = MEASURE_HALF_WIDTH_M) -> float:
+                    rng: np.random.Generator, half_width_m: float = MEASURE_HALF_WIDTH_M,
+                    jump: float | None = None) -> float:
     """The radius (m) of the circle where the branch is measured: one RANSAC circle, seen along the unit
     ``axis``, on all the branch's points (n, 3) within ``half_width_m`` of ``centre`` along it (several
     layers' worth: on sparse, noisy branches one layer's arc is a few points), held to the stack's
-    ``radius`` and centre as the layers are. ``radius`` itself when too few points or no circle agree."""
+    ``radius`` (within ``jump``, a fraction; ``cfg.radius_jump`` when None) and centre as the layers are.
+    ``radius`` itself when too few points or no circle agree."""
     rot = _rotation_between(axis, np.array([0.0, 0.0, 1.0]))
     local = (points - centre) @ rot.T
     window = cfg.window_radius_factor * radius + cfg.window_margin_m  # the layers' bounding window
@@ -144,8 +149,9 @@ def measured_radius(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, ra
     if len(near) < 10:
         return radius
     prior = (np.zeros(2), radius, cfg.prior_weight)
+    jump = cfg.radius_jump if jump is None else jump
     circle = ransac_circle(near[:, :2], rng, cfg.ransac_iterations, cfg.circle_inlier_m,
-                           (radius * (1 - cfg.radius_jump), radius * (1 + cfg.radius_jump)), prior)
+                           (radius * (1 - jump), radius * (1 + jump)), prior)
     if circle is None or circle.inliers < 10 or np.linalg.norm(circle.center) > cfg.centre_jump * radius:
         return radius
     return circle.radius
@@ -199,8 +205,15 @@ def model_branch(branch_id: int, points: np.ndarray, attach: np.ndarray, cfg: Re
         centres, radii = start_at_offset(centres, radii, axis, exit_t)
         normals = normals[kept - len(centres):]  # start_at_offset keeps a tail and puts one circle before it
         radii = radii.copy()
-        radii[0] = measured_radius(points[stack.on_axis & own], centres[0], axis, float(radii[0]), cfg, rng)
-        normals = np.vstack([axis, normals[1:]])  # the measured circle lies across the growing direction
+        # held to the circles beyond it, not to the first one alone (which the seed from the collar holds wide;
+        # a median over seven outlasts three wide circles of a shoot or bump), and across the branch where it
+        # is measured: the line through 15 cm of centres is a chord of a curving branch, and a cut 30-60 deg
+        # oblique fits an ellipse's wider circle (AppleQSM: +6 to +8 mm)
+        reference = float(np.median(radii[:MEASURE_REFERENCE_CIRCLES]))
+        across = refined_axis(centres, axis, MEASURE_AXIS_LAYERS * cfg.branch_layer_m, FOLLOWED_MAX_TURN_DEG)
+        radii[0] = measured_radius(points[stack.on_axis & own], centres[0], across, reference, cfg, rng,
+                                   jump=MEASURE_RADIUS_JUMP)
+        normals = np.vstack([across, normals[1:]])  # the measured circle lies across the branch there
         # the mesh part reaches back to the trunk surface (the measured stack starts 2.5 cm out)
         collar = StackedCircles(np.vstack([surface, centres]), np.concatenate([radii[:1], radii]),
                                 np.vstack([axis, normals]))
