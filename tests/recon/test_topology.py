@@ -151,29 +151,6 @@ def test_the_seed_and_the_point_order_do_not_change_the_trunk_or_the_branches(tm
     assert len(a.tree.branches) >= 1 and len(b.tree.branches) >= 1
 
 
-def _chain_tree(leader: np.ndarray, shoot: np.ndarray, fork: int, leader_points: int = 50, shoot_points: int = 2):
-    """A segment tree of one voxel per segment: the ``leader`` polyline (k, 3) up from the base, and a
-    ``shoot`` polyline (j, 3) whose first node hangs on leader node ``fork``."""
-    from prunevis.recon.graph import CloudGraph, SegmentTree
-
-    centres = np.vstack([leader, shoot])
-    n, k = len(centres), len(leader)
-    parent = np.concatenate([[-1], np.arange(k - 1), [fork], k + np.arange(len(shoot) - 1)])
-    counts = np.concatenate([np.full(k, leader_points), np.full(len(shoot), shoot_points)]).astype(float)
-    step = np.linalg.norm(centres - centres[np.maximum(parent, 0)], axis=1)
-    start = np.zeros(n)
-    for s in range(1, n):
-        start[s] = start[parent[s]] + step[s]
-    weight, reach = counts.copy(), start.copy()
-    for s in np.argsort(-start, kind="stable"):
-        if parent[s] >= 0:
-            weight[parent[s]] += weight[s]
-            reach[parent[s]] = max(reach[parent[s]], reach[s])
-    ids = np.arange(n)
-    graph = CloudGraph(ids, centres, counts, np.zeros((0, 2), np.int64), start, parent, 0.01, 0.05, 0.04)
-    return SegmentTree(ids, parent, start, reach, weight), graph
-
-
 @pytest.mark.parametrize("turn", [0.0, 1.0, 2.5])
 def test_a_bending_leader_keeps_its_top_over_a_straighter_shoot(turn) -> None:
     """A leader that bends 17 cm off the vertical above 1.2 m, and a thin shoot from the bend that grows
@@ -186,7 +163,7 @@ def test_a_bending_leader_keeps_its_top_over_a_straighter_shoot(turn) -> None:
     leader = np.vstack([up, bend])
     shoot = leader[24] + np.linspace(0, 1, 11)[1:, None] * np.array([-0.05, 0.0, 0.5])
     turned = Rotation.from_rotvec([0.0, 0.0, turn]).as_matrix()
-    tree, graph = _chain_tree(leader @ turned.T, shoot @ turned.T, 24)
+    tree, graph = _polyline_tree([(leader @ turned.T, -1, 50.0), (shoot @ turned.T, 24, 2.0)])
     assert leader_path(tree, graph)[-1] == len(leader) - 1
 
 

@@ -272,16 +272,14 @@ def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trun
     metres of the trunk surface (``lowest_m`` (s,): the smallest distance of a segment's points from
     it) is two branches whose bases touch, not one: the forks are looked at instead."""
     children = tree.children()
-    reach = surface_m.copy()
-    for s in np.argsort(-tree.start, kind="stable"):  # leaves first: the farthest a subtree gets
+    reach = surface_m.copy()  # the farthest each subtree gets
+    total = None if moments is None else moments.copy()  # and the moments of its points
+    for s in np.argsort(-tree.start, kind="stable"):  # leaves first
         p = tree.parent[s]
         if p >= 0:
             reach[p] = max(reach[p], reach[s])
-    if moments is not None:
-        total = moments.copy()  # each subtree's points' moments, gathered leaves first
-        for s in np.argsort(-tree.start, kind="stable"):
-            if tree.parent[s] >= 0:
-                total[tree.parent[s]] += total[s]
+            if total is not None:
+                total[p] += total[s]
     on_path = set(path)
     roots, bark = [], []
     stack = [c for s in path for c in children[s] if c not in on_path]
@@ -292,7 +290,7 @@ def primaries(tree: SegmentTree, path: list[int], surface_m: np.ndarray, on_trun
             stack.extend(children[c])
             continue
         if not (tree.weight[c] >= cfg.min_branch_points and reach[c] >= min_length_m[c]) and not (
-                moments is not None and tree.weight[c] >= SHAPE_SUPPORT * cfg.min_branch_points
+                total is not None and tree.weight[c] >= SHAPE_SUPPORT * cfg.min_branch_points
                 and reach[c] >= max(near_m[c], cfg.primary_shape_factor * own_radius(total[c]))):
             continue
 
